@@ -1,0 +1,86 @@
+cmake_minimum_required(VERSION 3.22)
+project(polytile VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(POLYTILE_BUILD_TESTS "Build the test suite" ON)
+option(POLYTILE_BUILD_BENCHMARKS "Build the benchmarks" ON)
+option(POLYTILE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(PolytileWarnings)
+include(EmbedShaders)
+
+if(POLYTILE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Vulkan REQUIRED)
+find_package(glm REQUIRED)
+find_package(Threads REQUIRED)
+find_package(tinyobjloader REQUIRED)
+find_package(TinyGLTF REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 QUIET)
+find_path(STB_INCLUDE_DIR stb_image.h PATH_SUFFIXES stb REQUIRED)
+find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
+
+# ---- shaders: compiled at build time, embedded as SPIR-V words ----
+file(GLOB POLYTILE_SHADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/shaders/*.glsl)
+list(FILTER POLYTILE_SHADERS EXCLUDE REGEX "/polytile\\.glsl$")
+polytile_embed_shaders(polytile_shaders
+  SOURCES ${POLYTILE_SHADERS}
+  INCLUDE_DIRS ${CMAKE_CURRENT_SOURCE_DIR}/shaders)
+
+# ---- library ----
+file(GLOB_RECURSE POLYTILE_LIB_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/host/*.cpp)
+list(FILTER POLYTILE_LIB_SOURCES EXCLUDE REGEX "/host/cli/")
+add_library(polytile ${POLYTILE_LIB_SOURCES})
+add_library(polytile::polytile ALIAS polytile)
+target_include_directories(polytile
+  PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/host>
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/shaders/shared>
+    $<INSTALL_INTERFACE:include/polytile>
+  PRIVATE ${STB_INCLUDE_DIR})
+target_link_libraries(polytile
+  PUBLIC Vulkan::Vulkan glm::glm Threads::Threads
+  PRIVATE polytile_shaders tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
+target_compile_definitions(polytile PRIVATE POLYTILE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+polytile_set_warnings(polytile)
+
+# ---- CLI ----
+add_executable(polytile_cli host/cli/main.cpp)
+set_target_properties(polytile_cli PROPERTIES OUTPUT_NAME polytile)
+target_link_libraries(polytile_cli PRIVATE polytile::polytile nlohmann_json::nlohmann_json)
+if(CLI11_FOUND)
+  target_link_libraries(polytile_cli PRIVATE CLI11::CLI11)
+endif()
+polytile_set_warnings(polytile_cli)
+
+# ---- asset generator (bundled mesh + texture) ----
+add_executable(polytile_make_assets tools/make_assets.cpp)
+target_link_libraries(polytile_make_assets PRIVATE polytile::polytile)
+target_include_directories(polytile_make_assets PRIVATE ${STB_INCLUDE_DIR})
+polytile_set_warnings(polytile_make_assets)
+
+if(POLYTILE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(POLYTILE_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()
+
+install(TARGETS polytile polytile_cli EXPORT polytileTargets
+  ARCHIVE DESTINATION lib LIBRARY DESTINATION lib RUNTIME DESTINATION bin)
+install(DIRECTORY host/ DESTINATION include/polytile FILES_MATCHING PATTERN "*.h" PATTERN "cli" EXCLUDE)
+install(DIRECTORY shaders/shared/ DESTINATION include/polytile FILES_MATCHING PATTERN "*.h")

@@ -1,0 +1,10 @@
+find_package(benchmark REQUIRED)
+file(GLOB POLYTILE_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(source ${POLYTILE_BENCH_SOURCES})
+  get_filename_component(name ${source} NAME_WE)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE polytile::polytile benchmark::benchmark)
+  target_compile_definitions(${name} PRIVATE
+    POLYTILE_SHARED_ASSETS="${CMAKE_SOURCE_DIR}/../shared/assets")
+  polytile_set_warnings(${name})
+endforeach()

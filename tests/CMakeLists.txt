@@ -1,0 +1,31 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Shared test support (asset paths, a validated Vulkan context).
+add_library(polytile_test_support STATIC support/test_support.cpp)
+target_include_directories(polytile_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(polytile_test_support PUBLIC polytile::polytile GTest::gtest)
+target_compile_definitions(polytile_test_support PUBLIC
+  POLYTILE_SHARED_ASSETS="${CMAKE_SOURCE_DIR}/../shared/assets"
+  POLYTILE_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  POLYTILE_CLI="$<TARGET_FILE:polytile_cli>")
+polytile_set_warnings(polytile_test_support)
+
+# Tests run on lavapipe with the Khronos validation layer; any validation error fails.
+set(POLYTILE_TEST_ENV
+  "VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json"
+  "POLYTILE_VALIDATION=1"
+  "XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache")
+
+file(GLOB POLYTILE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(source ${POLYTILE_TEST_SOURCES})
+  get_filename_component(name ${source} NAME_WE)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE polytile_test_support GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/host ${STB_INCLUDE_DIR})
+  add_dependencies(${name} polytile_cli)
+  polytile_set_warnings(${name})
+  gtest_discover_tests(${name}
+    PROPERTIES ENVIRONMENT "${POLYTILE_TEST_ENV}" TIMEOUT 1200
+    DISCOVERY_TIMEOUT 60)
+endforeach()

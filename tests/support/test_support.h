@@ -1,0 +1,23 @@
+#pragma once
+// Helpers shared by the test executables.
+#include <filesystem>
+#include <string_view>
+
+#include "core/mesh.h"
+
+namespace polytile::test {
+
+// Path of a file under ../shared/assets (relative to the repository root). A missing asset
+// fails the calling test loudly (throws after recording a failure): tests never skip silently.
+std::filesystem::path sharedAsset(std::string_view relative);
+
+// Loads ../shared/assets/meshes/<name>.obj (fails the test if missing or unreadable).
+Mesh loadSharedMesh(std::string_view name);
+
+// Every mesh under ../shared/assets/meshes, by stem ("bunny", "spot", ...), sorted.
+std::vector<std::string> sharedMeshNames();
+
+// A fresh, empty directory for a test's outputs (removed and recreated on each call).
+std::filesystem::path scratchDir(std::string_view name);
+
+}  // namespace polytile::test
