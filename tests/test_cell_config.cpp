@@ -87,7 +87,9 @@ TEST(CellConfig, RepairMaskMakesEveryPatternManifold) {
     const uint8_t mask = manifoldRepairMask(uint8_t(pattern));
     EXPECT_EQ(mask & pattern, 0);
     EXPECT_TRUE(isManifoldPattern(uint8_t(pattern | mask))) << pattern;
-    if (isManifoldPattern(uint8_t(pattern))) EXPECT_EQ(mask, 0);
+    if (isManifoldPattern(uint8_t(pattern))) {
+      EXPECT_EQ(mask, 0);
+    }
   }
   EXPECT_EQ(manifoldRepairMask(0x09), 0x02);  // one cube joins the edge-adjacent pair
 }

@@ -1,12 +1,14 @@
 #include "support/test_support.h"
 
 #include <algorithm>
+#include <memory>
 #include <stdexcept>
 #include <string>
 
 #include <gtest/gtest.h>
 
 #include "io/mesh_io.h"
+#include "vk/context.h"
 
 namespace polytile::test {
 
@@ -39,6 +41,49 @@ std::filesystem::path scratchDir(std::string_view name) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
+}
+
+namespace {
+
+std::unique_ptr<gpu::Context>& sharedContextStorage() {
+  static std::unique_ptr<gpu::Context> context;
+  return context;
+}
+
+// Fails the running test when the shared context saw validation errors during it (a test
+// event listener, so every test is covered without a fixture), and destroys the context at
+// the end of the program, before static destructors run.
+class ValidationErrorListener : public ::testing::EmptyTestEventListener {
+ public:
+  void OnTestStart(const ::testing::TestInfo& /*test*/) override { errors_before_ = errors(); }
+  void OnTestEnd(const ::testing::TestInfo& /*test*/) override {
+    const uint64_t now = errors();
+    EXPECT_EQ(now, errors_before_)
+        << now - errors_before_ << " Vulkan validation error(s) during this test (see stderr)";
+    errors_before_ = now;
+  }
+  void OnTestProgramEnd(const ::testing::UnitTest& /*unit_test*/) override {
+    sharedContextStorage().reset();
+  }
+
+ private:
+  static uint64_t errors() {
+    const auto& context = sharedContextStorage();
+    return context ? context->validationErrorCount() : 0;
+  }
+  uint64_t errors_before_ = 0;  // 0 when the context is created mid-test: creation counts
+};
+
+}  // namespace
+
+gpu::Context& sharedContext() {
+  std::unique_ptr<gpu::Context>& context = sharedContextStorage();
+  if (!context) {
+    context = std::make_unique<gpu::Context>();
+    // gtest owns and deletes the listener.
+    ::testing::UnitTest::GetInstance()->listeners().Append(new ValidationErrorListener);
+  }
+  return *context;
 }
 
 }  // namespace polytile::test

@@ -1,0 +1,198 @@
+// polytile command line: parses arguments, calls the library, maps failures to exit codes
+// (0 success, 1 a polytile::Error the user can act on, 2 bad usage, 3 an internal error).
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/memory_budget.h"
+#include "io/mesh_io.h"
+#include "pipeline/polycube_pipeline.h"
+#include "vk/context.h"
+
+namespace fs = std::filesystem;
+using namespace polytile;
+
+namespace {
+
+struct CommonOptions {
+  std::string device;
+  std::string stats_path;
+  std::string max_memory;
+};
+
+struct PolycubeCommand {
+  std::string mesh_path;
+  std::string output_path;
+  int resolution = 32;
+  double cube_size = 0;
+  std::string correction = "centre-inside";
+  bool verify = false;
+  bool cpu = false;
+};
+
+void addCommonOptions(CLI::App& command, CommonOptions& common, bool stats = true) {
+  command.add_option("--device", common.device,
+                     "Vulkan device: a case-insensitive part of its name (default: a GPU if "
+                     "present, else lavapipe)");
+  if (stats) command.add_option("--stats", common.stats_path, "write statistics as JSON to FILE");
+  command.add_option("--max-memory", common.max_memory,
+                     "refuse work that needs more memory than this (e.g. 8G; default: half the RAM)");
+}
+
+void addPolycubeOptions(CLI::App& command, PolycubeCommand& options) {
+  auto* resolution = command.add_option("--resolution", options.resolution,
+                                        "cubes along the longest axis of the bounding box")
+                         ->check(CLI::Range(1, kMaxResolution));
+  auto* cube_size = command.add_option("--cube-size", options.cube_size,
+                                       "cube edge length in model units (instead of --resolution)")
+                        ->check(CLI::PositiveNumber);
+  resolution->excludes(cube_size);
+  command.add_option("--correction", options.correction,
+                     "polycube correction: none, thesis or centre-inside")
+      ->check(CLI::IsMember({"none", "thesis", "centre-inside"}));
+  command.add_flag("--cpu", options.cpu, "voxelize with the CPU reference instead of the GPU");
+  command.add_flag("--verify", options.verify,
+                   "also voxelize with the other implementation and report gpu_cpu_mismatches");
+}
+
+PolycubePipelineOptions pipelineOptions(const PolycubeCommand& command, const CommonOptions& common) {
+  PolycubePipelineOptions options;
+  options.grid.resolution = command.resolution;
+  options.grid.cube_size = command.cube_size;
+  options.polycube.correction = parseCorrection(command.correction);
+  options.voxelizer = command.cpu ? Voxelizer::Cpu : Voxelizer::Gpu;
+  options.verify = command.verify;
+  options.max_memory = common.max_memory.empty() ? 0 : parseByteSize(common.max_memory);
+  return options;
+}
+
+std::unique_ptr<gpu::Context> makeContext(const CommonOptions& common, bool needed) {
+  if (!needed) return nullptr;
+  gpu::ContextOptions options;
+  options.device = common.device;
+  return std::make_unique<gpu::Context>(options);
+}
+
+void writeStats(const std::string& path, const std::string& json) {
+  if (!path.empty()) writeFileAtomically(path, json);
+}
+
+void checkOutputDirectory(const std::string& path) {
+  const fs::path parent = fs::path(path).parent_path();
+  if (!parent.empty() && !fs::is_directory(parent))
+    throw Error("cannot write " + path + ": folder " + parent.string() + " does not exist");
+}
+
+void summarize(const PolycubeReport& report) {
+  const PolycubeStats& stats = report.polycube.stats;
+  const glm::ivec3 dims = report.polycube.grid.dims;
+  std::cout << "polycube: " << stats.cubes << " cubes, " << report.polycube.surface.faces.size()
+            << " faces, euler " << report.polycube.surface.eulerCharacteristic() << ", grid "
+            << dims.x << "x" << dims.y << "x" << dims.z << " on " << report.device << "\n"
+            << "  model area in trivial cells " << 100.0 * stats.model_area_in_trivial_cells
+            << " %, unmapped surface vertices " << stats.unmapped_surface_vertices
+            << ", non-manifold vertices " << stats.nonmanifold_vertices << "\n";
+  double total = 0;
+  for (const auto& [step, ms] : report.timings_ms) total += ms;
+  std::cout << "  " << total << " ms\n";
+}
+
+int runPolycube(const PolycubeCommand& command, const CommonOptions& common) {
+  const PolycubePipelineOptions options = pipelineOptions(command, common);
+  checkOutputDirectory(command.output_path);
+  if (!common.stats_path.empty()) checkOutputDirectory(common.stats_path);
+  const Mesh mesh = loadMesh(command.mesh_path);
+  auto context = makeContext(common, options.voxelizer == Voxelizer::Gpu || options.verify);
+  const PolycubeReport report = runPolycubePipeline(mesh, options, context.get());
+  if (report.gpu_cpu_mismatches && *report.gpu_cpu_mismatches != 0)
+    throw Error("GPU and CPU voxelizations differ in " +
+                std::to_string(*report.gpu_cpu_mismatches) + " words");
+  writePolycubeObj(report.polycube, command.output_path);
+  writeStats(common.stats_path, polycubeStatsJson(report, options));
+  summarize(report);
+  return 0;
+}
+
+// Bundled assets: $POLYTILE_ASSETS, ./assets, next to the executable, or the source tree.
+fs::path findBundledAssets() {
+  std::vector<fs::path> candidates;
+  if (const char* env = std::getenv("POLYTILE_ASSETS")) candidates.emplace_back(env);
+  candidates.emplace_back("assets");
+  std::error_code error;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", error);
+  if (!error) {
+    candidates.push_back(exe.parent_path() / "../assets");
+    candidates.push_back(exe.parent_path() / "../share/polytile/assets");
+  }
+  candidates.emplace_back(fs::path(POLYTILE_SOURCE_DIR) / "assets");
+  for (const fs::path& candidate : candidates)
+    if (fs::exists(candidate / "bangle.obj")) return candidate;
+  throw Error("cannot find the bundled assets (assets/bangle.obj); set POLYTILE_ASSETS");
+}
+
+int runDemo(const std::string& output_dir, const CommonOptions& common) {
+  const fs::path assets = findBundledAssets();
+  fs::create_directories(output_dir);
+  const Mesh mesh = loadMesh(assets / "bangle.obj");
+  PolycubeCommand command;
+  command.resolution = 32;
+  const PolycubePipelineOptions options = pipelineOptions(command, common);
+  auto context = makeContext(common, true);
+  const PolycubeReport report = runPolycubePipeline(mesh, options, context.get());
+  const fs::path obj = fs::path(output_dir) / "demo_polycube.obj";
+  const fs::path stats = fs::path(output_dir) / "demo_polycube.json";
+  writePolycubeObj(report.polycube, obj.string());
+  writeFileAtomically(stats, polycubeStatsJson(report, options));
+  if (!common.stats_path.empty()) writeStats(common.stats_path, polycubeStatsJson(report, options));
+  summarize(report);
+  std::cout << "wrote " << obj.string() << " and " << stats.string() << "\n";
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"polytile: seamless UV-free texturing of triangle meshes with polycubes and Wang tiles"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "polytile 0.1.0");
+
+  CommonOptions common;
+  PolycubeCommand polycube;
+  std::string demo_output = "out/demo";
+
+  CLI::App* demo = app.add_subcommand("demo", "build the polycube of the bundled mesh and write it");
+  demo->add_option("-o,--output", demo_output, "output folder (default out/demo)");
+  addCommonOptions(*demo, common);
+
+  CLI::App* polycube_command =
+      app.add_subcommand("polycube", "build the corrected, manifold polycube of a mesh");
+  polycube_command->add_option("--mesh", polycube.mesh_path, "input mesh (.obj, .gltf, .glb)")
+      ->required();
+  polycube_command->add_option("-o,--output", polycube.output_path, "polycube surface (.obj)")
+      ->required();
+  addPolycubeOptions(*polycube_command, polycube);
+  addCommonOptions(*polycube_command, common);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& error) {
+    return app.exit(error) == 0 ? 0 : 2;
+  }
+  try {
+    if (*demo) return runDemo(demo_output, common);
+    if (*polycube_command) return runPolycube(polycube, common);
+  } catch (const Error& error) {
+    std::cerr << "polytile: error: " << error.what() << "\n";
+    return 1;
+  } catch (const std::exception& error) {
+    std::cerr << "polytile: internal error: " << error.what() << "\n";
+    return 3;
+  }
+  return 2;
+}

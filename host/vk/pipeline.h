@@ -1,0 +1,70 @@
+#pragma once
+// Compute pipelines whose descriptor set 0 is N storage buffers (binding i = buffer i), plus
+// optional push constants: the only shape polytile's compute stages need.
+#include <cstdint>
+#include <span>
+#include <string_view>
+
+#include <vulkan/vulkan.h>
+
+#include "vk/context.h"
+#include "vk/handle.h"
+
+namespace polytile::gpu {
+
+class ComputePipeline {
+ public:
+  // Builds embedded shader `shader_id` ("name.comp") through the context's pipeline cache.
+  // Set 0 holds `storage_buffers` storage buffers at bindings 0..N-1; `push_constant_bytes`
+  // (a multiple of 4; 0 = none) at offset 0. Throws polytile::Error when the push constants
+  // exceed the device limit. Prefer Context::computePipeline, which builds each once.
+  ComputePipeline(const Context& context, std::string_view shader_id, uint32_t storage_buffers,
+                  uint32_t push_constant_bytes);
+
+  VkPipeline pipeline() const { return pipeline_.get(); }
+  VkPipelineLayout layout() const { return layout_.get(); }
+  VkDescriptorSetLayout setLayout() const { return set_layout_.get(); }
+  uint32_t storageBufferCount() const { return storage_buffers_; }
+  uint32_t pushConstantBytes() const { return push_constant_bytes_; }
+
+  // Binds the pipeline and `set` (from a DescriptorPool) for dispatches.
+  void bind(VkCommandBuffer command_buffer, VkDescriptorSet set) const;
+  // Pushes `values`, whose size must equal push_constant_bytes.
+  template <typename T>
+  void push(VkCommandBuffer command_buffer, const T& values) const {
+    pushBytes(command_buffer, &values, uint32_t(sizeof(T)));
+  }
+
+ private:
+  void pushBytes(VkCommandBuffer command_buffer, const void* data, uint32_t size) const;
+
+  UniqueDescriptorSetLayout set_layout_;
+  UniquePipelineLayout layout_;
+  UniquePipeline pipeline_;
+  uint32_t storage_buffers_ = 0;
+  uint32_t push_constant_bytes_ = 0;
+};
+
+// A storage buffer range for one binding; size VK_WHOLE_SIZE = to the end of the buffer.
+struct BufferBinding {
+  VkBuffer buffer = VK_NULL_HANDLE;
+  VkDeviceSize offset = 0;
+  VkDeviceSize size = VK_WHOLE_SIZE;
+};
+
+// Descriptor sets for ComputePipelines; all are freed with the pool. Move-only.
+class DescriptorPool {
+ public:
+  // Room for `max_sets` sets holding `max_storage_buffers` storage buffers in all.
+  DescriptorPool(const Context& context, uint32_t max_sets, uint32_t max_storage_buffers);
+
+  // A set for `pipeline` with binding i = buffers[i]; buffers.size() must equal the
+  // pipeline's storage buffer count. Throws VulkanError when the pool is exhausted.
+  VkDescriptorSet allocate(const ComputePipeline& pipeline, std::span<const BufferBinding> buffers);
+
+ private:
+  VkDevice device_ = VK_NULL_HANDLE;
+  UniqueDescriptorPool pool_;
+};
+
+}  // namespace polytile::gpu
