@@ -33,9 +33,9 @@ void setCounters(benchmark::State& state, const Input& input, const Voxels& voxe
   const double iterations = double(state.iterations());
   state.counters["triangles/s"] = benchmark::Counter(
       double(input.mesh.triangles.size()) * iterations, benchmark::Counter::kIsRate);
-  state.counters["cubes/s"] = benchmark::Counter(
-      double(voxels.cubes.count() + voxels.cells.count()) * iterations,
-      benchmark::Counter::kIsRate);
+  state.counters["cubes/s"] =
+      benchmark::Counter(double(voxels.cubes.count() + voxels.cells.count()) * iterations,
+                         benchmark::Counter::kIsRate);
 }
 
 void voxelizeCpu(benchmark::State& state, const Input& input) {
@@ -70,8 +70,9 @@ int main(int argc, char** argv) {
         inputs.push_back(std::make_unique<Input>(prepare(name, resolution)));
         const Input& input = *inputs.back();
         const std::string suffix = std::string(name) + "/" + std::to_string(resolution);
-        benchmark::RegisterBenchmark(("voxelize_cpu/" + suffix).c_str(),
-                                     [&input](benchmark::State& state) { voxelizeCpu(state, input); })
+        benchmark::RegisterBenchmark(
+            ("voxelize_cpu/" + suffix).c_str(),
+            [&input](benchmark::State& state) { voxelizeCpu(state, input); })
             ->Unit(benchmark::kMillisecond)
             ->UseRealTime();
         benchmark::RegisterBenchmark(

@@ -130,8 +130,8 @@ void main() {
                              lastVoxelTouching(max64(a[axis], max64(b[axis], c[axis])))));
   }
   if (any(greaterThan(box_lo, box_hi))) return;  // the host gave such triangles no rows
-  // Voxels are kept only inside the layers this dispatch's bits binding holds; narrowing the
-  // clamps of the walk filters its output without changing which voxels it visits.
+  // Only voxels in the layers this dispatch's bits binding holds are kept: narrowing the
+  // walk's clamps to them drops the others and changes nothing else.
   ivec3 keep_lo = box_lo, keep_hi = box_hi;
   keep_lo.z = max(keep_lo.z, push.z_begin);
   keep_hi.z = min(keep_hi.z, push.z_end - 1);
@@ -180,16 +180,22 @@ void main() {
   for (int64_t column = column_first; column <= column_last; ++column) {
     int64_t w_min = tri_w_min, w_max = tri_w_max;
     if (normal.z != 0l) {
-      // The plane's w over the column's four corner lines bounds triangle ∩ column.
-      int64_t plane_min = kInt64Max, plane_max = kInt64Min;
+      // The plane's w over the column's four corner lines bounds triangle ∩ column. The
+      // reference takes min/max of floor/ceil(numerator / normal.w) over the corners; both
+      // are monotone in the numerator, so dividing only its extremes gives the same bounds
+      // with 2 of the 8 (slow, 64-bit) divisions.
+      int64_t numerator_min = kInt64Max, numerator_max = kInt64Min;
       for (int corner = 0; corner < 4; ++corner) {
         const int64_t at_u = (column + int64_t(corner & 1)) * kScale;
         const int64_t at_v = (row_index + int64_t(corner >> 1)) * kScale;
         const int64_t numerator =
             ta.z * normal.z - normal.x * (at_u - ta.x) - normal.y * (at_v - ta.y);
-        plane_min = min64(plane_min, floorDiv(numerator, normal.z));
-        plane_max = max64(plane_max, ceilDiv(numerator, normal.z));
+        numerator_min = min64(numerator_min, numerator);
+        numerator_max = max64(numerator_max, numerator);
       }
+      const bool rising = normal.z > 0l;
+      const int64_t plane_min = floorDiv(rising ? numerator_min : numerator_max, normal.z);
+      const int64_t plane_max = ceilDiv(rising ? numerator_max : numerator_min, normal.z);
       w_min = max64(w_min, plane_min);
       w_max = min64(w_max, plane_max);
       if (w_min > w_max) continue;

@@ -54,7 +54,6 @@ std::string loadError(const fs::path& path, const MeshLoadOptions& options = {})
     ADD_FAILURE() << path << " loaded (" << mesh.triangles.size() << " triangles), expected Error";
   } catch (const Error& e) {
     const std::string message = e.what();
-    if (std::getenv("PRINT_MESSAGES")) std::printf("MSG %s\n", message.c_str());
     EXPECT_EQ(message.find('\n'), std::string::npos) << "multi-line message: " << message;
     EXPECT_NE(message.find(path.filename().string()), std::string::npos)
         << "message does not name the file: " << message;
@@ -164,10 +163,11 @@ class GltfWriter {
     doc["scene"] = 0;
   }
 
-  fs::path writeGlb(const fs::path& path) {
+  // `edit` may rewrite the JSON text (for content nlohmann cannot produce or dump).
+  fs::path writeGlb(const fs::path& path, std::string (*edit)(std::string) = nullptr) {
     if (!doc.contains("buffers") && !bin.empty())
       doc["buffers"] = json::array({json{{"byteLength", bin.size()}}});
-    std::string text = doc.dump();
+    std::string text = edit != nullptr ? edit(doc.dump()) : doc.dump();
     while (text.size() % 4 != 0) text.push_back(' ');
     std::string payload = bin;
     while (payload.size() % 4 != 0) payload.push_back('\0');
@@ -629,7 +629,24 @@ TEST(MeshIoGltf, NoScenesUsesRootNodesAndNoNodesUsesMeshes) {
   EXPECT_FLOAT_EQ(bare.positions[0].z, 0.0f);
 }
 
-TEST(MeshIoGltf, HarmlessRequiredExtensionsAndDataUriBuffers) {
+// A GLB whose buffer is an external file, with an unknown chunk where BIN would be.
+TEST(MeshIoGltf, GlbWithExternalBufferAndUnknownChunk) {
+  const fs::path dir = test::scratchDir("mesh_io_glb_chunks");
+  GltfWriter w = squareFile();
+  writeBytes(dir / "square.bin", w.bin);
+  w.doc["buffers"] = json::array({json{{"byteLength", w.bin.size()}, {"uri", "square.bin"}}});
+  w.bin.clear();
+  std::string glb = readBytes(w.writeGlb(dir / "external.glb"));
+  GltfWriter::appendU32(glb, 4);
+  glb += "XTRA1234";
+  const uint32_t total = uint32_t(glb.size());
+  std::memcpy(glb.data() + 8, &total, 4);
+  const Mesh mesh = loadMesh(writeBytes(dir / "chunks.glb", glb));
+  EXPECT_EQ(mesh.triangles, kSquareTriangles);
+  EXPECT_DOUBLE_EQ(meshArea(mesh), 1.0);
+}
+
+TEST(MeshIoGltf, HarmlessRequiredExtensionsAndDataUriImages) {
   GltfWriter w = squareFile();
   w.doc["extensionsRequired"] = {"KHR_texture_transform", "KHR_materials_unlit"};
   w.doc["images"] = json::array({json{{"uri", "data:image/png;base64,AAAA"}}});
@@ -820,6 +837,16 @@ TEST(MeshIoErrors, GltfStructuralProblems) {
   const float nan_value = std::numeric_limits<float>::quiet_NaN();
   std::memcpy(nan_position.bin.data() + 16, &nan_value, 4);  // vertex 1, y
   EXPECT_LOAD_ERROR(nan_position.writeGlb(dir / "nan.glb"), "vertex 1 has a non-finite");
+
+  GltfWriter deep = squareFile();  // tinygltf would recurse once per level
+  deep.doc["nodes"][0]["extras"] = "DEEP";
+  EXPECT_LOAD_ERROR(deep.writeGlb(dir / "deep.glb",
+                                  [](std::string text) {
+                                    const std::string nesting =
+                                        std::string(100000, '[') + std::string(100000, ']');
+                                    return text.replace(text.find("\"DEEP\""), 6, nesting);
+                                  }),
+                    "nested more than");
 
   GltfWriter asset = squareFile();
   asset.doc.erase("asset");

@@ -50,7 +50,9 @@ Grid cubeGrid(glm::ivec3 dims) {
   return grid;
 }
 
-glm::i64vec3 fixed(glm::dvec3 p) { return glm::i64vec3(glm::round(p * double(kFixedPointScale))); }
+glm::i64vec3 fixed(glm::dvec3 p) {
+  return glm::i64vec3(glm::round(p * double(kFixedPointScale)));
+}
 
 SnappedMesh triangles(const std::vector<std::array<glm::dvec3, 3>>& corners) {
   SnappedMesh mesh;
@@ -102,24 +104,24 @@ TEST(VoxelizeGpu, AxisAlignedFacesOnGridPlanes) {
 
 TEST(VoxelizeGpu, DegenerateTrianglesAndGridCorners) {
   const SnappedMesh mesh = triangles({
-      {{{4, 4, 4}, {4, 4, 4}, {4, 4, 4}}},              // a point on a lattice vertex
-      {{{1.5, 2, 3}, {6.5, 2, 3}, {4, 2, 3}}},          // a segment on a grid line
-      {{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}},              // on the grid's corner
-      {{{10, 10, 10}, {10, 9.5, 10}, {9.5, 10, 10}}},   // on the far corner
+      {{{4, 4, 4}, {4, 4, 4}, {4, 4, 4}}},             // a point on a lattice vertex
+      {{{1.5, 2, 3}, {6.5, 2, 3}, {4, 2, 3}}},         // a segment on a grid line
+      {{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}},             // on the grid's corner
+      {{{10, 10, 10}, {10, 9.5, 10}, {9.5, 10, 10}}},  // on the far corner
   });
   expectSameAsReference(mesh, cubeGrid({10, 10, 10}));
 }
 
 TEST(VoxelizeGpu, LongDiagonalSliver) {
-  const SnappedMesh mesh =
-      triangles({{{{2.1, 2.3, 2.2}, {61.7, 61.9, 61.8}, {61.8, 61.9, 61.7}}}});
+  const SnappedMesh mesh = triangles({{{{2.1, 2.3, 2.2}, {61.7, 61.9, 61.8}, {61.8, 61.9, 61.7}}}});
   const Voxels gpu = expectSameAsReference(mesh, cubeGrid({64, 64, 64}));
   EXPECT_GT(gpu.cubes.count(), 59u);
   EXPECT_LT(gpu.cubes.count(), 60u * 8u);
 }
 
 TEST(VoxelizeGpu, HugeTriangleWithLongRowsAt512) {
-  const SnappedMesh mesh = triangles({{{{0.3, 0.2, 1.0}, {511.7, 3.1, 300.5}, {5.2, 511.9, 511.4}}}});
+  const SnappedMesh mesh =
+      triangles({{{{0.3, 0.2, 1.0}, {511.7, 3.1, 300.5}, {5.2, 511.9, 511.4}}}});
   VoxelizeGpuStats stats;
   const Voxels gpu = expectSameAsReference(mesh, cubeGrid({512, 512, 512}), {}, &stats);
   EXPECT_GT(gpu.cubes.count(), 100000u);
@@ -137,8 +139,8 @@ TEST(VoxelizeGpu, RandomTrianglesWithExactContacts) {
     std::array<glm::dvec3, 3> tri;
     for (glm::dvec3& p : tri) {
       p = base + scale * glm::dvec3(unit(rng), unit(rng), unit(rng)) - scale / 2;
-      if (trial % 5 == 0) p = glm::round(p);            // vertices on lattice points
-      if (trial % 7 == 0) p.z = std::round(p.z);        // on grid planes
+      if (trial % 5 == 0) p = glm::round(p);               // vertices on lattice points
+      if (trial % 7 == 0) p.z = std::round(p.z);           // on grid planes
       if (trial % 11 == 0) p = glm::round(p * 2.0) / 2.0;  // on cell planes
       p = glm::clamp(p, glm::dvec3(0), glm::dvec3(dims));
     }
@@ -149,8 +151,7 @@ TEST(VoxelizeGpu, RandomTrianglesWithExactContacts) {
   expectSameAsReference(mesh, cubeGrid(dims));
   for (size_t t = 0; t < 200; ++t) {
     const SnappedMesh single = triangles({corners[t]});
-    ASSERT_EQ(difference(voxelizeGpu(test::sharedContext(), single, cubeGrid(dims),
-                                     Lattice::Cells),
+    ASSERT_EQ(difference(voxelizeGpu(test::sharedContext(), single, cubeGrid(dims), Lattice::Cells),
                          voxelizeReference(single, cubeGrid(dims), Lattice::Cells)),
               "")
         << "triangle " << t;

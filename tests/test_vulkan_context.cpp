@@ -2,8 +2,8 @@
 // pipeline cache, VK_CHECK's message, the validation messenger, and the buffer helpers.
 #include <cstdlib>
 #include <fstream>
-#include <optional>
 #include <numeric>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -31,8 +31,10 @@ class ScopedEnvironment {
     setenv(name, value.c_str(), 1);
   }
   ~ScopedEnvironment() {
-    if (old_) setenv(name_, old_->c_str(), 1);
-    else unsetenv(name_);
+    if (old_)
+      setenv(name_, old_->c_str(), 1);
+    else
+      unsetenv(name_);
   }
 
  private:
@@ -52,10 +54,16 @@ TEST(VulkanContext, CreatesOnLavapipeWithValidation) {
   EXPECT_EQ(context.validationErrorCount(), 0u);
 }
 
-TEST(VulkanContext, SharedTestContextHasValidationOnUnderCtest) {
-  ASSERT_TRUE(std::getenv("POLYTILE_VALIDATION")) << "run through ctest (it sets the env)";
+TEST(VulkanContext, SharedTestContextHasValidationOn) {
   EXPECT_TRUE(test::sharedContext().validationEnabled());
   EXPECT_EQ(test::sharedContext().validationErrorCount(), 0u);
+}
+
+TEST(VulkanContext, CtestEnvironmentReachesTheTests) {
+  // tests/CMakeLists.txt sets these for every test; a list-valued ENVIRONMENT property given
+  // to gtest_discover_tests is flattened, so only its first variable would arrive.
+  for (const char* name : {"VK_DRIVER_FILES", "POLYTILE_VALIDATION", "XDG_CACHE_HOME"})
+    EXPECT_NE(std::getenv(name), nullptr) << name << " is not set (run through ctest)";
 }
 
 TEST(VulkanContext, EnvironmentForcesValidationOn) {
@@ -108,8 +116,7 @@ TEST(VulkanContext, PipelineCacheIsWrittenAndLoadedBySecondContext) {
     path = first.pipelineCachePath();
     EXPECT_EQ(path.parent_path(), dir / "polytile");
     EXPECT_EQ(first.pipelineCacheLoadedBytes(), 0u);
-    first.computePipeline("voxelize.comp", gpu::kVoxelizeBindingCount,
-                          sizeof(gpu::VoxelizePush));
+    first.computePipeline("voxelize.comp", gpu::kVoxelizeBindingCount, sizeof(gpu::VoxelizePush));
   }
   ASSERT_TRUE(std::filesystem::exists(path));
   EXPECT_GE(std::filesystem::file_size(path), sizeof(VkPipelineCacheHeaderVersionOne));
@@ -135,8 +142,12 @@ TEST(VulkanContext, UnwritableCacheDirectoryDoesNotFail) {
   EXPECT_FALSE(context.savePipelineCache());
 }  // the destructor's save fails quietly too
 
-VkResult fakeAllocation() { return VK_ERROR_OUT_OF_DEVICE_MEMORY; }
-VkResult fakeLoss() { return VK_ERROR_DEVICE_LOST; }
+VkResult fakeAllocation() {
+  return VK_ERROR_OUT_OF_DEVICE_MEMORY;
+}
+VkResult fakeLoss() {
+  return VK_ERROR_DEVICE_LOST;
+}
 
 TEST(VulkanCheck, ThrowsWithCallTextLocationAndResultName) {
   try {

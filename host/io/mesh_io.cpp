@@ -228,9 +228,12 @@ constexpr uint32_t kChunkBin = 0x004E4942;
 
 struct GlbView {
   std::string_view json;
-  const unsigned char* data = nullptr;  // what tinygltf parses
-  uint32_t size = 0;
-  std::string rebuilt;  // owns `data` when the container had to be rewritten
+  const char* original = nullptr;
+  uint32_t size = 0;    // bytes of data() that tinygltf parses
+  std::string rebuilt;  // replaces the original when the container had to be rewritten
+  const unsigned char* data() const {
+    return reinterpret_cast<const unsigned char*>(rebuilt.empty() ? original : rebuilt.data());
+  }
 };
 
 // tinygltf's own GLB checks miss the BIN chunk header when testing its length, so a crafted
@@ -261,7 +264,7 @@ GlbView parseGlb(const std::string& bytes, const std::string& what) {
                 " bytes) runs past the declared end");
   GlbView view;
   view.json = std::string_view(bytes.data() + 20, json_length);
-  view.data = p;
+  view.original = bytes.data();
   view.size = static_cast<uint32_t>(length);
   const uint64_t next = 20 + json_length;
   if (next == length) return view;
@@ -283,7 +286,6 @@ GlbView parseGlb(const std::string& bytes, const std::string& what) {
   const auto new_length = static_cast<uint32_t>(next);
   for (int b = 0; b < 4; ++b)
     view.rebuilt[8 + b] = static_cast<char>((new_length >> (8 * b)) & 0xff);
-  view.data = reinterpret_cast<const unsigned char*>(view.rebuilt.data());
   view.size = new_length;
   return view;
 }
@@ -348,9 +350,36 @@ uint64_t jsonUnsigned(const nlohmann::json* value, uint64_t fallback) {
   return kMaxU64;  // makes any range check below fail
 }
 
+// tinygltf converts `extras` recursively, so absurdly nested JSON would overflow the stack.
+constexpr int kMaxJsonDepth = 128;
+
+int jsonNestingDepth(std::string_view text) {
+  int depth = 0, deepest = 0;
+  bool in_string = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\')
+        ++i;
+      else if (c == '"')
+        in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      deepest = std::max(deepest, ++depth);
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+  return deepest;
+}
+
 // Checks on the raw JSON: tinygltf would fail on Draco files with a confusing message, and
 // its image path indexes buffers without a range check.
 void checkGltfJson(std::string_view json_text, const std::string& what) {
+  if (jsonNestingDepth(json_text) > kMaxJsonDepth)
+    throw Error(what + ": malformed glTF JSON: nested more than " + std::to_string(kMaxJsonDepth) +
+                " levels deep");
   nlohmann::json doc;
   try {
     doc = nlohmann::json::parse(json_text.begin(), json_text.end());
@@ -806,7 +835,7 @@ class GltfMeshBuilder {
       throw Error(where + " has component type " + std::to_string(type) +
                   " (expected UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT)");
     // A strip of n corners makes n - 2 triangles.
-    const uint64_t limit = options_.max_triangles * 3 + 2;
+    const uint64_t limit = std::min<uint64_t>(options_.max_triangles, 1ull << 60) * 3 + 2;
     return readElements<uint32_t>(
         index, size, limit, [type](const unsigned char* p) { return readUnsigned(p, type); },
         where);
@@ -845,7 +874,7 @@ Mesh loadGltf(const std::string& bytes, const fs::path& path, bool binary, const
   std::string err, warn;
   const std::string base_dir = context.folder.string();
   const bool ok =
-      binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, glb.data, glb.size, base_dir)
+      binary ? loader.LoadBinaryFromMemory(&model, &err, &warn, glb.data(), glb.size, base_dir)
              : loader.LoadASCIIFromString(&model, &err, &warn, bytes.data(),
                                           static_cast<unsigned int>(bytes.size()), base_dir);
   if (!ok) throw Error(what + ": cannot load glTF: " + firstLine(err.empty() ? warn : err));

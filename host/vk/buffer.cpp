@@ -26,7 +26,9 @@ Buffer::Buffer(const Context& context, VkDeviceSize size, MemoryDomain domain,
   vkGetBufferMemoryRequirements(device, buffer, &requirements);
   VkMemoryPropertyFlags required = 0, preferred = 0;
   switch (domain) {
-    case MemoryDomain::Device: preferred = VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT; break;
+    case MemoryDomain::Device:
+      preferred = VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT;
+      break;
     case MemoryDomain::Upload:
       required = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
       break;
@@ -37,8 +39,8 @@ Buffer::Buffer(const Context& context, VkDeviceSize size, MemoryDomain domain,
   }
   auto allocate = makeInfo<VkMemoryAllocateInfo>(VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO);
   allocate.allocationSize = requirements.size;
-  allocate.memoryTypeIndex = context.findMemoryType(requirements.memoryTypeBits, required,
-                                                    preferred);
+  allocate.memoryTypeIndex =
+      context.findMemoryType(requirements.memoryTypeBits, required, preferred);
   VkDeviceMemory memory = VK_NULL_HANDLE;
   VK_CHECK(vkAllocateMemory(device, &allocate, nullptr, &memory));
   memory_ = UniqueMemory(device, memory);

@@ -18,8 +18,9 @@ void throwVulkanError(VkResult result, const char* call, const char* file, int l
                         std::filesystem::path(file).filename().string() + ":" +
                         std::to_string(line) + ": " + resultName(result);
   if (result == VK_ERROR_DEVICE_LOST)
-    message += " (the GPU driver reset or crashed; results are lost — rerun, or pick another "
-               "device with --device)";
+    message +=
+        " (the GPU driver reset or crashed; results are lost — rerun, or pick another "
+        "device with --device)";
   throw VulkanError(result, message);
 }
 

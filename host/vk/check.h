@@ -34,9 +34,9 @@ std::string resultName(VkResult result);
 }  // namespace polytile
 
 // Evaluates `expr` (a VkResult) once; anything but VK_SUCCESS throws polytile::VulkanError.
-#define VK_CHECK(expr)                                                              \
-  do {                                                                              \
-    const VkResult polytile_vk_check_result = (expr);                               \
-    if (polytile_vk_check_result != VK_SUCCESS)                                     \
+#define VK_CHECK(expr)                                                                        \
+  do {                                                                                        \
+    const VkResult polytile_vk_check_result = (expr);                                         \
+    if (polytile_vk_check_result != VK_SUCCESS)                                               \
       ::polytile::gpu::throwVulkanError(polytile_vk_check_result, #expr, __FILE__, __LINE__); \
   } while (false)

@@ -16,7 +16,8 @@ namespace polytile::gpu {
 namespace {
 
 constexpr const char* kValidationLayer = "VK_LAYER_KHRONOS_validation";
-constexpr const char* kNoDevice = "no Vulkan device found; install mesa-vulkan-drivers for lavapipe";
+constexpr const char* kNoDevice =
+    "no Vulkan device found; install mesa-vulkan-drivers for lavapipe";
 // A pipeline cache file larger than this is not ours (lavapipe's are kilobytes).
 constexpr std::uintmax_t kMaxPipelineCacheBytes = 256u << 20;
 
@@ -42,8 +43,9 @@ bool hasLayer(const char* name) {
   VK_CHECK(vkEnumerateInstanceLayerProperties(&count, nullptr));
   std::vector<VkLayerProperties> layers(count);
   VK_CHECK(vkEnumerateInstanceLayerProperties(&count, layers.data()));
-  return std::any_of(layers.begin(), layers.end(),
-                     [&](const VkLayerProperties& layer) { return std::strcmp(layer.layerName, name) == 0; });
+  return std::any_of(layers.begin(), layers.end(), [&](const VkLayerProperties& layer) {
+    return std::strcmp(layer.layerName, name) == 0;
+  });
 }
 
 // Instance extensions of the loader and implicit layers (layer == nullptr) or of one layer.
@@ -60,11 +62,16 @@ bool hasInstanceExtension(const char* layer, const char* name) {
 // Real GPUs first; among them discrete before integrated before virtual; CPU devices last.
 int deviceRank(VkPhysicalDeviceType type) {
   switch (type) {
-    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return 4;
-    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: return 3;
-    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: return 2;
-    case VK_PHYSICAL_DEVICE_TYPE_CPU: return 1;
-    default: return 0;
+    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU:
+      return 4;
+    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU:
+      return 3;
+    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU:
+      return 2;
+    case VK_PHYSICAL_DEVICE_TYPE_CPU:
+      return 1;
+    default:
+      return 0;
   }
 }
 
@@ -97,8 +104,9 @@ Candidate inspect(VkPhysicalDevice device) {
     candidate.problem = "supports Vulkan " + versionString(candidate.properties.apiVersion) +
                         ", polytile needs 1.2";
   else if (!features.shaderInt64)
-    candidate.problem = "lacks shaderInt64 (64-bit integers in shaders, needed by the exact "
-                        "voxelizer)";
+    candidate.problem =
+        "lacks shaderInt64 (64-bit integers in shaders, needed by the exact "
+        "voxelizer)";
   else if (!candidate.queue_family)
     candidate.problem = "has no compute queue";
   return candidate;
@@ -115,9 +123,8 @@ std::string quotedNames(const std::vector<Candidate>& candidates) {
 const Candidate* best(const std::vector<const Candidate*>& candidates) {
   const Candidate* chosen = nullptr;
   for (const Candidate* candidate : candidates)
-    if (candidate->problem.empty() &&
-        (!chosen || deviceRank(candidate->properties.deviceType) >
-                        deviceRank(chosen->properties.deviceType)))
+    if (candidate->problem.empty() && (!chosen || deviceRank(candidate->properties.deviceType) >
+                                                      deviceRank(chosen->properties.deviceType)))
       chosen = candidate;
   return chosen;
 }
@@ -129,13 +136,13 @@ const Candidate& chooseDevice(const std::vector<Candidate>& candidates, const st
     if (lowercase(candidate.properties.deviceName).find(lowercase(wanted)) != std::string::npos)
       matching.push_back(&candidate);
   if (matching.empty())
-    throw Error("no Vulkan device name contains '" + wanted + "'; available: " +
-                quotedNames(candidates));
+    throw Error("no Vulkan device name contains '" + wanted +
+                "'; available: " + quotedNames(candidates));
   if (const Candidate* chosen = best(matching)) return *chosen;
   std::string reasons;
   for (const Candidate* candidate : matching)
-    reasons += (reasons.empty() ? "" : "; ") + std::string(candidate->properties.deviceName) +
-               " " + candidate->problem;
+    reasons += (reasons.empty() ? "" : "; ") + std::string(candidate->properties.deviceName) + " " +
+               candidate->problem;
   throw Error("no usable Vulkan device: " + reasons);
 }
 
@@ -228,12 +235,15 @@ Context::DebugMessenger::~DebugMessenger() {
   if (messenger_ != VK_NULL_HANDLE) destroy_(instance_, messenger_, nullptr);
 }
 
-VKAPI_ATTR VkBool32 VKAPI_CALL Context::onMessage(
-    VkDebugUtilsMessageSeverityFlagBitsEXT severity, VkDebugUtilsMessageTypeFlagsEXT /*types*/,
-    const VkDebugUtilsMessengerCallbackDataEXT* data, void* user_data) {
+VKAPI_ATTR VkBool32 VKAPI_CALL Context::onMessage(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
+                                                  VkDebugUtilsMessageTypeFlagsEXT /*types*/,
+                                                  const VkDebugUtilsMessengerCallbackDataEXT* data,
+                                                  void* user_data) {
   auto* counts = static_cast<MessageCounts*>(user_data);
-  if (severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT) ++counts->errors;
-  else ++counts->warnings;
+  if (severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT)
+    ++counts->errors;
+  else
+    ++counts->warnings;
   std::fprintf(stderr, "polytile: Vulkan validation %s: %s\n", severityName(severity),
                data && data->pMessage ? data->pMessage : "(no message)");
   return VK_FALSE;  // never abort the call: the count fails tests, the program carries on
@@ -249,7 +259,8 @@ Context::Context(const ContextOptions& options)
                 "; polytile needs Vulkan 1.2 (update libvulkan1)");
 
   std::vector<const char*> layers, extensions;
-  auto messenger_info = makeInfo<VkDebugUtilsMessengerCreateInfoEXT>(VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT);
+  auto messenger_info = makeInfo<VkDebugUtilsMessengerCreateInfoEXT>(
+      VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT);
   messenger_info.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT |
                                    VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
   messenger_info.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT |
@@ -261,7 +272,8 @@ Context::Context(const ContextOptions& options)
   // command to completion) forgives and real GPUs do not.
   const VkValidationFeatureEnableEXT enabled_features[] = {
       VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT};
-  auto validation_features = makeInfo<VkValidationFeaturesEXT>(VK_STRUCTURE_TYPE_VALIDATION_FEATURES_EXT);
+  auto validation_features =
+      makeInfo<VkValidationFeaturesEXT>(VK_STRUCTURE_TYPE_VALIDATION_FEATURES_EXT);
   validation_features.enabledValidationFeatureCount = 1;
   validation_features.pEnabledValidationFeatures = enabled_features;
 
@@ -309,8 +321,10 @@ Context::Context(const ContextOptions& options)
   properties_ = chosen.properties;
   queue_family_ = *chosen.queue_family;
   vkGetPhysicalDeviceMemoryProperties(physical_device_, &memory_properties_);
-  auto maintenance3 = makeInfo<VkPhysicalDeviceMaintenance3Properties>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES);
-  auto properties2 = makeInfo<VkPhysicalDeviceProperties2>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2);
+  auto maintenance3 = makeInfo<VkPhysicalDeviceMaintenance3Properties>(
+      VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES);
+  auto properties2 =
+      makeInfo<VkPhysicalDeviceProperties2>(VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2);
   properties2.pNext = &maintenance3;
   vkGetPhysicalDeviceProperties2(physical_device_, &properties2);
   max_allocation_size_ = maintenance3.maxMemoryAllocationSize;
@@ -413,7 +427,8 @@ uint32_t Context::findMemoryType(uint32_t type_bits, VkMemoryPropertyFlags requi
 }
 
 void Context::submitAndWait(const std::function<void(VkCommandBuffer)>& record) {
-  auto allocate = makeInfo<VkCommandBufferAllocateInfo>(VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO);
+  auto allocate =
+      makeInfo<VkCommandBufferAllocateInfo>(VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO);
   allocate.commandPool = command_pool_.get();
   allocate.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
   allocate.commandBufferCount = 1;

@@ -45,6 +45,8 @@ class Context {
   Context(const Context&) = delete;
   Context& operator=(const Context&) = delete;
 
+  // Raw handles, owned by the Context; the queue is the one compute (and, when the device
+  // has one, graphics) queue all submissions go to.
   VkInstance instance() const { return instance_.get(); }
   VkPhysicalDevice physicalDevice() const { return physical_device_; }
   VkDevice device() const { return device_.get(); }
@@ -52,13 +54,15 @@ class Context {
   uint32_t queueFamily() const { return queue_family_; }
   VkPipelineCache pipelineCache() const { return pipeline_cache_.get(); }
 
+  // The chosen device's properties (name, type, API version, pipelineCacheUUID).
   const VkPhysicalDeviceProperties& properties() const { return properties_; }
   // maxStorageBufferRange, maxComputeWorkGroupCount, maxImageArrayLayers, ...
   const VkPhysicalDeviceLimits& limits() const { return properties_.limits; }
   // Largest single VkDeviceMemory allocation (Vulkan 1.1 maintenance3).
   VkDeviceSize maxAllocationSize() const { return max_allocation_size_; }
-  std::string_view deviceName() const { return properties_.deviceName; }
+  std::string_view deviceName() const { return properties_.deviceName; }  // "llvmpipe (...)"
 
+  // Whether the Khronos validation layer (with synchronization validation) is on.
   bool validationEnabled() const { return validation_; }
   // Validation messages of ERROR / WARNING severity so far (each is also printed to stderr).
   uint64_t validationErrorCount() const { return messages_.errors.load(); }
@@ -105,9 +109,10 @@ class Context {
     PFN_vkDestroyDebugUtilsMessengerEXT destroy_ = nullptr;
   };
 
-  static VKAPI_ATTR VkBool32 VKAPI_CALL onMessage(
-      VkDebugUtilsMessageSeverityFlagBitsEXT severity, VkDebugUtilsMessageTypeFlagsEXT types,
-      const VkDebugUtilsMessengerCallbackDataEXT* data, void* user_data);
+  static VKAPI_ATTR VkBool32 VKAPI_CALL onMessage(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
+                                                  VkDebugUtilsMessageTypeFlagsEXT types,
+                                                  const VkDebugUtilsMessengerCallbackDataEXT* data,
+                                                  void* user_data);
   void createPipelineCache();
 
   // Declaration order is destruction order reversed: the counts outlive the instance (the

@@ -21,7 +21,8 @@ ComputePipeline::ComputePipeline(const Context& context, std::string_view shader
   std::vector<VkDescriptorSetLayoutBinding> bindings(storage_buffers);
   for (uint32_t i = 0; i < storage_buffers; ++i)
     bindings[i] = {i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
-  auto set_info = makeInfo<VkDescriptorSetLayoutCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO);
+  auto set_info = makeInfo<VkDescriptorSetLayoutCreateInfo>(
+      VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO);
   set_info.bindingCount = storage_buffers;
   set_info.pBindings = bindings.data();
   VkDescriptorSetLayout set_layout = VK_NULL_HANDLE;
@@ -29,7 +30,8 @@ ComputePipeline::ComputePipeline(const Context& context, std::string_view shader
   set_layout_ = UniqueDescriptorSetLayout(device, set_layout);
 
   const VkPushConstantRange push_range{VK_SHADER_STAGE_COMPUTE_BIT, 0, push_constant_bytes};
-  auto layout_info = makeInfo<VkPipelineLayoutCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO);
+  auto layout_info =
+      makeInfo<VkPipelineLayoutCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO);
   layout_info.setLayoutCount = 1;
   layout_info.pSetLayouts = &set_layout;
   layout_info.pushConstantRangeCount = push_constant_bytes > 0 ? 1 : 0;
@@ -39,16 +41,18 @@ ComputePipeline::ComputePipeline(const Context& context, std::string_view shader
   layout_ = UniquePipelineLayout(device, layout);
 
   const std::span<const uint32_t> code = embeddedShader(shader_id);
-  auto module_info = makeInfo<VkShaderModuleCreateInfo>(VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO);
+  auto module_info =
+      makeInfo<VkShaderModuleCreateInfo>(VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO);
   module_info.codeSize = code.size_bytes();
   module_info.pCode = code.data();
   VkShaderModule module = VK_NULL_HANDLE;
   VK_CHECK(vkCreateShaderModule(device, &module_info, nullptr, &module));
   const UniqueShaderModule shader(device, module);  // only needed until the pipeline exists
 
-  auto pipeline_info = makeInfo<VkComputePipelineCreateInfo>(VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO);
-  pipeline_info.stage =
-      makeInfo<VkPipelineShaderStageCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO);
+  auto pipeline_info =
+      makeInfo<VkComputePipelineCreateInfo>(VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO);
+  pipeline_info.stage = makeInfo<VkPipelineShaderStageCreateInfo>(
+      VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO);
   pipeline_info.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
   pipeline_info.stage.module = module;
   pipeline_info.stage.pName = "main";
@@ -61,8 +65,8 @@ ComputePipeline::ComputePipeline(const Context& context, std::string_view shader
 
 void ComputePipeline::bind(VkCommandBuffer command_buffer, VkDescriptorSet set) const {
   vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_.get());
-  vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE, layout_.get(), 0, 1,
-                          &set, 0, nullptr);
+  vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE, layout_.get(), 0, 1, &set,
+                          0, nullptr);
 }
 
 void ComputePipeline::pushBytes(VkCommandBuffer command_buffer, const void* data,
@@ -74,7 +78,8 @@ void ComputePipeline::pushBytes(VkCommandBuffer command_buffer, const void* data
 DescriptorPool::DescriptorPool(const Context& context, uint32_t max_sets,
                                uint32_t max_storage_buffers)
     : device_(context.device()) {
-  const VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, std::max(max_storage_buffers, 1u)};
+  const VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                                  std::max(max_storage_buffers, 1u)};
   auto info = makeInfo<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
   info.maxSets = std::max(max_sets, 1u);
   info.poolSizeCount = 1;
@@ -88,7 +93,8 @@ VkDescriptorSet DescriptorPool::allocate(const ComputePipeline& pipeline,
                                          std::span<const BufferBinding> buffers) {
   assert(buffers.size() == pipeline.storageBufferCount());
   const VkDescriptorSetLayout set_layout = pipeline.setLayout();
-  auto allocate_info = makeInfo<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
+  auto allocate_info =
+      makeInfo<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
   allocate_info.descriptorPool = pool_.get();
   allocate_info.descriptorSetCount = 1;
   allocate_info.pSetLayouts = &set_layout;

@@ -37,17 +37,17 @@ struct LatticeJob {
   Lattice lattice = Lattice::Cubes;
   glm::ivec3 dims{0};
   int64_t offset = 0;
-  std::vector<uint32_t> rows;                 // per triangle
-  std::vector<std::array<int, 2>> z_range;    // per triangle: voxel z [lo, hi]
+  std::vector<uint32_t> rows;               // per triangle
+  std::vector<std::array<int, 2>> z_range;  // per triangle: voxel z [lo, hi]
 };
 
 struct TriangleChunk {
   size_t first = 0, count = 0;
-  std::vector<uint64_t> items;               // per lattice job
-  std::vector<std::array<int, 2>> z_range;   // per lattice job: union over the chunk
+  std::vector<uint64_t> items;              // per lattice job
+  std::vector<std::array<int, 2>> z_range;  // per lattice job: union over the chunk
   gpu::Buffer triangles;
-  std::vector<gpu::Buffer> first_items;      // per lattice job
-  std::vector<VkDescriptorSet> sets;         // per lattice job
+  std::vector<gpu::Buffer> first_items;  // per lattice job
+  std::vector<VkDescriptorSet> sets;     // per lattice job
 };
 
 std::string vectorString(const glm::i64vec3& v) {
@@ -86,7 +86,8 @@ LatticeJob planLattice(Lattice lattice, const Grid& grid, const SnappedMesh& mes
   job.z_range.resize(mesh.triangles.size());
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
     const glm::uvec3 index = mesh.triangles[t];
-    const FixedTriangle tri{mesh.vertices[index.x] + job.offset, mesh.vertices[index.y] + job.offset,
+    const FixedTriangle tri{mesh.vertices[index.x] + job.offset,
+                            mesh.vertices[index.y] + job.offset,
                             mesh.vertices[index.z] + job.offset};
     const TriangleWalk walk = planTriangleWalk(tri, job.dims);
     job.rows[t] = uint32_t(walk.rowCount());
@@ -97,8 +98,9 @@ LatticeJob planLattice(Lattice lattice, const Grid& grid, const SnappedMesh& mes
 
 // Greedy split into chunks whose triangle buffer fits `max_buffer_bytes` and whose item
 // count fits `max_items` for every lattice.
-std::vector<TriangleChunk> splitTriangles(const std::vector<LatticeJob>& jobs, size_t triangle_count,
-                                          uint64_t max_buffer_bytes, uint64_t max_items) {
+std::vector<TriangleChunk> splitTriangles(const std::vector<LatticeJob>& jobs,
+                                          size_t triangle_count, uint64_t max_buffer_bytes,
+                                          uint64_t max_items) {
   const uint64_t max_triangles = max_buffer_bytes / sizeof(VoxelizeTriangle);
   if (max_triangles == 0)
     throw Error("voxelizeGpu: a storage buffer of " + std::to_string(max_buffer_bytes) +
@@ -154,12 +156,14 @@ std::vector<VoxelBits> voxelizeLattices(gpu::Context& context, const SnappedMesh
   const VkPhysicalDeviceLimits& device_limits = context.limits();
   uint64_t max_buffer_bytes =
       std::min<uint64_t>(device_limits.maxStorageBufferRange, context.maxAllocationSize());
-  if (limits.max_buffer_bytes) max_buffer_bytes = std::min(max_buffer_bytes, limits.max_buffer_bytes);
+  if (limits.max_buffer_bytes)
+    max_buffer_bytes = std::min(max_buffer_bytes, limits.max_buffer_bytes);
   const uint32_t max_workgroups =
-      limits.max_workgroups ? std::min(limits.max_workgroups, device_limits.maxComputeWorkGroupCount[0])
-                            : device_limits.maxComputeWorkGroupCount[0];
-  const uint64_t max_items = limits.max_items ? std::min(limits.max_items, kDefaultMaxItems)
-                                              : kDefaultMaxItems;
+      limits.max_workgroups
+          ? std::min(limits.max_workgroups, device_limits.maxComputeWorkGroupCount[0])
+          : device_limits.maxComputeWorkGroupCount[0];
+  const uint64_t max_items =
+      limits.max_items ? std::min(limits.max_items, kDefaultMaxItems) : kDefaultMaxItems;
 
   std::vector<LatticeJob> jobs;
   for (Lattice lattice : lattices) jobs.push_back(planLattice(lattice, grid, mesh));
@@ -191,8 +195,8 @@ std::vector<VoxelBits> voxelizeLattices(gpu::Context& context, const SnappedMesh
   gpu::DescriptorPool pool(context, uint32_t(chunks.size() * jobs.size()),
                            uint32_t(chunks.size() * jobs.size() * gpu::kVoxelizeBindingCount));
   for (TriangleChunk& chunk : chunks) {
-    chunk.triangles = gpu::uploadBuffer(
-        context, std::span(triangles).subspan(chunk.first, chunk.count));
+    chunk.triangles =
+        gpu::uploadBuffer(context, std::span(triangles).subspan(chunk.first, chunk.count));
     for (size_t j = 0; j < jobs.size(); ++j) {
       std::vector<uint32_t> first_items(chunk.count);
       uint32_t next = 0;
@@ -200,7 +204,8 @@ std::vector<VoxelBits> voxelizeLattices(gpu::Context& context, const SnappedMesh
         first_items[i] = next;
         next += jobs[j].rows[chunk.first + i];
       }
-      chunk.first_items.push_back(gpu::uploadBuffer(context, std::span<const uint32_t>(first_items)));
+      chunk.first_items.push_back(
+          gpu::uploadBuffer(context, std::span<const uint32_t>(first_items)));
       const gpu::BufferBinding bindings[gpu::kVoxelizeBindingCount] = {
           {chunk.triangles.get()}, {chunk.first_items.back().get()}, {bits.get()}};
       chunk.sets.push_back(pool.allocate(pipeline, bindings));
@@ -250,7 +255,8 @@ std::vector<VoxelBits> voxelizeLattices(gpu::Context& context, const SnappedMesh
             ++counts.dispatches;
           }
         }
-        gpu::memoryBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
+        gpu::memoryBarrier(cmd,
+                           VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
                            VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT,
                            VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_READ_BIT);
         const VkBufferCopy region{0, 0, slab_bytes};

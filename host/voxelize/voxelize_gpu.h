@@ -26,7 +26,7 @@ struct VoxelizeGpuStats {
   uint64_t triangle_chunks = 0;  // uploads of triangles (shared by both lattices)
   uint64_t layer_slabs = 0;      // bitset slabs, summed over lattices (one submission each)
   uint64_t dispatches = 0;
-  uint64_t items = 0;            // (triangle, row) items, summed over lattices
+  uint64_t items = 0;  // (triangle, row) items, summed over lattices
 };
 
 // Same result as voxelizeReference, bit for bit; both lattices from one upload of the

@@ -79,7 +79,8 @@ class ValidationErrorListener : public ::testing::EmptyTestEventListener {
 gpu::Context& sharedContext() {
   std::unique_ptr<gpu::Context>& context = sharedContextStorage();
   if (!context) {
-    context = std::make_unique<gpu::Context>();
+    // Validation on whatever the environment says: tests must never run unvalidated.
+    context = std::make_unique<gpu::Context>(gpu::ContextOptions{.validation = true});
     // gtest owns and deletes the listener.
     ::testing::UnitTest::GetInstance()->listeners().Append(new ValidationErrorListener);
   }

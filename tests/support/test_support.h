@@ -24,9 +24,10 @@ std::vector<std::string> sharedMeshNames();
 // A fresh, empty directory for a test's outputs (removed and recreated on each call).
 std::filesystem::path scratchDir(std::string_view name);
 
-// The Vulkan context shared by the tests of one executable, created on first use (validation
-// on when POLYTILE_VALIDATION=1, as ctest sets it) and destroyed when the test program ends.
-// From its creation on, every test during which its validation error count rises fails.
+// The Vulkan context shared by the tests of one executable, created on first use with
+// validation on (always: not only when POLYTILE_VALIDATION=1) and destroyed when the test
+// program ends. From its creation on, every test during which its validation error count
+// rises fails.
 gpu::Context& sharedContext();
 
 }  // namespace polytile::test

@@ -1,0 +1,157 @@
+// The command line on good and bad input: clear one-line errors, non-zero exits, and no
+// output file when anything fails.
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "support/test_support.h"
+
+namespace polytile {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RunResult {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+RunResult runCli(const std::string& arguments) {
+  const std::string command = std::string(POLYTILE_CLI) + " " + arguments + " 2>&1";
+  RunResult result;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  if (!pipe) return result;
+  std::array<char, 4096> buffer;
+  size_t read = 0;
+  while ((read = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0)
+    result.output.append(buffer.data(), read);
+  const int status = ::pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+fs::path writeFile(const fs::path& dir, const std::string& name, const std::string& contents) {
+  const fs::path path = dir / name;
+  std::ofstream(path, std::ios::binary) << contents;
+  return path;
+}
+
+// Runs `polytile polycube` on `mesh` and expects a clean failure mentioning `reason`.
+void expectCleanFailure(const fs::path& dir, const fs::path& mesh, const std::string& reason,
+                        const std::string& extra = "") {
+  const fs::path output = dir / "out.obj", stats = dir / "out.json";
+  const RunResult result = runCli("polycube --mesh '" + mesh.string() + "' -o '" + output.string() +
+                                  "' --stats '" + stats.string() + "' " + extra);
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_NE(result.output.find("polytile: error: "), std::string::npos) << result.output;
+  EXPECT_NE(result.output.find(reason), std::string::npos) << result.output;
+  EXPECT_EQ(std::count(result.output.begin(), result.output.end(), '\n'), 1) << result.output;
+  EXPECT_FALSE(fs::exists(output)) << mesh;
+  EXPECT_FALSE(fs::exists(stats)) << mesh;
+  for (const auto& entry : fs::directory_iterator(dir))
+    EXPECT_EQ(entry.path().string().find(".tmp-"), std::string::npos) << entry.path();
+}
+
+TEST(Cli, PolycubeWritesObjAndStats) {
+  const fs::path dir = test::scratchDir("cli_polycube");
+  const fs::path output = dir / "teapot.obj", stats = dir / "teapot.json";
+  const RunResult result =
+      runCli("polycube --mesh '" + test::sharedAsset("meshes/teapot.obj").string() +
+             "' --resolution 16 -o '" + output.string() + "' --stats '" + stats.string() +
+             "' --verify");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  ASSERT_TRUE(fs::exists(output));
+  std::ifstream json(stats);
+  const std::string text((std::istreambuf_iterator<char>(json)), std::istreambuf_iterator<char>());
+  for (const char* key :
+       {"\"triangles\"", "\"dims\"", "\"cube_size\"", "\"cubes\"", "\"surface_faces\"",
+        "\"surface_edges\"", "\"surface_vertices\"", "\"euler_characteristic\"",
+        "\"nonmanifold_vertices\": 0", "\"config_histogram\"", "\"model_cells\"",
+        "\"model_cells_trivial\"", "\"model_area_in_trivial_cells\"",
+        "\"unmapped_surface_vertices\"", "\"correction\": \"centre-inside\"", "\"timings_ms\"",
+        "\"gpu_cpu_mismatches\": 0"})
+    EXPECT_NE(text.find(key), std::string::npos) << key;
+  // The OBJ is a closed quad mesh: every line after the header is a vertex or a quad.
+  std::ifstream obj(output);
+  std::string line;
+  size_t quads = 0;
+  while (std::getline(obj, line))
+    if (line.rfind("f ", 0) == 0) ++quads;
+  EXPECT_GT(quads, 100u);
+}
+
+TEST(Cli, BadMeshesFailCleanly) {
+  const fs::path dir = test::scratchDir("cli_bad_meshes");
+  expectCleanFailure(dir, writeFile(dir, "empty.obj", ""), "no triangles");
+  expectCleanFailure(dir, writeFile(dir, "vertices_only.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n"),
+                     "no triangles");
+  expectCleanFailure(dir, writeFile(dir, "nan.obj", "v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"),
+                     "not finite");
+  expectCleanFailure(dir, writeFile(dir, "inf.obj", "v inf 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"),
+                     "not finite");
+  expectCleanFailure(dir, writeFile(dir, "index.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 99\n"),
+                     "99");
+  expectCleanFailure(
+      dir, writeFile(dir, "degenerate.obj", "v 0 0 0\nv 1 1 1\nv 2 2 2\nf 1 2 3\nf 1 1 2\n"),
+      "zero area");
+  std::ifstream glb(test::sharedAsset("gltf/box01.glb"), std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(glb)), std::istreambuf_iterator<char>());
+  expectCleanFailure(dir, writeFile(dir, "truncated.glb", bytes.substr(0, bytes.size() / 2)),
+                     "truncated.glb");
+  expectCleanFailure(dir, dir / "missing.obj", "missing.obj");
+  expectCleanFailure(dir, writeFile(dir, "mesh.stl", "solid x\nendsolid x\n"), "mesh.stl");
+}
+
+TEST(Cli, LimitsFailUpFrontWithNumbers) {
+  const fs::path dir = test::scratchDir("cli_limits");
+  const fs::path mesh = test::sharedAsset("meshes/sphere.obj");
+  expectCleanFailure(dir, mesh, "--max-memory", "--resolution 1024 --max-memory 64M");
+  expectCleanFailure(dir, mesh, "cube size", "--cube-size 0.0001");
+  const RunResult usage = runCli("polycube --mesh '" + mesh.string() + "' -o '" +
+                                 (dir / "x.obj").string() + "' --resolution 0");
+  EXPECT_EQ(usage.exit_code, 2) << usage.output;
+  EXPECT_FALSE(fs::exists(dir / "x.obj"));
+  const RunResult no_folder = runCli("polycube --mesh '" + mesh.string() +
+                                     "' -o /nonexistent/folder/x.obj --resolution 8");
+  EXPECT_EQ(no_folder.exit_code, 1) << no_folder.output;
+  EXPECT_NE(no_folder.output.find("does not exist"), std::string::npos) << no_folder.output;
+}
+
+TEST(Cli, ExtremeButFiniteCoordinatesWork) {
+  const fs::path dir = test::scratchDir("cli_extreme");
+  std::string obj;
+  const double scale = 1e30;
+  for (int i = 0; i < 8; ++i)
+    obj += "v " + std::to_string((i & 1) * scale) + " " + std::to_string((i >> 1 & 1) * scale) +
+           " " + std::to_string((i >> 2 & 1) * scale) + "\n";
+  obj += "f 1 3 4 2\nf 5 6 8 7\nf 1 2 6 5\nf 3 7 8 4\nf 1 5 7 3\nf 2 4 8 6\n";
+  const fs::path mesh = writeFile(dir, "huge.obj", obj);
+  const RunResult result = runCli("polycube --mesh '" + mesh.string() + "' --resolution 8 -o '" +
+                                  (dir / "huge_polycube.obj").string() + "' --verify");
+  EXPECT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_NE(result.output.find("512 cubes"), std::string::npos) << result.output;
+}
+
+TEST(Cli, DemoRunsFromTheBundledAssets) {
+  const fs::path dir = test::scratchDir("cli_demo");
+  const RunResult result = runCli("demo -o '" + dir.string() + "'");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_TRUE(fs::exists(dir / "demo_polycube.obj"));
+  EXPECT_TRUE(fs::exists(dir / "demo_polycube.json"));
+}
+
+TEST(Cli, EverySubcommandHasHelp) {
+  for (const char* command : {"demo", "polycube"}) {
+    const RunResult result = runCli(std::string(command) + " --help");
+    EXPECT_EQ(result.exit_code, 0) << command;
+    EXPECT_NE(result.output.find("--"), std::string::npos) << command;
+  }
+}
+
+}  // namespace
+}  // namespace polytile
