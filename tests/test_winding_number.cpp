@@ -244,27 +244,5 @@ TEST(WindingNumber, HigherAccuracyConvergesToExact) {
   EXPECT_LT(previous, 1e-4);
 }
 
-// Timing, not a check: run with --gtest_also_run_disabled_tests in a Release build.
-TEST(WindingNumber, DISABLED_TimeSpotNearSurface) {
-  const Mesh spot = test::loadSharedMesh("spot");
-  const auto start = std::chrono::steady_clock::now();
-  const WindingNumber winding(spot);
-  const auto built = std::chrono::steady_clock::now();
-  const double diagonal = glm::length(meshBounds(spot).extent());
-  const std::vector<glm::dvec3> points = randomPointsNearSurface(spot, 100000, 0.01 * diagonal, 5);
-  std::printf("spot: %zu triangles, build %.1f ms\n", spot.triangles.size(),
-              std::chrono::duration<double, std::milli>(built - start).count());
-  std::vector<double> reference;
-  for (int threads : {1, 2}) {
-    const auto begin = std::chrono::steady_clock::now();
-    const std::vector<double> w = winding.at(points, threads);
-    const auto end = std::chrono::steady_clock::now();
-    std::printf("%zu near-surface queries, %d thread(s): %.3f s\n", points.size(), threads,
-                std::chrono::duration<double>(end - begin).count());
-    if (reference.empty()) reference = w;
-    EXPECT_EQ(w, reference);
-  }
-}
-
 }  // namespace
 }  // namespace polytile
