@@ -17,6 +17,17 @@ set(POLYTILE_TEST_ENV
   "POLYTILE_VALIDATION=1"
   "XDG_CACHE_HOME=${CMAKE_BINARY_DIR}/test-cache")
 
+# gtest_discover_tests flattens a list-valued ENVIRONMENT property, so the variables are set
+# by a script every test includes instead.
+set(env_script "")
+foreach(assignment ${POLYTILE_TEST_ENV})
+  string(REGEX MATCH "^[^=]+" env_name "${assignment}")
+  string(REGEX REPLACE "^[^=]+=" "" env_value "${assignment}")
+  string(APPEND env_script "set(ENV{${env_name}} [==[${env_value}]==])\n")
+endforeach()
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/test_environment.cmake "${env_script}")
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/test_environment.cmake)
+
 file(GLOB POLYTILE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(source ${POLYTILE_TEST_SOURCES})
   get_filename_component(name ${source} NAME_WE)
@@ -26,6 +37,6 @@ foreach(source ${POLYTILE_TEST_SOURCES})
   add_dependencies(${name} polytile_cli)
   polytile_set_warnings(${name})
   gtest_discover_tests(${name}
-    PROPERTIES ENVIRONMENT "${POLYTILE_TEST_ENV}" TIMEOUT 1200
+    PROPERTIES TIMEOUT 1200
     DISCOVERY_TIMEOUT 60)
 endforeach()

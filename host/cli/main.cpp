@@ -12,6 +12,10 @@
 #include "core/error.h"
 #include "core/memory_budget.h"
 #include "io/mesh_io.h"
+#include <unistd.h>
+
+#include "io/image_io.h"
+#include "pipeline/build_pipeline.h"
 #include "pipeline/polycube_pipeline.h"
 #include "vk/context.h"
 
@@ -34,6 +38,22 @@ struct PolycubeCommand {
   std::string correction = "centre-inside";
   bool verify = false;
   bool cpu = false;
+};
+
+struct BuildCommand {
+  std::string texture_path;
+  int tile_size = 64;
+  int gutter = 8;
+  int samples = 4;
+  int samples_per_axis = 2;
+  std::string synthesis = "graphcut";
+  bool gradient_normalized = false;
+  uint64_t seed = 1;
+  std::string up = "y";
+  bool naive = false;
+  int threads = 0;
+  std::string dump_tiles;
+  std::string dump_net;
 };
 
 void addCommonOptions(CLI::App& command, CommonOptions& common, bool stats = true) {
@@ -61,6 +81,28 @@ void addPolycubeOptions(CLI::App& command, PolycubeCommand& options) {
                    "also voxelize with the other implementation and report gpu_cpu_mismatches");
 }
 
+void addBuildOptions(CLI::App& command, BuildCommand& options) {
+  command.add_option("--texture", options.texture_path, "sample image (PNG, JPEG, TGA, BMP)")
+      ->required();
+  command.add_option("--tile-size", options.tile_size, "tile size T in texels (a multiple of the gutter)");
+  command.add_option("--gutter", options.gutter, "gutter G in texels (a power of two, T >= 4G)");
+  command.add_option("--samples", options.samples, "diamond samples in the pool");
+  command.add_option("--samples-per-axis", options.samples_per_axis,
+                     "samples drawn from the pool for each edge axis group");
+  command.add_option("--synthesis", options.synthesis, "seam synthesis: graphcut or quilt")
+      ->check(CLI::IsMember({"graphcut", "quilt"}));
+  command.add_flag("--gradient-normalized", options.gradient_normalized,
+                   "graph cut: normalize seam costs by the colour gradients");
+  command.add_option("--seed", options.seed, "random seed (same seed, same asset)");
+  command.add_option("--up", options.up, "the up axis side faces keep texture upright to: x, y or z")
+      ->check(CLI::IsMember({"x", "y", "z"}));
+  command.add_flag("--naive", options.naive,
+                   "ablation: independent random slots per face (tiles do not match; shows seams)");
+  command.add_option("--threads", options.threads, "worker threads (default: all cores)");
+  command.add_option("--dump-tiles", options.dump_tiles, "write every tile as a PNG into DIR");
+  command.add_option("--dump-net", options.dump_net, "write an unfolded picture of tiled cubes (PNG)");
+}
+
 PolycubePipelineOptions pipelineOptions(const PolycubeCommand& command, const CommonOptions& common) {
   PolycubePipelineOptions options;
   options.grid.resolution = command.resolution;
@@ -70,6 +112,36 @@ PolycubePipelineOptions pipelineOptions(const PolycubeCommand& command, const Co
   options.verify = command.verify;
   options.max_memory = common.max_memory.empty() ? 0 : parseByteSize(common.max_memory);
   return options;
+}
+
+BuildOptions buildOptions(const PolycubeCommand& polycube, const BuildCommand& command,
+                          const CommonOptions& common) {
+  BuildOptions options;
+  options.polycube = pipelineOptions(polycube, common);
+  options.polycube.polycube.threads = command.threads;
+  options.tiles.tile_size = command.tile_size;
+  options.tiles.gutter = command.gutter;
+  options.tiles.colouring.pool_size = command.samples;
+  options.tiles.colouring.samples_per_axis = command.samples_per_axis;
+  options.tiles.colouring.up_axis = int(command.up[0] - 'x');
+  options.tiles.colouring.seed = command.seed;
+  options.tiles.colouring.naive = command.naive;
+  options.tiles.synthesis.method = parseSynthesis(command.synthesis);
+  options.tiles.synthesis.gradient_normalized = command.gradient_normalized;
+  options.tiles.synthesis.threads = command.threads;
+  return options;
+}
+
+// "\rsynthesizing tiles 120/640" on a terminal; nothing otherwise.
+std::function<void(size_t, size_t)> progressBar(const char* what) {
+  if (!::isatty(STDERR_FILENO)) return {};
+  return [what](size_t done, size_t total) {
+    const int width = 30;
+    const int filled = total ? int(double(done) / double(total) * width) : width;
+    std::cerr << "\r" << what << " [" << std::string(size_t(filled), '#')
+              << std::string(size_t(width - filled), ' ') << "] " << done << "/" << total
+              << (done == total ? "\n" : "") << std::flush;
+  };
 }
 
 std::unique_ptr<gpu::Context> makeContext(const CommonOptions& common, bool needed) {
@@ -116,6 +188,29 @@ int runPolycube(const PolycubeCommand& command, const CommonOptions& common) {
   writePolycubeObj(report.polycube, command.output_path);
   writeStats(common.stats_path, polycubeStatsJson(report, options));
   summarize(report);
+  return 0;
+}
+
+int runBuild(const PolycubeCommand& polycube, const BuildCommand& command,
+             const CommonOptions& common) {
+  const BuildOptions options = buildOptions(polycube, command, common);
+  checkOutputDirectory(polycube.output_path);
+  if (!common.stats_path.empty()) checkOutputDirectory(common.stats_path);
+  if (!command.dump_net.empty()) checkOutputDirectory(command.dump_net);
+  const Mesh mesh = loadMesh(polycube.mesh_path);
+  const Image texture = loadImage(command.texture_path);
+  auto context = makeContext(common, options.polycube.voxelizer == Voxelizer::Gpu || options.polycube.verify);
+  const BuildReport report =
+      runBuildPipeline(mesh, texture, options, context.get(), progressBar("synthesizing tiles"));
+  saveAsset(makeAsset(mesh, report, options), polycube.output_path);
+  writeStats(common.stats_path, buildStatsJson(report, options));
+  if (!command.dump_tiles.empty()) dumpTiles(report.tiles, command.dump_tiles);
+  if (!command.dump_net.empty()) dumpNet(report.tiles, report.polycube.polycube.surface, command.dump_net);
+  summarize(report.polycube);
+  std::cout << "tiles: " << report.tiles.tiles.size() << " distinct for "
+            << report.tiles.faces.size() << " faces (" << report.tiles.tile_size << "+2x"
+            << report.tiles.gutter << " texels, " << synthesisName(options.tiles.synthesis.method)
+            << "), synthesis " << report.tile_timings.synthesis_ms << " ms\n";
   return 0;
 }
 
@@ -179,6 +274,18 @@ int main(int argc, char** argv) {
   addPolycubeOptions(*polycube_command, polycube);
   addCommonOptions(*polycube_command, common);
 
+  PolycubeCommand build_polycube;
+  BuildCommand build;
+  CLI::App* build_command =
+      app.add_subcommand("build", "build the polycube and its Wang tiles into an asset file");
+  build_command->add_option("--mesh", build_polycube.mesh_path, "input mesh (.obj, .gltf, .glb)")
+      ->required();
+  build_command->add_option("-o,--output", build_polycube.output_path, "asset file to write")
+      ->required();
+  addPolycubeOptions(*build_command, build_polycube);
+  addBuildOptions(*build_command, build);
+  addCommonOptions(*build_command, common);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
@@ -187,6 +294,7 @@ int main(int argc, char** argv) {
   try {
     if (*demo) return runDemo(demo_output, common);
     if (*polycube_command) return runPolycube(polycube, common);
+    if (*build_command) return runBuild(build_polycube, build, common);
   } catch (const Error& error) {
     std::cerr << "polytile: error: " << error.what() << "\n";
     return 1;

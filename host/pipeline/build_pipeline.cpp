@@ -1,0 +1,185 @@
+#include "pipeline/build_pipeline.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+
+namespace polytile {
+
+BuildReport runBuildPipeline(const Mesh& mesh, const Image& texture, const BuildOptions& options,
+                             gpu::Context* context,
+                             const std::function<void(size_t done, size_t total)>& progress) {
+  // Check the texture against the tile geometry before the polycube's work.
+  validateTileGeometry(options.tiles.tile_size, options.tiles.gutter);
+  const int needed = options.tiles.tile_size + 2 * options.tiles.gutter;
+  if (texture.width < needed || texture.height < needed)
+    throw Error("the texture is " + std::to_string(texture.width) + "x" +
+                std::to_string(texture.height) + " pixels; a " +
+                std::to_string(options.tiles.tile_size) + "-texel tile with a " +
+                std::to_string(options.tiles.gutter) + "-texel gutter needs samples of " +
+                std::to_string(needed) + "x" + std::to_string(needed));
+  BuildReport report;
+  report.polycube = runPolycubePipeline(mesh, options.polycube, context);
+  report.tiles = buildTileSet(report.polycube.polycube.surface, texture, options.tiles,
+                              &report.tile_timings, progress);
+  return report;
+}
+
+PolytileAsset makeAsset(const Mesh& mesh, const BuildReport& report, const BuildOptions& options) {
+  const Polycube& polycube = report.polycube.polycube;
+  const TileSet& tiles = report.tiles;
+  PolytileAsset asset;
+  AssetBuildParameters& p = asset.parameters;
+  p.resolution = options.polycube.grid.cube_size > 0 ? 0 : options.polycube.grid.resolution;
+  p.cube_size = polycube.grid.cube_size;
+  p.correction = std::string(correctionName(options.polycube.polycube.correction));
+  p.tile_size = tiles.tile_size;
+  p.gutter = tiles.gutter;
+  p.samples = options.tiles.colouring.pool_size;
+  p.samples_per_axis = options.tiles.colouring.samples_per_axis;
+  p.up_axis = options.tiles.colouring.up_axis;
+  p.synthesis = std::string(synthesisName(options.tiles.synthesis.method));
+  p.gradient_normalized = options.tiles.synthesis.gradient_normalized;
+  p.seed = options.tiles.colouring.seed;
+  asset.mesh = fingerprintMesh(mesh);
+  asset.grid = polycube.grid;
+  asset.occupancy = polycube.occupancy;
+  asset.surface = polycube.surface;
+  asset.faces.reserve(tiles.faces.size());
+  for (const FaceTile& face : tiles.faces) asset.faces.push_back({face.tile, face.rotation});
+  asset.tile_size = tiles.tile_size;
+  asset.gutter = tiles.gutter;
+  asset.mip_levels = tiles.mipLevels();
+  asset.tile_count = uint32_t(tiles.tiles.size());
+  asset.mip_texels.resize(size_t(asset.mip_levels));
+  for (int level = 0; level < asset.mip_levels; ++level)
+    for (const TileImage& tile : tiles.tiles) {
+      const std::vector<uint8_t>& texels = tile.mips[size_t(level)];
+      asset.mip_texels[size_t(level)].insert(asset.mip_texels[size_t(level)].end(), texels.begin(),
+                                             texels.end());
+    }
+  return asset;
+}
+
+std::string buildStatsJson(const BuildReport& report, const BuildOptions& options) {
+  nlohmann::ordered_json json =
+      nlohmann::ordered_json::parse(polycubeStatsJson(report.polycube, options.polycube));
+  const TileSet& tiles = report.tiles;
+  json["distinct_tiles"] = tiles.tiles.size();
+  json["tile_size"] = tiles.tile_size;
+  json["gutter"] = tiles.gutter;
+  json["mip_levels"] = tiles.mipLevels();
+  json["tile_arrays"] = tiles.arrayCount();
+  json["samples"] = options.tiles.colouring.pool_size;
+  json["samples_per_axis"] = options.tiles.colouring.samples_per_axis;
+  json["synthesis"] = std::string(synthesisName(options.tiles.synthesis.method));
+  json["gradient_normalized"] = options.tiles.synthesis.gradient_normalized;
+  json["naive"] = options.tiles.colouring.naive;
+  json["seed"] = options.tiles.colouring.seed;
+  json["up_axis"] = std::string(1, "xyz"[options.tiles.colouring.up_axis]);
+  json["mean_seam_cost"] = tiles.mean_seam_cost;
+  json["distinct_tiles_per_face"] =
+      tiles.faces.empty() ? 0.0 : double(tiles.tiles.size()) / double(tiles.faces.size());
+  nlohmann::ordered_json& timings = json["timings_ms"];
+  const double total = timings["total"].get<double>();
+  timings.erase("total");
+  timings["samples"] = report.tile_timings.samples_ms;
+  timings["edge_colouring"] = report.tile_timings.colouring_ms;
+  timings["tile_synthesis"] = report.tile_timings.synthesis_ms;
+  timings["total"] = total + report.tile_timings.samples_ms + report.tile_timings.colouring_ms +
+                     report.tile_timings.synthesis_ms;
+  return json.dump(2) + "\n";
+}
+
+namespace {
+
+// PNG rows run top-down; tiles and faces bottom-up.
+Image tileImage(const TileImage& tile) {
+  Image image;
+  image.width = image.height = tile.size;
+  image.rgba.resize(size_t(tile.size) * size_t(tile.size) * 4);
+  for (int y = 0; y < tile.size; ++y)
+    std::copy_n(&tile.mips[0][size_t(y) * size_t(tile.size) * 4], size_t(tile.size) * 4,
+                &image.rgba[size_t(tile.size - 1 - y) * size_t(tile.size) * 4]);
+  return image;
+}
+
+}  // namespace
+
+void dumpTiles(const TileSet& tiles, const std::string& directory) {
+  std::filesystem::create_directories(directory);
+  for (size_t t = 0; t < tiles.tiles.size(); ++t) {
+    char name[32];
+    std::snprintf(name, sizeof name, "tile_%04zu.png", t);
+    writePng(std::filesystem::path(directory) / name, tileImage(tiles.tiles[t]));
+  }
+}
+
+void dumpNet(const TileSet& tiles, const PolycubeSurface& surface, const std::string& png_path,
+             int max_cubes) {
+  // Faces by cube, then the cubes with the most surface faces first.
+  std::map<std::tuple<int, int, int>, std::array<int, 6>> cubes;
+  for (size_t f = 0; f < surface.faces.size(); ++f) {
+    const glm::ivec3 c = surface.faces[f].cube;
+    auto [it, inserted] = cubes.try_emplace({c.z, c.y, c.x});
+    if (inserted) it->second.fill(-1);
+    it->second[size_t(surface.faces[f].direction)] = int(f);
+  }
+  std::vector<std::array<int, 6>> chosen;
+  for (const auto& [cube, faces] : cubes) chosen.push_back(faces);
+  std::stable_sort(chosen.begin(), chosen.end(), [](const auto& a, const auto& b) {
+    return std::count(a.begin(), a.end(), -1) < std::count(b.begin(), b.end(), -1);
+  });
+  if (chosen.size() > size_t(max_cubes)) chosen.resize(size_t(max_cubes));
+
+  const int t = tiles.tile_size, columns = 4;
+  const int cross_w = 4 * t + t / 2, cross_h = 3 * t + t / 2;
+  const int rows = int((chosen.size() + columns - 1) / columns);
+  Image image;
+  image.width = columns * cross_w;
+  image.height = std::max(1, rows) * cross_h;
+  image.rgba.assign(size_t(image.width) * size_t(image.height) * 4, 24);
+  // Net cells: (direction, column, row from the top, right axis, up axis) for a y-up cross.
+  struct Cell {
+    Direction direction;
+    int column, row;
+    glm::ivec3 right, up;
+  };
+  const Cell cells[6] = {{Direction::NegX, 0, 1, {0, 0, 1}, {0, 1, 0}},
+                         {Direction::PosZ, 1, 1, {1, 0, 0}, {0, 1, 0}},
+                         {Direction::PosX, 2, 1, {0, 0, -1}, {0, 1, 0}},
+                         {Direction::NegZ, 3, 1, {-1, 0, 0}, {0, 1, 0}},
+                         {Direction::PosY, 1, 0, {1, 0, 0}, {0, 0, -1}},
+                         {Direction::NegY, 1, 2, {1, 0, 0}, {0, 0, 1}}};
+  auto dot = [](glm::ivec3 a, glm::ivec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; };
+  for (size_t c = 0; c < chosen.size(); ++c) {
+    const int origin_x = int(c % columns) * cross_w + t / 4, origin_y = int(c / columns) * cross_h + t / 4;
+    for (const Cell& cell : cells) {
+      const int face = chosen[c][size_t(cell.direction)];
+      if (face < 0) continue;
+      const FaceFrame& frame = tiles.colouring.face_frames[size_t(face)];
+      for (int py = 0; py < t; ++py)
+        for (int px = 0; px < t; ++px) {
+          // Net position (px, py) from the cell's bottom-left, along right and up.
+          const int along_u = dot(cell.right, frame.u) * (2 * px + 1) + dot(cell.up, frame.u) * (2 * py + 1);
+          const int along_v = dot(cell.right, frame.v) * (2 * px + 1) + dot(cell.up, frame.v) * (2 * py + 1);
+          const int i = along_u > 0 ? (along_u - 1) / 2 : t - 1 - (-along_u - 1) / 2;
+          const int j = along_v > 0 ? (along_v - 1) / 2 : t - 1 - (-along_v - 1) / 2;
+          const glm::u8vec4 texel = faceTexel(tiles, uint32_t(face), 0, i, j);
+          const int x = origin_x + cell.column * t + px;
+          const int y = origin_y + cell.row * t + (t - 1 - py);
+          uint8_t* out = &image.rgba[(size_t(y) * size_t(image.width) + size_t(x)) * 4];
+          out[0] = texel.r, out[1] = texel.g, out[2] = texel.b, out[3] = 255;
+        }
+    }
+  }
+  for (size_t i = 3; i < image.rgba.size(); i += 4) image.rgba[i] = 255;
+  writePng(png_path, image);
+}
+
+}  // namespace polytile

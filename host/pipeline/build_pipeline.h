@@ -1,0 +1,43 @@
+#pragma once
+// `polytile build`: polycube, Wang tiles, and the asset that holds both.
+#include <functional>
+#include <string>
+
+#include "asset/asset.h"
+#include "io/image_io.h"
+#include "pipeline/polycube_pipeline.h"
+#include "wang/tile_set.h"
+
+namespace polytile {
+
+struct BuildOptions {
+  PolycubePipelineOptions polycube;
+  TileSetOptions tiles;
+};
+
+struct BuildReport {
+  PolycubeReport polycube;
+  TileSet tiles;
+  TileSetTimings tile_timings;
+};
+
+// Runs the polycube pipeline, then the tile set on its surface. progress(done, total) reports
+// tile synthesis on the calling thread.
+BuildReport runBuildPipeline(const Mesh& mesh, const Image& texture, const BuildOptions& options,
+                             gpu::Context* context,
+                             const std::function<void(size_t done, size_t total)>& progress = {});
+
+// The asset of a finished build (copies the tiles' texels into per-level arrays).
+PolytileAsset makeAsset(const Mesh& mesh, const BuildReport& report, const BuildOptions& options);
+
+// Stats JSON of a build: the polycube keys plus the tile keys (docs/stats.md).
+std::string buildStatsJson(const BuildReport& report, const BuildOptions& options);
+
+// Debug pictures: every stored tile (level 0 with its gutter) as DIR/tile_NNNN.png, and a
+// picture of up to `max_cubes` cubes unfolded as crosses (+y above, -y below, the side faces
+// -x +z +x -z in a row), each face showing its tile as the face reads it.
+void dumpTiles(const TileSet& tiles, const std::string& directory);
+void dumpNet(const TileSet& tiles, const PolycubeSurface& surface, const std::string& png_path,
+             int max_cubes = 32);
+
+}  // namespace polytile
