@@ -5,7 +5,7 @@ POLYTILE_PACKAGES=(
   cmake ninja-build g++ pkg-config
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-validationlayers-dev
   glslang-tools libglm-dev libtinygltf-dev libstb-dev libtinyobjloader-dev
-  nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev
+  nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev libboost-graph-dev
 )
 
 polytile_install_deps() {

@@ -145,8 +145,83 @@ TEST(Cli, DemoRunsFromTheBundledAssets) {
   EXPECT_TRUE(fs::exists(dir / "demo_polycube.json"));
 }
 
+// `polytile build` on bad textures and tile sizes: one line naming the numbers, no asset.
+void expectBuildFailure(const fs::path& dir, const fs::path& texture, const std::string& reason,
+                        const std::string& extra = "") {
+  const fs::path output = dir / "out.ptl";
+  const RunResult result =
+      runCli("build --mesh '" + test::sharedAsset("meshes/sphere.obj").string() + "' --texture '" +
+             texture.string() + "' --resolution 8 -o '" + output.string() + "' " + extra);
+  EXPECT_EQ(result.exit_code, result.output.find("polytile: error") != std::string::npos ? 1 : 2)
+      << result.output;
+  EXPECT_NE(result.exit_code, 0) << result.output;
+  EXPECT_NE(result.output.find(reason), std::string::npos) << result.output;
+  EXPECT_FALSE(fs::exists(output)) << result.output;
+}
+
+TEST(Cli, BuildWritesAnAssetAndStats) {
+  const fs::path dir = test::scratchDir("cli_build");
+  const fs::path asset = dir / "teapot.ptl", stats = dir / "teapot.json", net = dir / "net.png";
+  const RunResult result =
+      runCli("build --mesh '" + test::sharedAsset("meshes/teapot.obj").string() + "' --texture '" +
+             test::sharedAsset("textures/unsplash-water.jpg").string() + "' --resolution 16 -o '" +
+             asset.string() + "' --stats '" + stats.string() + "' --dump-net '" + net.string() +
+             "' --dump-tiles '" + (dir / "tiles").string() + "' --tile-size 48 --synthesis quilt");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_TRUE(fs::exists(asset));
+  EXPECT_TRUE(fs::exists(net));
+  EXPECT_TRUE(fs::exists(dir / "tiles" / "tile_0000.png"));
+  std::ifstream json(stats);
+  const std::string text((std::istreambuf_iterator<char>(json)), std::istreambuf_iterator<char>());
+  for (const char* key : {"\"surface_faces\"", "\"distinct_tiles\"", "\"tile_size\": 48",
+                          "\"gutter\": 8", "\"samples_per_axis\": 2", "\"synthesis\": \"quilt\"",
+                          "\"seed\": 1", "\"mean_seam_cost\"", "\"tile_synthesis\""})
+    EXPECT_NE(text.find(key), std::string::npos) << key;
+}
+
+TEST(Cli, BuildIsDeterministicWhateverTheThreadCount) {
+  const fs::path dir = test::scratchDir("cli_build_determinism");
+  auto build = [&](const std::string& name, const std::string& extra) {
+    const fs::path asset = dir / name;
+    const RunResult result =
+        runCli("build --mesh '" + test::sharedAsset("meshes/bunny.obj").string() + "' --texture '" +
+               test::sharedAsset("textures/gimp-brick.png").string() + "' --resolution 20 -o '" +
+               asset.string() + "' " + extra);
+    EXPECT_EQ(result.exit_code, 0) << result.output;
+    std::ifstream file(asset, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  };
+  const std::string one = build("one.ptl", "--threads 1"), two = build("two.ptl", "--threads 2");
+  const std::string again = build("again.ptl", "--threads 2");
+  const std::string other_seed = build("seed.ptl", "--seed 2");
+  EXPECT_FALSE(one.empty());
+  EXPECT_EQ(one, two);
+  EXPECT_EQ(two, again);
+  EXPECT_NE(one, other_seed);
+}
+
+TEST(Cli, BadTexturesAndTileSizesFailCleanly) {
+  const fs::path dir = test::scratchDir("cli_bad_textures");
+  const fs::path brick = test::sharedAsset("textures/gimp-brick.png");  // 96x96
+  expectBuildFailure(dir, dir / "missing.png", "missing.png");
+  expectBuildFailure(dir, writeFile(dir, "empty.png", ""), "empty.png");
+  expectBuildFailure(dir, writeFile(dir, "text.png", "this is not an image at all"), "text.png");
+  std::ifstream png(brick, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(png)), std::istreambuf_iterator<char>());
+  expectBuildFailure(dir, writeFile(dir, "truncated.png", bytes.substr(0, bytes.size() / 3)),
+                     "truncated.png");
+  expectBuildFailure(dir, brick, "96x96", "--tile-size 128");
+  expectBuildFailure(dir, brick, "multiple", "--tile-size 36");
+  expectBuildFailure(dir, brick, "0", "--tile-size 0");
+  expectBuildFailure(dir, brick, "-8", "--tile-size -8");
+  expectBuildFailure(dir, brick, "2048", "--tile-size 2048");
+  expectBuildFailure(dir, brick, "power of two", "--gutter 6 --tile-size 48");
+  expectBuildFailure(dir, brick, "4", "--tile-size 16 --gutter 8");
+  expectBuildFailure(dir, test::sharedAsset("meshes/cube.obj"), "cube.obj");
+}
+
 TEST(Cli, EverySubcommandHasHelp) {
-  for (const char* command : {"demo", "polycube"}) {
+  for (const char* command : {"demo", "polycube", "build"}) {
     const RunResult result = runCli(std::string(command) + " --help");
     EXPECT_EQ(result.exit_code, 0) << command;
     EXPECT_NE(result.output.find("--"), std::string::npos) << command;

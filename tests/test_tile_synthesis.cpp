@@ -211,18 +211,21 @@ TEST(TileSynthesis, GuttersMatchTheNeighbourAcrossEveryEdgeAtEveryLevel) {
           return [=](int i, int j) { return strictSide(i, j, t, g) == side; };
         };
         // Same frame, below: A (col, row) shows what B shows at (col, row + T).
-        EXPECT_EQ(mismatchesAcrossEdge(ta, tb, t, strip_or_gutter(0),
-                                       [](int c, int r, int, int tl) { return glm::ivec2(c, r + tl); }),
-                  0)
+        EXPECT_EQ(
+            mismatchesAcrossEdge(ta, tb, t, strip_or_gutter(0),
+                                 [](int c, int r, int, int tl) { return glm::ivec2(c, r + tl); }),
+            0)
             << what << " below";
-        EXPECT_EQ(mismatchesAcrossEdge(tb, ta, t, strip_or_gutter(2),
-                                       [](int c, int r, int, int tl) { return glm::ivec2(c, r - tl); }),
-                  0)
+        EXPECT_EQ(
+            mismatchesAcrossEdge(tb, ta, t, strip_or_gutter(2),
+                                 [](int c, int r, int, int tl) { return glm::ivec2(c, r - tl); }),
+            0)
             << what << " below, seen from B";
         // Same frame, right: A (col, row) is C (col - T, row).
-        EXPECT_EQ(mismatchesAcrossEdge(ta, tc, t, strip_or_gutter(1),
-                                       [](int c, int r, int, int tl) { return glm::ivec2(c - tl, r); }),
-                  0)
+        EXPECT_EQ(
+            mismatchesAcrossEdge(ta, tc, t, strip_or_gutter(1),
+                                 [](int c, int r, int, int tl) { return glm::ivec2(c - tl, r); }),
+            0)
             << what << " right";
         // Half a turn, below: A tile texel (i, j) is D tile texel (T - 1 - i, -1 - j).
         EXPECT_EQ(mismatchesAcrossEdge(ta, td, t, strip_or_gutter(0),
@@ -233,10 +236,9 @@ TEST(TileSynthesis, GuttersMatchTheNeighbourAcrossEveryEdgeAtEveryLevel) {
             << what << " turned";
         // Quarter turn, left: physical = A's frame; E's frame is A's turned by +90 deg, so
         // E tile texel (ie, je) sits at A texel (-1 - je, ie): A (i, j) = E (j, -1 - i).
-        EXPECT_EQ(mismatchesAcrossEdge(ta, te, t, strip_or_gutter(3),
-                                       [](int c, int r, int n, int tl) {
-                                         return glm::ivec2(r, n - 1 - c - tl);
-                                       }),
+        EXPECT_EQ(mismatchesAcrossEdge(
+                      ta, te, t, strip_or_gutter(3),
+                      [](int c, int r, int n, int tl) { return glm::ivec2(r, n - 1 - c - tl); }),
                   0)
             << what << " quarter";
       }
@@ -326,8 +328,7 @@ TEST(TileSynthesis, RotateSampleCcwIsTheSpecifiedPermutation) {
   for (size_t k = 0; k < rgba.size(); ++k) rgba[k] = uint8_t(k * 7 + 3);
   const std::vector<uint8_t> once = rotateSampleCcw(rgba, n, 1);
   for (int q = 0; q < n; ++q)
-    for (int p = 0; p < n; ++p)
-      EXPECT_EQ(texelAt(once, n, n - 1 - q, p), texelAt(rgba, n, p, q));
+    for (int p = 0; p < n; ++p) EXPECT_EQ(texelAt(once, n, n - 1 - q, p), texelAt(rgba, n, p, q));
   EXPECT_EQ(rotateSampleCcw(rgba, n, 4), rgba);
   EXPECT_EQ(rotateSampleCcw(rgba, n, 2), rotateSampleCcw(once, n, 1));
   EXPECT_EQ(rotateSampleCcw(rgba, n, 3), rotateSampleCcw(rotateSampleCcw(once, n, 1), n, 1));
@@ -376,9 +377,9 @@ TEST(TileSynthesis, ProgressExceptionsStopTheWorkers) {
   const std::vector<DiamondSample> samples = samplesOf("gimp-walnut.png", 32);
   std::vector<TileKey> keys(40);
   TileSynthesisOptions options{.tile_size = 32, .gutter = 8, .threads = 2};
-  EXPECT_THROW(synthesizeTiles(samples, keys, options,
-                               [](size_t, size_t) { throw Error("cancelled"); }),
-               Error);
+  EXPECT_THROW(
+      synthesizeTiles(samples, keys, options, [](size_t, size_t) { throw Error("cancelled"); }),
+      Error);
 }
 
 TEST(PickSamples, SeededDistinctAndCutFromTheImage) {
@@ -406,7 +407,8 @@ TEST(PickSamples, SeededDistinctAndCutFromTheImage) {
     // Row 0 of the sample is its bottom row: image row o.y + N - 1.
     for (int q = 0; q < 80; q += 7)
       for (int p = 0; p < 80; p += 5)
-        ASSERT_EQ(texelAt(a[k].rgba, 80, p, q), texelAt(image.rgba, image.width, o.x + p, o.y + 79 - q));
+        ASSERT_EQ(texelAt(a[k].rgba, 80, p, q),
+                  texelAt(image.rgba, image.width, o.x + p, o.y + 79 - q));
   }
   EXPECT_EQ(positions.size(), a.size());
   EXPECT_TRUE(any_different);

@@ -181,8 +181,8 @@ Image loadImage(const std::filesystem::path& path, const ImageLoadOptions& optio
     for (size_t k = 0; k < image.rgba.size(); ++k)
       image.rgba[k] = static_cast<uint8_t>((uint32_t(decoded.get()[k]) * 255 + 32767) / 65535);
   } else {
-    std::unique_ptr<stbi_uc, StbFree> decoded(stbi_load_from_memory(
-        data, length, &decoded_width, &decoded_height, &decoded_channels, 4));
+    std::unique_ptr<stbi_uc, StbFree> decoded(
+        stbi_load_from_memory(data, length, &decoded_width, &decoded_height, &decoded_channels, 4));
     if (!decoded)
       throw Error(what + ": the image is truncated or corrupt: " + stbi_failure_reason());
     if (decoded_width != width || decoded_height != height)
@@ -200,8 +200,8 @@ void writePng(const std::filesystem::path& path, const Image& image) {
   if (image.width > INT_MAX / 4 ||
       image.rgba.size() != uint64_t(image.width) * uint64_t(image.height) * 4)
     throw Error("cannot write " + what + ": the image data holds " +
-                std::to_string(image.rgba.size()) + " bytes, not " + sizeText(image.width, image.height) +
-                " RGBA pixels");
+                std::to_string(image.rgba.size()) + " bytes, not " +
+                sizeText(image.width, image.height) + " RGBA pixels");
   std::string encoded;
   if (!stbi_write_png_to_func(appendBytes, &encoded, image.width, image.height, 4,
                               image.rgba.data(), image.width * 4))

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cassert>
+#include <cmath>
 #include <cstdlib>
 #include <limits>
 #include <utility>
@@ -16,8 +17,8 @@ namespace {
 // Half-diagonal k runs from the tile centre towards corner k (0: (T, 0), 1: (T, T),
 // 2: (0, T), 3: (0, 0)); "across" is that direction turned a quarter counter-clockwise, so it
 // points from side k into side k + 1.
-constexpr std::array<glm::ivec2, 4> kCornerDirection = {
-    glm::ivec2{1, -1}, glm::ivec2{1, 1}, glm::ivec2{-1, 1}, glm::ivec2{-1, -1}};
+constexpr std::array<glm::ivec2, 4> kCornerDirection = {glm::ivec2{1, -1}, glm::ivec2{1, 1},
+                                                        glm::ivec2{-1, 1}, glm::ivec2{-1, -1}};
 
 glm::ivec2 acrossDirection(int band) {
   const glm::ivec2 c = kCornerDirection[size_t(band)];
@@ -38,6 +39,10 @@ int colourSquared(const uint8_t* a, const uint8_t* b) {
 
 // Keeps the normalized cost finite where both diamonds are flat along an edge.
 constexpr float kGradientEpsilon = 3.0f;
+
+// Integer capacities: plain costs are integers anyway (normalized ones are 8.8 fixed point),
+// and exact sums keep the cut independent of the order the flow visits edges in.
+using Capacity = int32_t;
 
 }  // namespace
 
@@ -152,8 +157,8 @@ struct SeamCutter::BandGraph {
   int32_t sink = 0;
   std::vector<std::array<int32_t, 2>> pair_edges;  // edge index of u -> v and v -> u
   std::vector<int32_t> link_edges;                 // source -> node or node -> sink
-  std::vector<float> capacity;
-  std::vector<float> residual;
+  std::vector<Capacity> capacity;
+  std::vector<Capacity> residual;
   std::vector<Edge> reverse;
   std::vector<Edge> predecessor;
   std::vector<boost::default_color_type> color;
@@ -170,7 +175,8 @@ struct SeamCutter::BandGraph {
     }
     std::vector<uint8_t> has_a(static_cast<size_t>(nodes), 0);
     std::vector<uint8_t> has_b(static_cast<size_t>(nodes), 0);
-    for (const BandLayout::Link& link : band.links) (link.to_b ? has_b : has_a)[size_t(link.node)] = 1;
+    for (const BandLayout::Link& link : band.links)
+      (link.to_b ? has_b : has_a)[size_t(link.node)] = 1;
     for (int32_t u = 0; u < nodes; ++u) {
       if (has_a[size_t(u)]) {
         edges.push_back({source, u});
@@ -191,7 +197,8 @@ struct SeamCutter::BandGraph {
     };
     std::vector<Edge> by_index(edges.size());
     const auto edge_index = get(boost::edge_index, graph);
-    for (auto [it, end] = boost::edges(graph); it != end; ++it) by_index[get(edge_index, *it)] = *it;
+    for (auto [it, end] = boost::edges(graph); it != end; ++it)
+      by_index[get(edge_index, *it)] = *it;
     reverse.resize(edges.size());
     for (size_t e = 0; e < edges.size(); ++e)
       reverse[e] = by_index[size_t(index_of(edges[e].second, edges[e].first))];
@@ -269,7 +276,8 @@ void SeamCutter::cutQuilt(int band_index, const DiamondLayers& diamonds,
   const BandLayout::Line& last = band.lines.back();
   int32_t best = -1;
   for (int32_t m = last.begin; m < last.end; ++m)
-    if (dp_cost_[size_t(m)] < kInfinite && (best < 0 || dp_cost_[size_t(m)] < dp_cost_[size_t(best)]))
+    if (dp_cost_[size_t(m)] < kInfinite &&
+        (best < 0 || dp_cost_[size_t(m)] < dp_cost_[size_t(best)]))
       best = m;
   // The geometric diagonal is always a valid path, so this only guards against layout bugs.
   assert(best >= 0);
@@ -278,7 +286,8 @@ void SeamCutter::cutQuilt(int band_index, const DiamondLayers& diamonds,
     const BandLayout::Line& line = band.lines[l];
     for (int32_t m = line.begin; m < line.end; ++m)
       if (band.line_forced[size_t(m)] < 0)
-        labels[size_t(band.line_texels[size_t(m)])] = uint8_t(m <= best ? band.side_a : band.side_b);
+        labels[size_t(band.line_texels[size_t(m)])] =
+            uint8_t(m <= best ? band.side_a : band.side_b);
     best = dp_from_[size_t(best)];
     assert(l == 0 || best >= 0);
     if (best < 0) break;
@@ -298,15 +307,15 @@ void SeamCutter::cutGraph(int band_index, const DiamondLayers& diamonds, bool gr
   // directional derivative at each end.
   auto cost = [&](int32_t s_texel, int32_t t_texel) {
     const size_t s = size_t(s_texel) * 4, t = size_t(t_texel) * 4;
-    const float m = float(colourL1(a + s, b + s) + colourL1(a + t, b + t));
-    if (!gradient_normalized) return m;
+    const int m = colourL1(a + s, b + s) + colourL1(a + t, b + t);
+    if (!gradient_normalized) return Capacity(m);
     const float gradient = float(2 * colourL1(a + s, a + t) + 2 * colourL1(b + s, b + t));
-    return m / (gradient + kGradientEpsilon);
+    return Capacity(std::lround(256.0f * float(m) / (gradient + kGradientEpsilon)));
   };
-  std::fill(graph.capacity.begin(), graph.capacity.end(), 0.0f);
+  std::fill(graph.capacity.begin(), graph.capacity.end(), 0);
   for (size_t p = 0; p < band.pairs.size(); ++p) {
     const auto [u, v] = band.pairs[p];
-    const float m = cost(band.nodes[size_t(u)], band.nodes[size_t(v)]);
+    const Capacity m = cost(band.nodes[size_t(u)], band.nodes[size_t(v)]);
     graph.capacity[size_t(graph.pair_edges[p][0])] = m;
     graph.capacity[size_t(graph.pair_edges[p][1])] = m;
   }

@@ -38,8 +38,8 @@ struct BandLayout {
 
   // Graph cut: the free texels are the nodes, 4-neighbour pairs among them the n-links, and
   // fixed neighbours (outside the band, or forced) with label A or B the t-links.
-  std::vector<int32_t> nodes;                  // stored texel index per node
-  std::vector<std::array<int32_t, 2>> pairs;   // node ids, each unordered pair once
+  std::vector<int32_t> nodes;                 // stored texel index per node
+  std::vector<std::array<int32_t, 2>> pairs;  // node ids, each unordered pair once
   struct Link {
     int32_t node = 0;
     int32_t fixed_texel = 0;

@@ -27,7 +27,9 @@ using wang::TileLayout;
 constexpr int kMaxTileSize = 1024;
 constexpr int kMaxPoolSize = 256;  // TileSlot::sample is 8 bits
 
-bool isPowerOfTwo(int v) { return v > 0 && (v & (v - 1)) == 0; }
+bool isPowerOfTwo(int v) {
+  return v > 0 && (v & (v - 1)) == 0;
+}
 
 int log2Exact(int v) {
   int l = 0;
@@ -48,8 +50,7 @@ TileGeometry checkedGeometry(const TileSynthesisOptions& options) {
                 " for " + std::to_string(options.tile_size) + "-texel tiles");
   if (options.threads < 0)
     throw Error("thread count " + std::to_string(options.threads) + " must be 0 (all) or more");
-  const int band =
-      options.band > 0 ? options.band : defaultSeamBand(options.tile_size, options.gutter);
+  const int band = options.band > 0 ? options.band : defaultSeamBand(options.tile_size);
   return {options.tile_size, options.gutter, band};
 }
 
@@ -77,11 +78,26 @@ void checkInputs(std::span<const DiamondSample> samples, std::span<const TileKey
 // counter-clockwise quarter turns (rotateCcw: original (p, q) -> (N - 1 - q, p)).
 size_t rotatedSource(int turns, int x, int y, int n) {
   switch (turns & 3) {
-    case 0: return size_t(y) * n + x;
-    case 1: return size_t(n - 1 - x) * n + y;
-    case 2: return size_t(n - 1 - y) * n + (n - 1 - x);
-    default: return size_t(x) * n + (n - 1 - y);
+    case 0:
+      return size_t(y) * n + x;
+    case 1:
+      return size_t(n - 1 - x) * n + y;
+    case 2:
+      return size_t(n - 1 - y) * n + (n - 1 - x);
+    default:
+      return size_t(x) * n + (n - 1 - y);
   }
+}
+
+// rotatedSource as base + x * step_x + y * step_y, for the inner loops.
+struct RotatedIndexing {
+  ptrdiff_t base, step_x, step_y;
+};
+
+RotatedIndexing rotatedIndexing(int turns, int n) {
+  const ptrdiff_t origin = ptrdiff_t(rotatedSource(turns, 0, 0, n));
+  return {origin, ptrdiff_t(rotatedSource(turns, 1, 0, n)) - origin,
+          ptrdiff_t(rotatedSource(turns, 0, 1, n)) - origin};
 }
 
 // Where stored texel (I, J) falls in side s's rotated sample: (I, J) + offset. The sample's
@@ -104,11 +120,14 @@ void fillDiamondLayers(std::span<const DiamondSample> samples, const TileKey& ke
     const glm::ivec2 offset = sideOffset(s, tile_size);
     const int row_begin = std::max(0, -offset.y), row_end = std::min(n, n - offset.y);
     const int col_begin = std::max(0, -offset.x), col_end = std::min(n, n - offset.x);
-    for (int row = row_begin; row < row_end; ++row)
-      for (int col = col_begin; col < col_end; ++col) {
-        const size_t from = rotatedSource(slot.orientation, col + offset.x, row + offset.y, n);
-        std::memcpy(&layer[(size_t(row) * n + col) * 4], source + from * 4, 4);
-      }
+    const RotatedIndexing index = rotatedIndexing(slot.orientation, n);
+    for (int row = row_begin; row < row_end; ++row) {
+      ptrdiff_t from =
+          index.base + (col_begin + offset.x) * index.step_x + (row + offset.y) * index.step_y;
+      uint8_t* to = &layer[(size_t(row) * n + size_t(col_begin)) * 4];
+      for (int col = col_begin; col < col_end; ++col, from += index.step_x, to += 4)
+        std::memcpy(to, source + from * 4, 4);
+    }
   }
 }
 
@@ -148,24 +167,36 @@ double seamCostOf(const DiamondLayers& diamonds, std::span<const uint8_t> labels
 
 // sRGB <-> linear for the mips, in 8.24 fixed point: integer sums do not depend on the order
 // of the four texels, so a block and the same block seen rotated by a neighbouring tile give
-// the same byte. Encoding picks the 8-bit value whose decoded midpoints bracket the mean,
-// i.e. round(255 * encode(mean)), without calling pow per texel.
+// the same byte. Encoding returns the 8-bit value whose decoded midpoints bracket the mean,
+// i.e. round(255 * encode(mean)): a bucket table gives the value at the bucket's start, and
+// at most a step or two up reaches the exact one (no pow, no binary search per texel).
 struct SrgbTables {
   static constexpr double kOne = 1 << 24;
+  static constexpr int kBucketShift = 14;  // sums reach 4 << 24: 4096 buckets
   std::array<uint32_t, 256> to_linear;
-  std::array<uint32_t, 255> thresholds;  // 4 x linear value of sRGB (v + 1/2) / 255
+  std::array<uint32_t, 256> thresholds;  // 4 x linear value of sRGB (v + 1/2) / 255; last: never
+  std::vector<uint8_t> buckets;
   SrgbTables() {
     auto decode = [](double s) {
       return s <= 0.04045 ? s / 12.92 : std::pow((s + 0.055) / 1.055, 2.4);
     };
-    for (int v = 0; v < 256; ++v) to_linear[size_t(v)] = uint32_t(std::lround(decode(v / 255.0) * kOne));
+    for (int v = 0; v < 256; ++v)
+      to_linear[size_t(v)] = uint32_t(std::lround(decode(v / 255.0) * kOne));
     for (int v = 0; v < 255; ++v)
       thresholds[size_t(v)] = 4 * uint32_t(std::lround(decode((v + 0.5) / 255.0) * kOne));
+    thresholds[255] = ~uint32_t(0);
+    buckets.resize(((4u * to_linear[255]) >> kBucketShift) + 1);
+    uint8_t v = 0;
+    for (size_t b = 0; b < buckets.size(); ++b) {
+      while (thresholds[v] <= (uint32_t(b) << kBucketShift)) ++v;
+      buckets[b] = v;
+    }
   }
   // The sRGB byte of the mean of four linear values, given their sum.
   uint8_t encodeMeanOf4(uint32_t sum) const {
-    return uint8_t(std::upper_bound(thresholds.begin(), thresholds.end(), sum) -
-                   thresholds.begin());
+    uint8_t v = buckets[sum >> kBucketShift];
+    while (thresholds[v] <= sum) ++v;
+    return v;
   }
 };
 
@@ -283,14 +314,16 @@ void validateTileGeometry(int tile_size, int gutter) {
                 std::to_string(4 * gutter) + ") so the seams fit between the edge strips");
 }
 
-int defaultSeamBand(int tile_size, int gutter) {
-  return std::max(2, std::min(gutter, tile_size / 8));
+int defaultSeamBand(int tile_size) {
+  return std::max(2, tile_size / 8);
 }
 
 std::string_view synthesisName(Synthesis method) {
   switch (method) {
-    case Synthesis::Quilt: return "quilt";
-    case Synthesis::GraphCut: return "graphcut";
+    case Synthesis::Quilt:
+      return "quilt";
+    case Synthesis::GraphCut:
+      return "graphcut";
   }
   return "?";
 }
@@ -387,7 +420,8 @@ glm::u8vec4 diamondTexel(std::span<const DiamondSample> samples, const TileKey& 
   const glm::ivec2 p = glm::ivec2(i + gutter, j + gutter) + sideOffset(side, tile_size);
   if (p.x < 0 || p.x >= n || p.y < 0 || p.y >= n) return glm::u8vec4(0);
   const TileSlot slot = key.sides[size_t(side)];
-  const uint8_t* texel = &samples[slot.sample].rgba[rotatedSource(slot.orientation, p.x, p.y, n) * 4];
+  const uint8_t* texel =
+      &samples[slot.sample].rgba[rotatedSource(slot.orientation, p.x, p.y, n) * 4];
   return {texel[0], texel[1], texel[2], texel[3]};
 }
 

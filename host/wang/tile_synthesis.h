@@ -42,9 +42,9 @@ struct SampleOptions {
 // An N x N patch (N = T + 2G) copied from the image without resampling. Its "diamond" is the
 // region |x - N/2| + |y - N/2| <= T/2 (plus the seam bands' margin); the whole square is kept.
 struct DiamondSample {
-  int size = 0;                   // N
-  glm::ivec2 source_origin{0};    // top-left pixel of the patch in the image
-  std::vector<uint8_t> rgba;      // N * N * 4, RGBA8 sRGB, row 0 = the patch's bottom row
+  int size = 0;                 // N
+  glm::ivec2 source_origin{0};  // top-left pixel of the patch in the image
+  std::vector<uint8_t> rgba;    // N * N * 4, RGBA8 sRGB, row 0 = the patch's bottom row
 };
 
 // Throws polytile::Error naming the numbers unless 1 <= G, G is a power of two, T is a
@@ -78,6 +78,9 @@ std::string_view synthesisName(Synthesis method);  // "quilt", "graphcut"
 // Throws polytile::Error listing the accepted names for anything else.
 Synthesis parseSynthesis(std::string_view name);
 
+// Seam costs compare the two diamonds' sRGB-encoded R, G, B (8-bit values, which track
+// perceived difference better than linear ones): squared differences for quilting, absolute
+// (L1) differences for graph cut.
 struct TileSynthesisOptions {
   Synthesis method = Synthesis::GraphCut;
   // Graph cut only: divide each edge cost by the colour gradients along it (Kwatra's
@@ -91,8 +94,9 @@ struct TileSynthesisOptions {
   int threads = 0;  // synthesizeTiles worker threads; 0 = std::thread::hardware_concurrency
 };
 
-// The band half-width used when options.band is 0: max(2, min(G, T / 8)).
-int defaultSeamBand(int tile_size, int gutter);
+// The band half-width used when options.band is 0: max(2, T / 8). Measured on the shared
+// textures, wider bands lower the graph-cut seam cost by under 5% at up to 1.2x the time.
+int defaultSeamBand(int tile_size);
 
 struct TileImage {
   int size = 0;  // N = T + 2G
