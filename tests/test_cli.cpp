@@ -141,8 +141,8 @@ TEST(Cli, DemoRunsFromTheBundledAssets) {
   const fs::path dir = test::scratchDir("cli_demo");
   const RunResult result = runCli("demo -o '" + dir.string() + "'");
   ASSERT_EQ(result.exit_code, 0) << result.output;
-  EXPECT_TRUE(fs::exists(dir / "demo_polycube.obj"));
-  EXPECT_TRUE(fs::exists(dir / "demo_polycube.json"));
+  for (const char* file : {"demo_polycube.obj", "demo.ptl", "demo_net.png", "demo_stats.json"})
+    EXPECT_TRUE(fs::exists(dir / file)) << file;
 }
 
 // `polytile build` on bad textures and tile sizes: one line naming the numbers, no asset.

@@ -10,6 +10,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/interrupt.h"
 #include "core/memory_budget.h"
 #include "io/mesh_io.h"
 #include <unistd.h>
@@ -231,28 +232,39 @@ fs::path findBundledAssets() {
   throw Error("cannot find the bundled assets (assets/bangle.obj); set POLYTILE_ASSETS");
 }
 
+// The bundled mesh and texture through the whole pipeline: the polycube (OBJ), the tiled
+// asset, a picture of tiled cubes unfolded, and the statistics.
 int runDemo(const std::string& output_dir, const CommonOptions& common) {
   const fs::path assets = findBundledAssets();
   fs::create_directories(output_dir);
   const Mesh mesh = loadMesh(assets / "bangle.obj");
-  PolycubeCommand command;
-  command.resolution = 32;
-  const PolycubePipelineOptions options = pipelineOptions(command, common);
+  const Image texture = loadImage(assets / "cobblestone.png");
+  PolycubeCommand polycube;
+  polycube.resolution = 32;
+  const BuildOptions options = buildOptions(polycube, BuildCommand{}, common);
   auto context = makeContext(common, true);
-  const PolycubeReport report = runPolycubePipeline(mesh, options, context.get());
-  const fs::path obj = fs::path(output_dir) / "demo_polycube.obj";
-  const fs::path stats = fs::path(output_dir) / "demo_polycube.json";
-  writePolycubeObj(report.polycube, obj.string());
-  writeFileAtomically(stats, polycubeStatsJson(report, options));
-  if (!common.stats_path.empty()) writeStats(common.stats_path, polycubeStatsJson(report, options));
-  summarize(report);
-  std::cout << "wrote " << obj.string() << " and " << stats.string() << "\n";
+  const BuildReport report =
+      runBuildPipeline(mesh, texture, options, context.get(), progressBar("synthesizing tiles"));
+  const fs::path dir(output_dir);
+  writePolycubeObj(report.polycube.polycube, (dir / "demo_polycube.obj").string());
+  saveAsset(makeAsset(mesh, report, options), dir / "demo.ptl");
+  dumpNet(report.tiles, report.polycube.polycube.surface, (dir / "demo_net.png").string());
+  const std::string stats = buildStatsJson(report, options);
+  writeFileAtomically(dir / "demo_stats.json", stats);
+  writeStats(common.stats_path, stats);
+  summarize(report.polycube);
+  std::cout << "tiles: " << report.tiles.tiles.size() << " distinct for "
+            << report.tiles.faces.size() << " faces, synthesis " << report.tile_timings.synthesis_ms
+            << " ms\nwrote demo_polycube.obj, demo.ptl, demo_net.png and demo_stats.json in "
+            << output_dir << "\n";
   return 0;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+  // First, before any thread starts: Ctrl-C / SIGTERM then leave no partial outputs behind.
+  installInterruptHandling("polytile");
   CLI::App app{"polytile: seamless UV-free texturing of triangle meshes with polycubes and Wang tiles"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "polytile 0.1.0");
@@ -261,7 +273,7 @@ int main(int argc, char** argv) {
   PolycubeCommand polycube;
   std::string demo_output = "out/demo";
 
-  CLI::App* demo = app.add_subcommand("demo", "build the polycube of the bundled mesh and write it");
+  CLI::App* demo = app.add_subcommand("demo", "the bundled mesh and texture through the whole pipeline");
   demo->add_option("-o,--output", demo_output, "output folder (default out/demo)");
   addCommonOptions(*demo, common);
 

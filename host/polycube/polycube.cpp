@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -239,15 +240,14 @@ bool neighboursStayConnected(const Occupancy& occupancy, glm::ivec3 cube) {
   for (const glm::ivec3& offset : n.offsets)
     if (occupancy.at(cube + offset)) targets.push_back(occupancy.index(cube + offset));
   if (targets.size() <= 1) return true;
-  std::unordered_map<size_t, bool> seen;
-  std::vector<glm::ivec3> stack = {occupancy.solid.size() ? cube : cube};
-  stack.clear();
+  // Search from the first neighbour until every other one is reached (usually nearby).
+  std::unordered_set<size_t> seen = {targets.front()};
+  std::vector<glm::ivec3> stack;
   for (const glm::ivec3& offset : n.offsets)
     if (occupancy.at(cube + offset)) {
       stack.push_back(cube + offset);
       break;
     }
-  seen[occupancy.index(stack.back())] = true;
   size_t remaining = targets.size() - 1;
   while (!stack.empty() && remaining) {
     const glm::ivec3 at = stack.back();
@@ -255,8 +255,7 @@ bool neighboursStayConnected(const Occupancy& occupancy, glm::ivec3 cube) {
     for (const glm::ivec3& offset : n.offsets) {
       const glm::ivec3 next = at + offset;
       if (!occupancy.at(next)) continue;
-      auto [it, inserted] = seen.try_emplace(occupancy.index(next), true);
-      if (!inserted) continue;
+      if (!seen.insert(occupancy.index(next)).second) continue;
       if (std::find(targets.begin(), targets.end(), occupancy.index(next)) != targets.end())
         --remaining;
       stack.push_back(next);
