@@ -215,10 +215,8 @@ struct SeamCutter::BandGraph {
 
 SeamCutter::SeamCutter(std::shared_ptr<const TileLayout> layout) : layout_(std::move(layout)) {
   size_t longest = 0;
-  for (int k = 0; k < 4; ++k) {
-    graphs_[size_t(k)] = std::make_unique<BandGraph>(layout_->bands[size_t(k)]);
-    longest = std::max(longest, layout_->bands[size_t(k)].line_texels.size());
-  }
+  for (const BandLayout& band : layout_->bands)
+    longest = std::max(longest, band.line_texels.size());
   dp_cost_.resize(longest);
   dp_from_.resize(longest);
 }
@@ -298,7 +296,9 @@ void SeamCutter::cutGraph(int band_index, const DiamondLayers& diamonds, bool gr
                           std::vector<uint8_t>& labels) {
   const BandLayout& band = layout_->bands[size_t(band_index)];
   if (band.nodes.empty()) return;
-  BandGraph& graph = *graphs_[size_t(band_index)];
+  std::unique_ptr<BandGraph>& slot = graphs_[size_t(band_index)];
+  if (!slot) slot = std::make_unique<BandGraph>(band);  // only graph-cut threads pay for it
+  BandGraph& graph = *slot;
   const uint8_t* a = diamonds.layers[size_t(band.side_a)].data();
   const uint8_t* b = diamonds.layers[size_t(band.side_b)].data();
 

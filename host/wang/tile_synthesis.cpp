@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <cassert>
 #include <cmath>
 #include <condition_variable>
 #include <cstring>
@@ -26,6 +25,9 @@ using wang::TileLayout;
 
 constexpr int kMaxTileSize = 1024;
 constexpr int kMaxPoolSize = 256;  // TileSlot::sample is 8 bits
+// Graph-cut time grows with the band area: at T = 1024 a 32-texel band takes ~0.5 s a tile,
+// a 128-texel one ~5 s, for a seam hardly better.
+constexpr int kMaxDefaultBand = 32;
 
 bool isPowerOfTwo(int v) {
   return v > 0 && (v & (v - 1)) == 0;
@@ -315,7 +317,7 @@ void validateTileGeometry(int tile_size, int gutter) {
 }
 
 int defaultSeamBand(int tile_size) {
-  return std::max(2, tile_size / 8);
+  return std::clamp(tile_size / 8, 2, kMaxDefaultBand);
 }
 
 std::string_view synthesisName(Synthesis method) {
@@ -344,7 +346,9 @@ std::vector<DiamondSample> pickSamples(const Image& image, const SampleOptions& 
     throw Error("texture is " + std::to_string(image.width) + "x" + std::to_string(image.height) +
                 " pixels; " + tileText(options.tile_size, options.gutter) + " needs samples of " +
                 std::to_string(n) + "x" + std::to_string(n));
-  assert(image.rgba.size() == size_t(image.width) * image.height * 4);
+  if (image.rgba.size() != size_t(image.width) * size_t(image.height) * 4)
+    throw Error("texture data holds " + std::to_string(image.rgba.size()) + " bytes, not " +
+                std::to_string(image.width) + "x" + std::to_string(image.height) + " RGBA pixels");
 
   const uint64_t span_x = uint64_t(image.width - n) + 1, span_y = uint64_t(image.height - n) + 1;
   const uint64_t positions = span_x * span_y;
@@ -402,7 +406,9 @@ std::vector<DiamondSample> pickSamples(const Image& image, const SampleOptions& 
 }
 
 std::vector<uint8_t> rotateSampleCcw(std::span<const uint8_t> rgba, int size, int quarter_turns) {
-  assert(size > 0 && rgba.size() == size_t(size) * size * 4);
+  if (size <= 0 || rgba.size() != size_t(size) * size_t(size) * 4)
+    throw Error("rotateSampleCcw: " + std::to_string(rgba.size()) + " bytes are not " +
+                std::to_string(size) + "x" + std::to_string(size) + " RGBA texels");
   std::vector<uint8_t> out(rgba.size());
   const int turns = ((quarter_turns % 4) + 4) % 4;
   for (int y = 0; y < size; ++y)
@@ -415,7 +421,7 @@ glm::u8vec4 diamondTexel(std::span<const DiamondSample> samples, const TileKey& 
                          int i, int j, int tile_size, int gutter) {
   validateTileGeometry(tile_size, gutter);
   checkInputs(samples, std::span(&key, 1), tile_size, gutter);
-  assert(side >= 0 && side < 4);
+  if (side < 0 || side > 3) throw Error("tile side " + std::to_string(side) + " is not 0..3");
   const int n = tile_size + 2 * gutter;
   const glm::ivec2 p = glm::ivec2(i + gutter, j + gutter) + sideOffset(side, tile_size);
   if (p.x < 0 || p.x >= n || p.y < 0 || p.y >= n) return glm::u8vec4(0);

@@ -14,6 +14,11 @@
 //   read at a tile texel) is defined on side s's half of the stored tile plus G texels.
 // - Strips: the texels within G of side s, and the gutter texels beyond it, outside the 2G x
 //   2G squares around the tile corners, are exactly D_s (byte-equal), at every mip level.
+// - Seams: the half-diagonal from the centre to corner k (between sides k and k + 1) has a band
+//   of texels within min(W, 0.8 t) of it, t = distance along it (0.8 < tan 45 deg keeps the
+//   four bands apart). A cut picks side k or k + 1 for each band texel. Band texels in a strip
+//   stay forced; texels outside the band keep their geometric label, and the cut pays for
+//   disagreeing with them (Kwatra's constraint region), so seams meet the band edge smoothly.
 // - Sharing an edge: if tile B's frame is tile A's frame turned counter-clockwise by r
 //   quarter turns and B lies across A's side s, the common slot is B's side (s + 2 - r) mod 4
 //   with orientation (o - r) mod 4. In one frame (r = 0): A side 0 = (id, o) continues into
@@ -54,7 +59,8 @@ void validateTileGeometry(int tile_size, int gutter);
 // options.pool_size samples at seeded random positions, spread out (best of several
 // candidates) and distinct while the image has room. Deterministic for a given image and
 // options, on every platform (own RNG, no std:: distributions).
-// Throws polytile::Error for a bad geometry or pool size, or an image smaller than N x N.
+// Throws polytile::Error for a bad geometry or pool size, an image smaller than N x N, or one
+// whose rgba size is not width * height * 4.
 std::vector<DiamondSample> pickSamples(const Image& image, const SampleOptions& options);
 
 // One side of a tile: which sample, and how many counter-clockwise quarter turns (0..3).
@@ -94,8 +100,10 @@ struct TileSynthesisOptions {
   int threads = 0;  // synthesizeTiles worker threads; 0 = std::thread::hardware_concurrency
 };
 
-// The band half-width used when options.band is 0: max(2, T / 8). Measured on the shared
-// textures, wider bands lower the graph-cut seam cost by under 5% at up to 1.2x the time.
+// The band half-width used when options.band is 0: T / 8, clamped to 2..32. Measured on the
+// shared textures at T = 32..128, wider bands lower the graph-cut seam cost by under 5% for
+// up to 1.2x the time; narrower ones raise it quickly (T = 64, water: W = 2, 4, 8 give 0.089,
+// 0.071, 0.061 against 0.117 for the plain diagonal).
 int defaultSeamBand(int tile_size);
 
 struct TileImage {
@@ -127,12 +135,14 @@ std::vector<TileImage> synthesizeTiles(
     const std::function<void(size_t done, size_t total)>& progress = {});
 
 // The sample turned counter-clockwise by quarter_turns (any integer, taken mod 4): original
-// texel (p, q) lands at (N - 1 - q, p) per turn. `rgba` is size * size * 4 bytes.
+// texel (p, q) lands at (N - 1 - q, p) per turn. Throws polytile::Error unless `rgba` is
+// size * size * 4 bytes.
 std::vector<uint8_t> rotateSampleCcw(std::span<const uint8_t> rgba, int size, int quarter_turns);
 
 // D_s(i, j): side s's rotated sample read at tile texel (i, j), i, j in [-G, T + G). Outside
 // the sample's footprint (beyond G texels past the tile centre) it returns (0, 0, 0, 0).
-// Throws polytile::Error like synthesizeTile for bad geometry, samples or key.
+// Throws polytile::Error like synthesizeTile for bad geometry, samples or key, or a side
+// outside 0..3.
 glm::u8vec4 diamondTexel(std::span<const DiamondSample> samples, const TileKey& key, int side,
                          int i, int j, int tile_size, int gutter);
 
