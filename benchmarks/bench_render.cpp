@@ -1,0 +1,110 @@
+// Frame time of the baseline shading modes (DESIGN §6): spot at 1280x720, MSAA off, unlit,
+// gimp-brick; GPU timestamps around the render pass, median of 50 frames after 10 warm-up
+// frames. Plain (one fetch, the cost floor) and triplanar (three fetches + blend, the engine
+// baseline) side by side, with trilinear filtering and with level 0 only; the summary lines
+// give their ratio.
+#include <algorithm>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+#include "core/error.h"
+#include "io/image_io.h"
+#include "io/mesh_io.h"
+#include "render/render.h"
+#include "vk/context.h"
+
+namespace {
+
+using namespace polytile;
+
+constexpr int kWarmupFrames = 10;
+constexpr int kMeasuredFrames = 50;
+// Plain and triplanar are measured alternately, this many times each, and the medians of the
+// rounds are reported: other processes on a CPU device shift whole runs by tens of percent.
+constexpr int kRounds = 5;
+
+double median(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  const size_t n = values.size();
+  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
+// Median GPU time of kMeasuredFrames frames after kWarmupFrames (the first draws with a
+// pipeline include lavapipe's lazy shader compilation).
+double frameMs(Renderer& renderer, ShadingMode mode, bool mipmaps) {
+  RenderOptions options;
+  options.width = 1280;
+  options.height = 720;
+  options.msaa = 1;
+  options.mode = mode;
+  options.lit = false;
+  options.mipmaps = mipmaps;
+  options.frames = kWarmupFrames + kMeasuredFrames;
+  const RenderResult result = renderer.render(options);
+  if (result.gpu_frame_ms.size() != size_t(options.frames))
+    throw Error("the device's queue has no timestamps; GPU frame times cannot be measured");
+  return median({result.gpu_frame_ms.begin() + kWarmupFrames, result.gpu_frame_ms.end()});
+}
+
+struct Comparison {
+  double plain_ms = 0, triplanar_ms = 0, ratio = 0;  // medians over the rounds
+};
+
+// One iteration = one round; the counters are the medians over all rounds.
+void compareModes(benchmark::State& state, Renderer& renderer, bool mipmaps, Comparison& out) {
+  std::vector<double> plain, triplanar, ratio;
+  for (auto _ : state) {
+    plain.push_back(frameMs(renderer, ShadingMode::Plain, mipmaps));
+    triplanar.push_back(frameMs(renderer, ShadingMode::Triplanar, mipmaps));
+    ratio.push_back(triplanar.back() / plain.back());
+  }
+  out = {median(plain), median(triplanar), median(ratio)};
+  state.counters["plain_gpu_ms"] = out.plain_ms;
+  state.counters["triplanar_gpu_ms"] = out.triplanar_ms;
+  state.counters["triplanar/plain"] = out.ratio;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  try {
+    gpu::Context context;
+    const std::string device(context.deviceName());
+    benchmark::AddCustomContext("vulkan_device", device);
+    const std::string assets = POLYTILE_SHARED_ASSETS;
+    const Mesh mesh = loadMesh(assets + "/meshes/spot.obj");
+    const Image texture = loadImage(assets + "/textures/gimp-brick.png");
+    Renderer renderer(context, mesh, texture);
+    // Trilinear is what the baselines ship with; level 0 only isolates the fetch count from
+    // mip selection (on lavapipe a magnified fetch reads one level, a minified one two).
+    Comparison trilinear, level0;
+    benchmark::RegisterBenchmark(
+        "render_spot_1280x720/trilinear",
+        [&](benchmark::State& state) { compareModes(state, renderer, true, trilinear); })
+        ->Iterations(kRounds)
+        ->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark(
+        "render_spot_1280x720/mip0",
+        [&](benchmark::State& state) { compareModes(state, renderer, false, level0); })
+        ->Iterations(kRounds)
+        ->Unit(benchmark::kMillisecond);
+    benchmark::RunSpecifiedBenchmarks();
+    benchmark::Shutdown();
+    for (const auto& [name, result] :
+         {std::pair{"trilinear", trilinear}, std::pair{"mip 0", level0}})
+      if (result.plain_ms > 0)
+        std::printf(
+            "spot 1280x720 %s on %s: plain %.2f ms, triplanar %.2f ms (GPU, median), "
+            "triplanar / plain %.2f\n",
+            name, device.c_str(), result.plain_ms, result.triplanar_ms, result.ratio);
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "bench_render: %s\n", error.what());
+    return 1;
+  }
+  return 0;
+}

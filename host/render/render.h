@@ -1,0 +1,107 @@
+#pragma once
+// The headless renderer (DESIGN §4 "Two rendering paths", §6 baselines): a mesh drawn
+// offscreen with a UV-free shading mode, read back as an Image, timed with GPU timestamps;
+// and the first half of the deferred path, a G-buffer of object-space positions and their
+// screen derivatives. No window system is involved.
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "core/mesh.h"
+#include "io/image_io.h"
+
+namespace polytile {
+
+namespace gpu {
+class Context;
+}
+
+enum class ShadingMode {
+  Plain,      // object-space planar projection on the bounding box's largest plane, one fetch:
+              // the cost floor
+  Triplanar,  // three axis projections blended by |n|^4: the engine baseline (DESIGN §6)
+  Normals,    // debug: the stored bytes are object-space normal * 0.5 + 0.5
+};
+
+// An orbit camera around the centre of the mesh's bounding box, y up.
+struct Camera {
+  double yaw_degrees = 30;    // about +y, from +z towards +x
+  double pitch_degrees = 20;  // above the horizon, in [-89, 89]
+  double distance = 0;        // eye to bounding-box centre, object units; 0 = frame the
+                              // bounding sphere (it fills the smaller image dimension)
+  double fov_degrees = 40;    // vertical field of view, in [1, 170]
+};
+
+struct RenderOptions {
+  int width = 1280, height = 720;  // pixels, each in [1, device limit]
+  int msaa = 1;                    // samples per pixel: 1, 2, 4 or 8, as the device supports
+  ShadingMode mode = ShadingMode::Triplanar;
+  bool lit = true;  // a fixed directional light + ambient, so shape reads; false = unlit
+                    // (measurements compare texture colours)
+  Camera camera;
+  glm::vec4 background{0.08f, 0.08f, 0.09f, 1};  // sRGB-encoded RGB (as a colour picker
+                                                 // shows it), linear alpha; each in [0, 1]
+  double texture_scale = 0;  // object units per texture repeat; 0 = 1/8 of the bounding box
+                             // diagonal
+  bool mipmaps = true;       // false: sample mip level 0 only, bilinear (as the CPU reference does)
+  int frames = 1;            // renders of the same image, in [1, 10000], each timed separately
+};
+
+struct RenderResult {
+  Image image;  // width x height, sRGB, top row first (like a PNG); the mesh has alpha 1
+  // GPU time of each frame's render pass (timestamps before and after it), milliseconds;
+  // empty when the queue has no timestamp support.
+  std::vector<double> gpu_frame_ms;
+};
+
+// Object-space surface attributes per pixel, rows top first; what the deferred path's compute
+// pass maps (DESIGN §4). Uncovered pixels hold zeros.
+struct GBuffer {
+  int width = 0, height = 0;
+  std::vector<glm::vec4> position;  // xyz: object-space position at the pixel centre, w = 1
+  std::vector<glm::vec4> ddx, ddy;  // xyz: its change per pixel to the right / downwards
+                                    // (dFdxFine, dFdyFine), w = 0
+  std::vector<glm::vec4> normal;    // xyz: unit object-space normal (16-bit float), w = 1
+  std::vector<uint8_t> coverage;    // 1 where the mesh covers the pixel centre, else 0
+};
+
+// GPU resources for drawing one mesh with one texture: vertex buffers with area-weighted
+// normals, the texture with its mip chain (built on the host in linear light), pipelines
+// (built on first use per mode and sample count, through the context's pipeline cache) and
+// the last size's render targets. Keep one for repeated renders (viewer, benchmarks);
+// renderMesh and renderGBuffer are the one-shot forms. Must not outlive `context`; not
+// thread-safe (neither is the Context).
+class Renderer {
+ public:
+  // Throws polytile::Error when the mesh fails validateMesh or the texture is malformed
+  // (empty, wrong byte count, larger than the device's image limit). An empty texture
+  // ({}) is allowed: only modes that sample it (Plain, Triplanar) then throw.
+  Renderer(gpu::Context& context, const Mesh& mesh, const Image& texture);
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+
+  // Renders into an R8G8B8A8_SRGB colour + D32 depth target (resolving MSAA) and reads the
+  // image back. Throws polytile::Error, naming the option and the limit, for a 0 or
+  // too large size, a sample count the device lacks, non-finite or out-of-range camera,
+  // scale, background or frame count; VulkanError when the device fails.
+  RenderResult render(const RenderOptions& options);
+
+  // The G-buffer pass for options.width x options.height with options.camera (the mode,
+  // lighting, texture and frames are ignored; msaa must be 1). Throws like render().
+  GBuffer renderGBuffer(const RenderOptions& options);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// One-shot forms of Renderer::render and Renderer::renderGBuffer (each builds its pipelines:
+// hundreds of milliseconds on lavapipe).
+RenderResult renderMesh(gpu::Context& context, const Mesh& mesh, const Image& texture,
+                        const RenderOptions& options);
+GBuffer renderGBuffer(gpu::Context& context, const Mesh& mesh, const RenderOptions& options);
+
+}  // namespace polytile

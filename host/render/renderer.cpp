@@ -1,0 +1,722 @@
+#include <algorithm>
+#include <cstddef>
+#include <cstring>
+#include <map>
+#include <memory>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include <glm/gtc/packing.hpp>
+
+#include "render/render.h"
+#include "render/render_setup.h"
+#include "render/render_vk.h"
+#include "render_layout.h"
+#include "vk/buffer.h"
+#include "vk/check.h"
+#include "vk/context.h"
+
+namespace polytile {
+namespace {
+
+using gpu::RenderUniforms;
+
+// std140 layout of shaders/shared/render_layout.h, as the shaders see it.
+static_assert(sizeof(RenderUniforms) == 208);
+static_assert(offsetof(RenderUniforms, mvp) == 0 && offsetof(RenderUniforms, model) == 64 &&
+              offsetof(RenderUniforms, camera_position) == 128 &&
+              offsetof(RenderUniforms, light_direction) == 144 &&
+              offsetof(RenderUniforms, texture_params) == 160 &&
+              offsetof(RenderUniforms, plain_u) == 176 && offsetof(RenderUniforms, plain_v) == 192);
+
+// The one vertex binding: kRenderPositionLocation, kRenderNormalLocation.
+struct RenderVertex {
+  glm::vec3 position;
+  glm::vec3 normal;
+};
+static_assert(sizeof(RenderVertex) == 24 && offsetof(RenderVertex, normal) == 12);
+
+constexpr VkFormat kColourFormat = VK_FORMAT_R8G8B8A8_SRGB;
+constexpr VkFormat kDepthFormat = VK_FORMAT_D32_SFLOAT;
+constexpr VkFormat kTextureFormat = VK_FORMAT_R8G8B8A8_SRGB;
+// Attachment order = kGBuffer*Location.
+constexpr VkFormat kGBufferFormats[gpu::kGBufferTargetCount] = {
+    VK_FORMAT_R32G32B32A32_SFLOAT, VK_FORMAT_R32G32B32A32_SFLOAT, VK_FORMAT_R32G32B32A32_SFLOAT,
+    VK_FORMAT_R16G16B16A16_SFLOAT};
+constexpr VkDeviceSize kGBufferTexelBytes[gpu::kGBufferTargetCount] = {16, 16, 16, 8};
+
+enum class Pass { Forward, GBuffer };
+
+const char* shaderFor(ShadingMode mode) {
+  switch (mode) {
+    case ShadingMode::Plain:
+      return "render_plain.frag";
+    case ShadingMode::Triplanar:
+      return "render_triplanar.frag";
+    case ShadingMode::Normals:
+      return "render_normals.frag";
+  }
+  return "render_triplanar.frag";  // unreachable: checkRenderOptions rejects other values
+}
+
+const char* modeName(ShadingMode mode) {
+  switch (mode) {
+    case ShadingMode::Plain:
+      return "Plain";
+    case ShadingMode::Triplanar:
+      return "Triplanar";
+    case ShadingMode::Normals:
+      return "Normals";
+  }
+  return "?";
+}
+
+std::string sampleCountList(VkSampleCountFlags counts) {
+  std::string list;
+  for (int samples = 1; samples <= 64; samples *= 2)
+    if (counts & VkSampleCountFlags(samples))
+      list += (list.empty() ? "" : ", ") + std::to_string(samples);
+  return list;
+}
+
+// The render pass of `pass` with `samples` per pixel. Forward: colour (+ depth) with samples,
+// resolved into a single-sample image when samples > 1; the image read back ends in
+// TRANSFER_SRC_OPTIMAL. G-buffer: kGBufferTargetCount single-sample colour targets + depth.
+gpu::UniqueRenderPass createRenderPass(VkDevice device, Pass pass, VkSampleCountFlagBits samples) {
+  std::vector<VkAttachmentDescription> attachments;
+  std::vector<VkAttachmentReference> colour_refs;
+  const auto add = [&](VkFormat format, VkSampleCountFlagBits count, VkAttachmentLoadOp load,
+                       VkAttachmentStoreOp store, VkImageLayout final_layout) {
+    VkAttachmentDescription attachment{};
+    attachment.format = format;
+    attachment.samples = count;
+    attachment.loadOp = load;
+    attachment.storeOp = store;
+    attachment.stencilLoadOp = VK_ATTACHMENT_LOAD_OP_DONT_CARE;
+    attachment.stencilStoreOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
+    attachment.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;  // every pass clears or resolves
+    attachment.finalLayout = final_layout;
+    attachments.push_back(attachment);
+    return uint32_t(attachments.size() - 1);
+  };
+  const bool resolve = pass == Pass::Forward && samples != VK_SAMPLE_COUNT_1_BIT;
+  if (pass == Pass::Forward) {
+    const uint32_t colour = add(
+        kColourFormat, samples, VK_ATTACHMENT_LOAD_OP_CLEAR,
+        resolve ? VK_ATTACHMENT_STORE_OP_DONT_CARE : VK_ATTACHMENT_STORE_OP_STORE,
+        resolve ? VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL : VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
+    colour_refs.push_back({colour, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL});
+  } else {
+    for (VkFormat format : kGBufferFormats) {
+      const uint32_t target =
+          add(format, VK_SAMPLE_COUNT_1_BIT, VK_ATTACHMENT_LOAD_OP_CLEAR,
+              VK_ATTACHMENT_STORE_OP_STORE, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
+      colour_refs.push_back({target, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL});
+    }
+  }
+  const VkAttachmentReference depth_ref{
+      add(kDepthFormat, samples, VK_ATTACHMENT_LOAD_OP_CLEAR, VK_ATTACHMENT_STORE_OP_DONT_CARE,
+          VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL),
+      VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL};
+  VkAttachmentReference resolve_ref{VK_ATTACHMENT_UNUSED, VK_IMAGE_LAYOUT_UNDEFINED};
+  if (resolve)
+    resolve_ref = {add(kColourFormat, VK_SAMPLE_COUNT_1_BIT, VK_ATTACHMENT_LOAD_OP_DONT_CARE,
+                       VK_ATTACHMENT_STORE_OP_STORE, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL),
+                   VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL};
+
+  VkSubpassDescription subpass{};
+  subpass.pipelineBindPoint = VK_PIPELINE_BIND_POINT_GRAPHICS;
+  subpass.colorAttachmentCount = uint32_t(colour_refs.size());
+  subpass.pColorAttachments = colour_refs.data();
+  subpass.pResolveAttachments = resolve ? &resolve_ref : nullptr;
+  subpass.pDepthStencilAttachment = &depth_ref;
+
+  // In: the previous frame's attachment writes and read-back copy finish before this frame
+  // clears the same images. Out: colour writes (and the resolve) are visible to the copy.
+  VkSubpassDependency dependencies[2]{};
+  dependencies[0].srcSubpass = VK_SUBPASS_EXTERNAL;
+  dependencies[0].dstSubpass = 0;
+  dependencies[0].srcStageMask = VK_PIPELINE_STAGE_TRANSFER_BIT |
+                                 VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT |
+                                 VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT;
+  dependencies[0].srcAccessMask =
+      VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT | VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT;
+  dependencies[0].dstStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT |
+                                 VK_PIPELINE_STAGE_EARLY_FRAGMENT_TESTS_BIT |
+                                 VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT;
+  dependencies[0].dstAccessMask =
+      VK_ACCESS_COLOR_ATTACHMENT_READ_BIT | VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT |
+      VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_READ_BIT | VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT;
+  dependencies[1].srcSubpass = 0;
+  dependencies[1].dstSubpass = VK_SUBPASS_EXTERNAL;
+  dependencies[1].srcStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT;
+  dependencies[1].srcAccessMask = VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT;
+  dependencies[1].dstStageMask = VK_PIPELINE_STAGE_TRANSFER_BIT;
+  dependencies[1].dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
+
+  auto info = gpu::makeInfo<VkRenderPassCreateInfo>(VK_STRUCTURE_TYPE_RENDER_PASS_CREATE_INFO);
+  info.attachmentCount = uint32_t(attachments.size());
+  info.pAttachments = attachments.data();
+  info.subpassCount = 1;
+  info.pSubpasses = &subpass;
+  info.dependencyCount = 2;
+  info.pDependencies = dependencies;
+  VkRenderPass render_pass = VK_NULL_HANDLE;
+  VK_CHECK(vkCreateRenderPass(device, &info, nullptr, &render_pass));
+  return gpu::UniqueRenderPass(device, render_pass);
+}
+
+// The images one pass draws into at one size, the framebuffer over them, and the host buffer
+// they are read back into.
+struct Targets {
+  Pass pass = Pass::Forward;
+  uint32_t width = 0, height = 0;
+  VkSampleCountFlagBits samples = VK_SAMPLE_COUNT_1_BIT;
+  std::vector<gpu::DeviceImage> colour;  // Forward: [colour] or [colour, resolve]; G-buffer
+  gpu::DeviceImage depth;
+  gpu::UniqueFramebuffer framebuffer;
+  gpu::Buffer readback;
+  std::vector<VkDeviceSize> readback_offsets;  // per read-back image
+  std::vector<VkImage> read_images;            // the images copied into readback
+};
+
+}  // namespace
+
+struct Renderer::Impl {
+  gpu::Context& context;
+  Bounds bounds;
+  uint32_t index_count = 0;
+  bool has_texture = false;
+  uint32_t timestamp_bits = 0;  // 0: the queue cannot write timestamps
+
+  gpu::Buffer vertices, indices, uniforms;
+  gpu::DeviceImage texture;
+  gpu::UniqueSampler mip_sampler, level0_sampler;
+  gpu::UniqueDescriptorSetLayout set_layout;
+  gpu::UniquePipelineLayout pipeline_layout;
+  gpu::UniqueDescriptorPool descriptor_pool;  // frees the sets
+  VkDescriptorSet mip_set = VK_NULL_HANDLE, level0_set = VK_NULL_HANDLE;
+  gpu::UniqueQueryPool query_pool;  // two timestamps, reused by every frame
+  // Declared before the targets and pipelines that were made with them.
+  std::map<std::pair<Pass, VkSampleCountFlagBits>, gpu::UniqueRenderPass> render_passes;
+  std::map<std::tuple<Pass, ShadingMode, VkSampleCountFlagBits>, gpu::UniquePipeline> pipelines;
+  std::unique_ptr<Targets> targets;
+
+  Impl(gpu::Context& context_in, const Mesh& mesh, const Image& texture_image);
+  // Throws polytile::Error when the device cannot render `options` in `pass`.
+  void checkDevice(Pass pass, const RenderOptions& options, const char* what) const;
+  VkRenderPass renderPass(Pass pass, VkSampleCountFlagBits samples);
+  VkPipeline pipeline(Pass pass, ShadingMode mode, VkSampleCountFlagBits samples);
+  Targets& ensureTargets(Pass pass, uint32_t width, uint32_t height, VkSampleCountFlagBits samples);
+  void writeUniforms(const RenderOptions& options);
+  // Submits `frames` renders of the prepared targets, the last one read back; returns the
+  // GPU time of each (empty without timestamps).
+  std::vector<double> draw(Pass pass, VkPipeline pipeline, VkDescriptorSet set,
+                           std::span<const VkClearValue> clear_values, int frames);
+};
+
+Renderer::Impl::Impl(gpu::Context& context_in, const Mesh& mesh, const Image& texture_image)
+    : context(context_in) {
+  validateMesh(mesh, "Renderer");
+  if (mesh.positions.size() > UINT32_MAX || mesh.triangles.size() > UINT32_MAX / 3)
+    throw Error("Renderer: " + std::to_string(mesh.triangles.size()) + " triangles over " +
+                std::to_string(mesh.positions.size()) +
+                " vertices exceed 32-bit indices; split the mesh");
+  bounds = meshBounds(mesh);
+  index_count = uint32_t(mesh.triangles.size() * 3);
+  const VkDevice device = context.device();
+  const VkPhysicalDeviceLimits& limits = context.limits();
+
+  uint32_t family_count = 0;
+  vkGetPhysicalDeviceQueueFamilyProperties(context.physicalDevice(), &family_count, nullptr);
+  std::vector<VkQueueFamilyProperties> families(family_count);
+  vkGetPhysicalDeviceQueueFamilyProperties(context.physicalDevice(), &family_count,
+                                           families.data());
+  const VkQueueFamilyProperties& family = families.at(context.queueFamily());
+  if (!(family.queueFlags & VK_QUEUE_GRAPHICS_BIT))
+    throw Error("Renderer: the queue polytile uses on " + std::string(context.deviceName()) +
+                " has no graphics support; rendering needs a graphics queue");
+  timestamp_bits = limits.timestampPeriod > 0 ? family.timestampValidBits : 0;
+  if (!gpu::hasFormatFeatures(context, kDepthFormat,
+                              VK_FORMAT_FEATURE_DEPTH_STENCIL_ATTACHMENT_BIT))
+    throw Error("Renderer: " + std::string(context.deviceName()) +
+                " cannot render to D32_SFLOAT depth");
+
+  // The texture (a white texel stands in when there is none, so the set is always complete).
+  has_texture =
+      !texture_image.rgba.empty() || texture_image.width != 0 || texture_image.height != 0;
+  if (has_texture) checkTexture(texture_image, "Renderer");
+  const Image placeholder{1, 1, {255, 255, 255, 255}};
+  const Image& source = has_texture ? texture_image : placeholder;
+  const uint32_t max_texture = limits.maxImageDimension2D;
+  if (uint32_t(source.width) > max_texture || uint32_t(source.height) > max_texture)
+    throw Error("Renderer: the texture is " + std::to_string(source.width) + " x " +
+                std::to_string(source.height) + " pixels; " + std::string(context.deviceName()) +
+                " samples at most " + std::to_string(max_texture) + " a side");
+  const std::vector<Image> levels = mipChain(source);
+  texture =
+      gpu::DeviceImage(context,
+                       {.format = kTextureFormat,
+                        .width = uint32_t(source.width),
+                        .height = uint32_t(source.height),
+                        .mip_levels = uint32_t(levels.size()),
+                        .usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT},
+                       "the texture");
+
+  // One staging buffer for the vertices, the indices and every mip level.
+  const std::vector<glm::vec3> normals = vertexNormals(mesh);
+  std::vector<RenderVertex> vertex_data(mesh.positions.size());
+  for (size_t v = 0; v < vertex_data.size(); ++v) vertex_data[v] = {mesh.positions[v], normals[v]};
+  const VkDeviceSize vertex_bytes = vertex_data.size() * sizeof(RenderVertex);
+  const VkDeviceSize index_bytes = VkDeviceSize(index_count) * sizeof(uint32_t);
+  VkDeviceSize staging_bytes = vertex_bytes + index_bytes;
+  std::vector<VkBufferImageCopy> level_copies;
+  for (uint32_t level = 0; level < levels.size(); ++level) {
+    VkBufferImageCopy copy{};
+    copy.bufferOffset = staging_bytes;  // a multiple of 4, the texel size
+    copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, level, 0, 1};
+    copy.imageExtent = {uint32_t(levels[level].width), uint32_t(levels[level].height), 1};
+    level_copies.push_back(copy);
+    staging_bytes += levels[level].rgba.size();
+  }
+  const gpu::Buffer staging(context, staging_bytes, gpu::MemoryDomain::Upload,
+                            VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
+  std::memcpy(staging.mapped(), vertex_data.data(), vertex_bytes);
+  std::memcpy(staging.mapped() + vertex_bytes, mesh.triangles.data(), index_bytes);
+  for (uint32_t level = 0; level < levels.size(); ++level)
+    std::memcpy(staging.mapped() + level_copies[level].bufferOffset, levels[level].rgba.data(),
+                levels[level].rgba.size());
+  vertices = gpu::Buffer(context, vertex_bytes, gpu::MemoryDomain::Device,
+                         VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+  indices = gpu::Buffer(context, index_bytes, gpu::MemoryDomain::Device,
+                        VK_BUFFER_USAGE_INDEX_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+  context.submitAndWait([&](VkCommandBuffer command_buffer) {
+    const VkBufferCopy vertex_copy{0, 0, vertex_bytes};
+    vkCmdCopyBuffer(command_buffer, staging.get(), vertices.get(), 1, &vertex_copy);
+    const VkBufferCopy index_copy{vertex_bytes, 0, index_bytes};
+    vkCmdCopyBuffer(command_buffer, staging.get(), indices.get(), 1, &index_copy);
+    gpu::imageBarrier(command_buffer, texture.image(), VK_IMAGE_ASPECT_COLOR_BIT,
+                      VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                      VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, 0, VK_PIPELINE_STAGE_TRANSFER_BIT,
+                      VK_ACCESS_TRANSFER_WRITE_BIT);
+    vkCmdCopyBufferToImage(command_buffer, staging.get(), texture.image(),
+                           VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, uint32_t(level_copies.size()),
+                           level_copies.data());
+    gpu::imageBarrier(command_buffer, texture.image(), VK_IMAGE_ASPECT_COLOR_BIT,
+                      VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                      VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_TRANSFER_BIT,
+                      VK_ACCESS_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT,
+                      VK_ACCESS_SHADER_READ_BIT);
+    // Later submissions draw from these buffers.
+    gpu::memoryBarrier(command_buffer, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
+                       VK_PIPELINE_STAGE_VERTEX_INPUT_BIT,
+                       VK_ACCESS_VERTEX_ATTRIBUTE_READ_BIT | VK_ACCESS_INDEX_READ_BIT);
+  });
+
+  // Samplers: trilinear, and level 0 only (bilinear) for exact comparisons. Anisotropic
+  // filtering stays off: lavapipe's differs from GPUs', and the baselines do without.
+  const auto sampler = [&](float max_lod) {
+    auto info = gpu::makeInfo<VkSamplerCreateInfo>(VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO);
+    info.magFilter = VK_FILTER_LINEAR;
+    info.minFilter = VK_FILTER_LINEAR;
+    info.mipmapMode = VK_SAMPLER_MIPMAP_MODE_LINEAR;
+    info.addressModeU = VK_SAMPLER_ADDRESS_MODE_REPEAT;
+    info.addressModeV = VK_SAMPLER_ADDRESS_MODE_REPEAT;
+    info.addressModeW = VK_SAMPLER_ADDRESS_MODE_REPEAT;
+    info.maxLod = max_lod;
+    VkSampler handle = VK_NULL_HANDLE;
+    VK_CHECK(vkCreateSampler(device, &info, nullptr, &handle));
+    return gpu::UniqueSampler(device, handle);
+  };
+  mip_sampler = sampler(VK_LOD_CLAMP_NONE);
+  level0_sampler = sampler(0.0f);
+
+  const VkDescriptorSetLayoutBinding bindings[] = {
+      {gpu::kRenderUniformsBinding, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1,
+       VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
+      {gpu::kRenderTextureBinding, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1,
+       VK_SHADER_STAGE_FRAGMENT_BIT, nullptr}};
+  auto set_info = gpu::makeInfo<VkDescriptorSetLayoutCreateInfo>(
+      VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO);
+  set_info.bindingCount = 2;
+  set_info.pBindings = bindings;
+  VkDescriptorSetLayout raw_set_layout = VK_NULL_HANDLE;
+  VK_CHECK(vkCreateDescriptorSetLayout(device, &set_info, nullptr, &raw_set_layout));
+  set_layout = gpu::UniqueDescriptorSetLayout(device, raw_set_layout);
+  // Set kRenderSet only; the polytile mode appends the polycell include's layout as set 1.
+  auto layout_info =
+      gpu::makeInfo<VkPipelineLayoutCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO);
+  layout_info.setLayoutCount = 1;
+  layout_info.pSetLayouts = &raw_set_layout;
+  VkPipelineLayout raw_layout = VK_NULL_HANDLE;
+  VK_CHECK(vkCreatePipelineLayout(device, &layout_info, nullptr, &raw_layout));
+  pipeline_layout = gpu::UniquePipelineLayout(device, raw_layout);
+
+  const VkDescriptorPoolSize pool_sizes[] = {{VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 2},
+                                             {VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 2}};
+  auto pool_info =
+      gpu::makeInfo<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
+  pool_info.maxSets = 2;
+  pool_info.poolSizeCount = 2;
+  pool_info.pPoolSizes = pool_sizes;
+  VkDescriptorPool raw_pool = VK_NULL_HANDLE;
+  VK_CHECK(vkCreateDescriptorPool(device, &pool_info, nullptr, &raw_pool));
+  descriptor_pool = gpu::UniqueDescriptorPool(device, raw_pool);
+
+  uniforms = gpu::Buffer(context, sizeof(RenderUniforms), gpu::MemoryDomain::Upload,
+                         VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
+  for (auto [set, set_sampler] :
+       {std::pair{&mip_set, mip_sampler.get()}, std::pair{&level0_set, level0_sampler.get()}}) {
+    auto allocate =
+        gpu::makeInfo<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
+    allocate.descriptorPool = raw_pool;
+    allocate.descriptorSetCount = 1;
+    allocate.pSetLayouts = &raw_set_layout;
+    VK_CHECK(vkAllocateDescriptorSets(device, &allocate, set));
+    const VkDescriptorBufferInfo buffer_info{uniforms.get(), 0, sizeof(RenderUniforms)};
+    const VkDescriptorImageInfo image_info{set_sampler, texture.view(),
+                                           VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+    VkWriteDescriptorSet writes[2];
+    for (VkWriteDescriptorSet& write : writes) {
+      write = gpu::makeInfo<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);
+      write.dstSet = *set;
+      write.descriptorCount = 1;
+    }
+    writes[0].dstBinding = gpu::kRenderUniformsBinding;
+    writes[0].descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
+    writes[0].pBufferInfo = &buffer_info;
+    writes[1].dstBinding = gpu::kRenderTextureBinding;
+    writes[1].descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
+    writes[1].pImageInfo = &image_info;
+    vkUpdateDescriptorSets(device, 2, writes, 0, nullptr);
+  }
+
+  if (timestamp_bits > 0) {
+    auto query_info =
+        gpu::makeInfo<VkQueryPoolCreateInfo>(VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO);
+    query_info.queryType = VK_QUERY_TYPE_TIMESTAMP;
+    query_info.queryCount = 2;
+    VkQueryPool raw_query_pool = VK_NULL_HANDLE;
+    VK_CHECK(vkCreateQueryPool(device, &query_info, nullptr, &raw_query_pool));
+    query_pool = gpu::UniqueQueryPool(device, raw_query_pool);
+  }
+}
+
+void Renderer::Impl::checkDevice(Pass pass, const RenderOptions& options, const char* what) const {
+  const VkPhysicalDeviceLimits& limits = context.limits();
+  const uint32_t max_width = std::min(limits.maxImageDimension2D, limits.maxFramebufferWidth);
+  const uint32_t max_height = std::min(limits.maxImageDimension2D, limits.maxFramebufferHeight);
+  if (uint32_t(options.width) > max_width || uint32_t(options.height) > max_height)
+    throw Error(std::string(what) + ": an image of " + std::to_string(options.width) + " x " +
+                std::to_string(options.height) + " pixels exceeds what " +
+                std::string(context.deviceName()) + " renders: at most " +
+                std::to_string(max_width) + " x " + std::to_string(max_height) +
+                " (maxImageDimension2D, maxFramebufferWidth / Height)");
+  const VkSampleCountFlags supported =
+      limits.framebufferColorSampleCounts & limits.framebufferDepthSampleCounts;
+  if (!(supported & VkSampleCountFlags(options.msaa)))
+    throw Error(std::string(what) + ": msaa " + std::to_string(options.msaa) +
+                " is not supported by " + std::string(context.deviceName()) + "; it supports " +
+                sampleCountList(supported));
+
+  // Every target's size, before anything is created: images past the format's resource limit
+  // are invalid usage, and past the allocation limit they fail late with a bare VkResult.
+  const auto check = [&](VkFormat format, VkImageUsageFlags usage, VkSampleCountFlagBits samples,
+                         uint64_t texel_bytes, const char* name) {
+    VkImageFormatProperties properties{};
+    const VkResult result =
+        vkGetPhysicalDeviceImageFormatProperties(context.physicalDevice(), format, VK_IMAGE_TYPE_2D,
+                                                 VK_IMAGE_TILING_OPTIMAL, usage, 0, &properties);
+    if (result != VK_SUCCESS)
+      throw Error(std::string(what) + ": " + std::string(context.deviceName()) + " cannot make " +
+                  name + " (" + gpu::resultName(result) + ")");
+    const uint64_t bytes =
+        uint64_t(options.width) * uint64_t(options.height) * texel_bytes * uint64_t(samples);
+    const uint64_t limit =
+        std::min<uint64_t>(properties.maxResourceSize, context.maxAllocationSize());
+    if (bytes > limit)
+      throw Error(std::string(what) + ": " + name + " of " + std::to_string(options.width) + " x " +
+                  std::to_string(options.height) + " pixels with msaa " +
+                  std::to_string(int(samples)) + " needs " + std::to_string(bytes >> 20) +
+                  " MiB; " + std::string(context.deviceName()) + " allows " +
+                  std::to_string(limit >> 20) + " MiB per image");
+  };
+  constexpr VkImageUsageFlags kRead =
+      VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT;
+  const auto samples =
+      pass == Pass::Forward ? VkSampleCountFlagBits(options.msaa) : VK_SAMPLE_COUNT_1_BIT;
+  check(kDepthFormat, VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT, samples, 4, "the depth target");
+  if (pass == Pass::Forward) {
+    check(kColourFormat, kRead, samples, 4, "the colour target");
+  } else {
+    for (uint32_t t = 0; t < gpu::kGBufferTargetCount; ++t)
+      check(kGBufferFormats[t], kRead, VK_SAMPLE_COUNT_1_BIT, kGBufferTexelBytes[t],
+            "a G-buffer target");
+  }
+}
+
+VkRenderPass Renderer::Impl::renderPass(Pass pass, VkSampleCountFlagBits samples) {
+  gpu::UniqueRenderPass& render_pass = render_passes[{pass, samples}];
+  if (!render_pass) render_pass = createRenderPass(context.device(), pass, samples);
+  return render_pass.get();
+}
+
+VkPipeline Renderer::Impl::pipeline(Pass pass, ShadingMode mode, VkSampleCountFlagBits samples) {
+  if (pass == Pass::GBuffer) mode = ShadingMode::Triplanar;  // one G-buffer pipeline
+  gpu::UniquePipeline& pipeline = pipelines[{pass, mode, samples}];
+  if (!pipeline) {
+    const VkVertexInputAttributeDescription attributes[] = {
+        {gpu::kRenderPositionLocation, 0, VK_FORMAT_R32G32B32_SFLOAT,
+         uint32_t(offsetof(RenderVertex, position))},
+        {gpu::kRenderNormalLocation, 0, VK_FORMAT_R32G32B32_SFLOAT,
+         uint32_t(offsetof(RenderVertex, normal))}};
+    pipeline = gpu::createMeshPipeline(
+        context,
+        {.vertex_shader = "render_mesh.vert",
+         .fragment_shader = pass == Pass::GBuffer ? "render_gbuffer.frag" : shaderFor(mode),
+         .layout = pipeline_layout.get(),
+         .render_pass = renderPass(pass, samples),
+         .samples = samples,
+         .color_attachments = pass == Pass::GBuffer ? gpu::kGBufferTargetCount : 1u,
+         .vertex_stride = uint32_t(sizeof(RenderVertex)),
+         .attributes = attributes});
+  }
+  return pipeline.get();
+}
+
+Targets& Renderer::Impl::ensureTargets(Pass pass, uint32_t width, uint32_t height,
+                                       VkSampleCountFlagBits samples) {
+  if (targets && targets->pass == pass && targets->width == width && targets->height == height &&
+      targets->samples == samples)
+    return *targets;
+  targets.reset();  // free the old size's memory first
+  auto made = std::make_unique<Targets>();
+  made->pass = pass;
+  made->width = width;
+  made->height = height;
+  made->samples = samples;
+  const auto image = [&](VkFormat format, VkSampleCountFlagBits count, VkImageUsageFlags usage,
+                         VkImageAspectFlags aspect, const char* what) {
+    return gpu::DeviceImage(context,
+                            {.format = format,
+                             .width = width,
+                             .height = height,
+                             .samples = count,
+                             .usage = usage,
+                             .aspect = aspect},
+                            what);
+  };
+  constexpr VkImageUsageFlags kReadTarget =
+      VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT;
+  std::vector<VkDeviceSize> texel_bytes;
+  if (pass == Pass::Forward) {
+    const bool resolve = samples != VK_SAMPLE_COUNT_1_BIT;
+    made->colour.push_back(
+        image(kColourFormat, samples,
+              resolve ? VkImageUsageFlags(VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT) : kReadTarget,
+              VK_IMAGE_ASPECT_COLOR_BIT, "the colour target"));
+    if (resolve)
+      made->colour.push_back(image(kColourFormat, VK_SAMPLE_COUNT_1_BIT, kReadTarget,
+                                   VK_IMAGE_ASPECT_COLOR_BIT, "the resolve target"));
+    made->read_images.push_back(made->colour.back().image());
+    texel_bytes.push_back(4);
+  } else {
+    for (uint32_t t = 0; t < gpu::kGBufferTargetCount; ++t) {
+      made->colour.push_back(image(kGBufferFormats[t], VK_SAMPLE_COUNT_1_BIT, kReadTarget,
+                                   VK_IMAGE_ASPECT_COLOR_BIT, "a G-buffer target"));
+      made->read_images.push_back(made->colour.back().image());
+      texel_bytes.push_back(kGBufferTexelBytes[t]);
+    }
+  }
+  made->depth = image(kDepthFormat, samples, VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT,
+                      VK_IMAGE_ASPECT_DEPTH_BIT, "the depth target");
+
+  // Attachment order of createRenderPass: colour targets, depth, resolve.
+  std::vector<VkImageView> views;
+  for (size_t i = 0; i < made->colour.size(); ++i)
+    if (pass == Pass::GBuffer || i == 0) views.push_back(made->colour[i].view());
+  views.push_back(made->depth.view());
+  if (pass == Pass::Forward && made->colour.size() == 2) views.push_back(made->colour[1].view());
+  auto framebuffer_info =
+      gpu::makeInfo<VkFramebufferCreateInfo>(VK_STRUCTURE_TYPE_FRAMEBUFFER_CREATE_INFO);
+  framebuffer_info.renderPass = renderPass(pass, samples);
+  framebuffer_info.attachmentCount = uint32_t(views.size());
+  framebuffer_info.pAttachments = views.data();
+  framebuffer_info.width = width;
+  framebuffer_info.height = height;
+  framebuffer_info.layers = 1;
+  VkFramebuffer framebuffer = VK_NULL_HANDLE;
+  VK_CHECK(vkCreateFramebuffer(context.device(), &framebuffer_info, nullptr, &framebuffer));
+  made->framebuffer = gpu::UniqueFramebuffer(context.device(), framebuffer);
+
+  // Offsets are multiples of 16 (the largest texel), as copies into buffers require.
+  VkDeviceSize offset = 0;
+  for (VkDeviceSize bytes : texel_bytes) {
+    made->readback_offsets.push_back(offset);
+    offset += VkDeviceSize(width) * height * bytes;
+  }
+  made->readback =
+      gpu::Buffer(context, offset, gpu::MemoryDomain::Readback, VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+  targets = std::move(made);
+  return *targets;
+}
+
+void Renderer::Impl::writeUniforms(const RenderOptions& options) {
+  const RenderView view = makeRenderView(bounds, options);
+  RenderUniforms values{};
+  values.mvp = glm::mat4(view.mvp);  // products in double, then rounded once
+  values.model = glm::mat4(1.0f);
+  values.camera_position = glm::vec4(glm::vec3(view.eye), 1.0f);
+  values.light_direction = glm::vec4(glm::vec3(view.light), 0.0f);
+  values.texture_params = glm::vec4(float(view.texture_frequency), gpu::kTriplanarSharpness,
+                                    options.lit ? 1.0f : 0.0f, 0.0f);
+  values.plain_u = glm::vec4(glm::vec3(view.plain_u), 0.0f);
+  values.plain_v = glm::vec4(glm::vec3(view.plain_v), 0.0f);
+  // The previous submission has completed (submitAndWait), so nothing reads the buffer now.
+  std::memcpy(uniforms.mapped(), &values, sizeof(values));
+}
+
+std::vector<double> Renderer::Impl::draw(Pass pass, VkPipeline pipeline_handle, VkDescriptorSet set,
+                                         std::span<const VkClearValue> clear_values, int frames) {
+  Targets& target = *targets;
+  std::vector<double> frame_ms;
+  for (int frame = 0; frame < frames; ++frame) {
+    const bool read_back = frame == frames - 1;
+    context.submitAndWait([&](VkCommandBuffer command_buffer) {
+      if (query_pool) {
+        vkCmdResetQueryPool(command_buffer, query_pool.get(), 0, 2);
+        vkCmdWriteTimestamp(command_buffer, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, query_pool.get(), 0);
+      }
+      auto begin = gpu::makeInfo<VkRenderPassBeginInfo>(VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO);
+      begin.renderPass = renderPass(pass, target.samples);
+      begin.framebuffer = target.framebuffer.get();
+      begin.renderArea = {{0, 0}, {target.width, target.height}};
+      begin.clearValueCount = uint32_t(clear_values.size());
+      begin.pClearValues = clear_values.data();
+      vkCmdBeginRenderPass(command_buffer, &begin, VK_SUBPASS_CONTENTS_INLINE);
+      vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_handle);
+      const VkViewport viewport{0, 0, float(target.width), float(target.height), 0, 1};
+      vkCmdSetViewport(command_buffer, 0, 1, &viewport);
+      vkCmdSetScissor(command_buffer, 0, 1, &begin.renderArea);
+      vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_GRAPHICS,
+                              pipeline_layout.get(), gpu::kRenderSet, 1, &set, 0, nullptr);
+      const VkBuffer vertex_buffer = vertices.get();
+      const VkDeviceSize vertex_offset = 0;
+      vkCmdBindVertexBuffers(command_buffer, 0, 1, &vertex_buffer, &vertex_offset);
+      vkCmdBindIndexBuffer(command_buffer, indices.get(), 0, VK_INDEX_TYPE_UINT32);
+      vkCmdDrawIndexed(command_buffer, index_count, 1, 0, 0, 0);
+      vkCmdEndRenderPass(command_buffer);
+      if (query_pool)
+        vkCmdWriteTimestamp(command_buffer, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, query_pool.get(),
+                            1);
+      if (!read_back) return;
+      for (size_t i = 0; i < target.read_images.size(); ++i) {
+        VkBufferImageCopy copy{};
+        copy.bufferOffset = target.readback_offsets[i];
+        copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+        copy.imageExtent = {target.width, target.height, 1};
+        vkCmdCopyImageToBuffer(command_buffer, target.read_images[i],
+                               VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, target.readback.get(), 1,
+                               &copy);
+      }
+      gpu::memoryBarrier(command_buffer, VK_PIPELINE_STAGE_TRANSFER_BIT,
+                         VK_ACCESS_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_HOST_BIT,
+                         VK_ACCESS_HOST_READ_BIT);
+    });
+    if (query_pool) {
+      uint64_t stamps[2] = {0, 0};
+      VK_CHECK(vkGetQueryPoolResults(context.device(), query_pool.get(), 0, 2, sizeof(stamps),
+                                     stamps, sizeof(uint64_t),
+                                     VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
+      const uint64_t mask = timestamp_bits >= 64 ? ~0ull : (1ull << timestamp_bits) - 1;
+      const uint64_t ticks = (stamps[1] - stamps[0]) & mask;  // wraps within the valid bits
+      frame_ms.push_back(double(ticks) * double(context.limits().timestampPeriod) * 1e-6);
+    }
+  }
+  return frame_ms;
+}
+
+Renderer::Renderer(gpu::Context& context, const Mesh& mesh, const Image& texture)
+    : impl_(std::make_unique<Impl>(context, mesh, texture)) {}
+
+Renderer::~Renderer() = default;
+
+RenderResult Renderer::render(const RenderOptions& options) {
+  checkRenderOptions(options, "render");
+  impl_->checkDevice(Pass::Forward, options, "render");
+  if (options.mode != ShadingMode::Normals && !impl_->has_texture)
+    throw Error(std::string("render: ShadingMode::") + modeName(options.mode) +
+                " samples a texture, and this Renderer was made without one");
+  const auto samples = VkSampleCountFlagBits(options.msaa);
+  const uint32_t width = uint32_t(options.width), height = uint32_t(options.height);
+  const VkPipeline pipeline = impl_->pipeline(Pass::Forward, options.mode, samples);
+  const Targets& target = impl_->ensureTargets(Pass::Forward, width, height, samples);
+  impl_->writeUniforms(options);
+
+  // The clear colour is linear: the sRGB attachment encodes it back to options.background.
+  VkClearValue clear_values[3]{};
+  for (int c = 0; c < 3; ++c)
+    clear_values[0].color.float32[c] = float(srgbToLinear(options.background[c]));
+  clear_values[0].color.float32[3] = options.background.a;
+  clear_values[1].depthStencil = {1.0f, 0};
+  RenderResult result;
+  result.gpu_frame_ms = impl_->draw(
+      Pass::Forward, pipeline, options.mipmaps ? impl_->mip_set : impl_->level0_set,
+      std::span(clear_values, samples == VK_SAMPLE_COUNT_1_BIT ? 2 : 3), options.frames);
+  result.image = {options.width, options.height, std::vector<uint8_t>(size_t(width) * height * 4)};
+  std::memcpy(result.image.rgba.data(), target.readback.mapped(), result.image.rgba.size());
+  return result;
+}
+
+GBuffer Renderer::renderGBuffer(const RenderOptions& options) {
+  checkRenderOptions(options, "renderGBuffer");
+  if (options.msaa != 1)
+    throw Error("renderGBuffer: msaa " + std::to_string(options.msaa) +
+                "; the G-buffer holds one sample per pixel (use msaa 1)");
+  impl_->checkDevice(Pass::GBuffer, options, "renderGBuffer");
+  const uint32_t width = uint32_t(options.width), height = uint32_t(options.height);
+  const VkPipeline pipeline =
+      impl_->pipeline(Pass::GBuffer, ShadingMode::Triplanar, VK_SAMPLE_COUNT_1_BIT);
+  const Targets& target = impl_->ensureTargets(Pass::GBuffer, width, height, VK_SAMPLE_COUNT_1_BIT);
+  impl_->writeUniforms(options);
+  VkClearValue clear_values[gpu::kGBufferTargetCount + 1]{};  // zeros: uncovered
+  clear_values[gpu::kGBufferTargetCount].depthStencil = {1.0f, 0};
+  impl_->draw(Pass::GBuffer, pipeline, impl_->mip_set, clear_values, 1);
+
+  GBuffer result;
+  result.width = options.width;
+  result.height = options.height;
+  const size_t pixels = size_t(width) * height;
+  const auto floats = [&](uint32_t target_index) {
+    std::vector<glm::vec4> values(pixels);
+    std::memcpy(values.data(), target.readback.mapped() + target.readback_offsets[target_index],
+                pixels * sizeof(glm::vec4));
+    return values;
+  };
+  result.position = floats(gpu::kGBufferPositionLocation);
+  result.ddx = floats(gpu::kGBufferDdxLocation);
+  result.ddy = floats(gpu::kGBufferDdyLocation);
+  result.normal.resize(pixels);
+  const std::byte* halves =
+      target.readback.mapped() + target.readback_offsets[gpu::kGBufferNormalLocation];
+  for (size_t i = 0; i < pixels; ++i) {
+    uint64_t packed;
+    std::memcpy(&packed, halves + i * sizeof(packed), sizeof(packed));
+    result.normal[i] = glm::unpackHalf4x16(packed);
+  }
+  result.coverage.resize(pixels);
+  for (size_t i = 0; i < pixels; ++i) result.coverage[i] = result.position[i].w > 0.5f ? 1 : 0;
+  return result;
+}
+
+RenderResult renderMesh(gpu::Context& context, const Mesh& mesh, const Image& texture,
+                        const RenderOptions& options) {
+  return Renderer(context, mesh, texture).render(options);
+}
+
+GBuffer renderGBuffer(gpu::Context& context, const Mesh& mesh, const RenderOptions& options) {
+  return Renderer(context, mesh, Image{}).renderGBuffer(options);
+}
+
+}  // namespace polytile

@@ -1,0 +1,23 @@
+// The vertex stage of every render pipeline (forward modes and the G-buffer): object-space
+// position and normal pass through, so fragment stages shade in object space, where the
+// polycube was built (DESIGN §4).
+#version 460
+#extension GL_GOOGLE_include_directive : require
+
+#include "shared/render_layout.h"
+
+layout(std140, set = kRenderSet, binding = kRenderUniformsBinding) uniform Uniforms {
+  RenderUniforms u;
+};
+
+layout(location = kRenderPositionLocation) in vec3 in_position;
+layout(location = kRenderNormalLocation) in vec3 in_normal;
+
+layout(location = 0) out vec3 object_position;
+layout(location = 1) out vec3 object_normal;
+
+void main() {
+  object_position = in_position;
+  object_normal = in_normal;
+  gl_Position = u.mvp * vec4(in_position, 1.0);
+}

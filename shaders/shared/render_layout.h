@@ -1,0 +1,75 @@
+// Data layout of the render_* shaders, shared by C++ (host/render/renderer.cpp) and GLSL:
+// written once, std140, checked by static_assert in host/render/renderer.cpp.
+//
+// Descriptor set 0 belongs to the renderer (uniforms + the user's texture). Set 1 is left
+// free for the polycell include (shaders/polytile.glsl, compiled with `#define POLYTILE_SET
+// 1`), so the polytile shading mode adds one set layout and changes nothing here.
+#ifndef POLYTILE_RENDER_LAYOUT_H
+#define POLYTILE_RENDER_LAYOUT_H
+
+#ifdef __cplusplus
+#include <cstdint>
+
+#include <glm/glm.hpp>
+
+namespace polytile::gpu {
+using uint = uint32_t;
+using vec4 = glm::vec4;
+using mat4 = glm::mat4;
+#define POLYTILE_CONSTANT inline constexpr
+#else
+#define POLYTILE_CONSTANT const
+#endif
+
+POLYTILE_CONSTANT uint kRenderSet = 0u;          // the renderer's own bindings
+POLYTILE_CONSTANT uint kRenderPolytileSet = 1u;  // reserved: the polycell include's bindings
+
+// Set 0 bindings.
+POLYTILE_CONSTANT uint kRenderUniformsBinding = 0u;  // uniform RenderUniforms (all stages)
+POLYTILE_CONSTANT uint kRenderTextureBinding = 1u;   // sampler2D: the texture with its mips
+
+// Vertex attributes: one interleaved binding of RenderVertex (host/render/renderer.cpp).
+POLYTILE_CONSTANT uint kRenderPositionLocation = 0u;  // vec3, object space
+POLYTILE_CONSTANT uint kRenderNormalLocation = 1u;    // vec3, object space, area-weighted
+// Location 2 is reserved for _POLYTILE_POS (DESIGN §4: optimized polycube-space coordinates).
+
+// Colour attachments of the G-buffer pass (render_gbuffer.frag), in attachment order.
+POLYTILE_CONSTANT uint kGBufferPositionLocation = 0u;  // RGBA32F: object position, w = 1
+POLYTILE_CONSTANT uint kGBufferDdxLocation = 1u;       // RGBA32F: dFdx(position), w = 0
+POLYTILE_CONSTANT uint kGBufferDdyLocation = 2u;       // RGBA32F: dFdy(position), w = 0
+POLYTILE_CONSTANT uint kGBufferNormalLocation = 3u;    // RGBA16F: object normal, w = 1
+POLYTILE_CONSTANT uint kGBufferTargetCount = 4u;
+
+// Shading constants, the same in the CPU reference (host/render/render_reference.cpp).
+POLYTILE_CONSTANT float kTriplanarSharpness = 4.0f;  // weights |n|^k, normalized to sum 1
+POLYTILE_CONSTANT float kAmbient = 0.3f;             // lit = albedo * (a + (1 - a) max(n.l, 0))
+
+// One draw's parameters (std140: every member is 16-byte aligned, no padding appears).
+struct RenderUniforms {
+  mat4 mvp;              // object space -> clip space (Vulkan: y down, depth in [0, 1])
+  mat4 model;            // object -> world; identity: the renderer shades in object space
+  vec4 camera_position;  // object space, w = 1
+  vec4 light_direction;  // object space, unit, pointing towards the light; w = 0
+  vec4 texture_params;   // x: texture repeats per object unit (1 / texture_scale);
+                         // y: triplanar exponent k; z: 1 = lit, 0 = unlit; w: 0
+  vec4 plain_u;          // Plain: u = dot(plain_u.xyz, p) * texture_params.x
+  vec4 plain_v;          // Plain: v = dot(plain_v.xyz, p) * texture_params.x
+};
+
+#ifdef __cplusplus
+}  // namespace polytile::gpu
+#else
+// Helpers shared by the render_*.frag shaders (GLSL only).
+
+// Lambert + ambient, applied after texturing when `lit`. `n` (unit) is turned towards the
+// eye first, so back faces of open meshes are lit like front faces (the renderer does not
+// cull); `to_eye` = camera position - p, `light` = unit direction towards the light.
+vec3 renderLight(vec3 albedo, vec3 n, vec3 to_eye, vec3 light, bool lit) {
+  if (!lit) return albedo;
+  if (dot(n, to_eye) < 0.0) n = -n;
+  return albedo * (kAmbient + (1.0 - kAmbient) * max(dot(n, light), 0.0));
+}
+#endif
+#undef POLYTILE_CONSTANT
+
+#endif  // POLYTILE_RENDER_LAYOUT_H
