@@ -204,7 +204,7 @@ void main() {
     const int64_t depth_last = min64(int64_t(keep_hi_uvw.z), lastVoxelTouching(w_max));
     for (int64_t depth = depth_first; depth <= depth_last; ++depth) {
       const i64vec3 voxel = i64vec3(column, row_index, depth);
-      if (true) setBit(fromWalkFrame(ivec3(voxel), w));
+      if (triangleTouchesBox(ta, tb, tc, voxel)) setBit(fromWalkFrame(ivec3(voxel), w));
     }
   }
 }
