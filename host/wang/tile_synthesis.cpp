@@ -516,15 +516,19 @@ std::vector<TileImage> synthesizeTiles(
     try {
       size_t reported = 0;
       std::unique_lock lock(mutex);
-      while (finished_workers < threads) {
+      // Report every change, and the last one even when the workers finish before this
+      // thread first looks.
+      for (;;) {
         changed.wait(lock, [&] { return done != reported || finished_workers == threads; });
-        if (progress && done != reported && !failure) {
+        if (done != reported) {
           reported = done;
-          lock.unlock();
-          progress(reported, total);
-          lock.lock();
+          if (progress && !failure) {
+            lock.unlock();
+            progress(reported, total);
+            lock.lock();
+          }
         }
-        reported = done;
+        if (finished_workers == threads && done == reported) break;
       }
     } catch (...) {
       stop = true;  // the workers finish their current tile; the jthreads join on the way out
