@@ -1,0 +1,236 @@
+#include "mapping/cell_projection.h"
+
+#include <cmath>
+#include <utility>
+
+namespace polytile {
+
+namespace {
+
+// Every projection here is "move q along a line until it meets the surface": a class (and the
+// piece of the cell q is in) only chooses the line's direction v(q). The meeting point, its
+// facelet and the Jacobian are then computed the same way for all classes (crossSurface).
+struct Direction {
+  glm::dvec3 v{0.0};
+  glm::dmat3 jv{0.0};  // jv[j][i] = d v_i / d q_j (glm columns are derivatives)
+  bool ok = false;
+};
+
+// Tolerance for "on a plane" decisions: the arithmetic is exact up to rounding of O(1) values.
+constexpr double kTolerance = 1e-12;
+
+glm::dmat3 fromRows(const glm::dvec3& r0, const glm::dvec3& r1, const glm::dvec3& r2) {
+  return glm::transpose(glm::dmat3(r0, r1, r2));
+}
+
+// Lines meeting the cell edges {x = 1/2, y = 1/2} and {y = -1/2, z = -1/2} (a two-line
+// congruence), as a polynomial direction pointing towards the first edge. Used for L5 (piece
+// x >= y) and Tripod6a (chamber x >= y >= z); see docs/projections.md.
+Direction edgePairDirection(const glm::dvec3& q) {
+  const double x = q.x, y = q.y, z = q.z;
+  Direction d;
+  d.v = {(0.5 - x) * (0.5 + y), (0.5 - y) * (0.5 + y), (0.5 + z) * (0.5 - y)};
+  d.jv = fromRows({-(0.5 + y), 0.5 - x, 0.0}, {0.0, -2.0 * y, 0.0}, {0.0, -(0.5 + z), 0.5 - y});
+  d.ok = true;
+  return d;
+}
+
+// Direction computed in permuted coordinates (sorted[m] = q[index[m]]), mapped back.
+Direction permuteBack(const Direction& sorted, const int index[3]) {
+  Direction d;
+  d.ok = sorted.ok;
+  for (int m = 0; m < 3; ++m) {
+    d.v[index[m]] = sorted.v[m];
+    for (int n = 0; n < 3; ++n) d.jv[index[n]][index[m]] = sorted.jv[n][m];
+  }
+  return d;
+}
+
+Direction cornerDirection(const glm::dvec3& q) {  // central from the corner (-1/2, -1/2, -1/2)
+  Direction d;
+  d.v = q + glm::dvec3(0.5);
+  d.jv = glm::dmat3(1.0);
+  d.ok = true;
+  return d;
+}
+
+Direction edgeDirection(const glm::dvec3& q) {  // central from the edge {y = -1/2, z = -1/2}
+  Direction d;
+  d.v = {0.0, q.y + 0.5, q.z + 0.5};
+  d.jv = fromRows({0.0, 0.0, 0.0}, {0.0, 1.0, 0.0}, {0.0, 0.0, 1.0});
+  d.ok = true;
+  return d;
+}
+
+Direction flatDirection() {  // orthographic onto z = 0
+  Direction d;
+  d.v = {0.0, 0.0, 1.0};
+  d.ok = true;
+  return d;
+}
+
+Direction lDirection(const glm::dvec3& q) {  // two pieces, mirror images across x = y
+  if (q.x >= q.y) return edgePairDirection(q);
+  const int index[3] = {1, 0, 2};
+  return permuteBack(edgePairDirection({q.y, q.x, q.z}), index);
+}
+
+Direction tripodDirection(const glm::dvec3& q) {  // six chambers of the coordinate order
+  int index[3] = {0, 1, 2};
+  if (q[index[0]] < q[index[1]]) std::swap(index[0], index[1]);
+  if (q[index[1]] < q[index[2]]) std::swap(index[1], index[2]);
+  if (q[index[0]] < q[index[1]]) std::swap(index[0], index[1]);
+  return permuteBack(edgePairDirection({q[index[0]], q[index[1]], q[index[2]]}), index);
+}
+
+// v / |v| and its Jacobian; false when v = 0 (q on the congruence's own lines).
+bool normalize(const glm::dvec3& v, const glm::dmat3& jv, glm::dvec3& n, glm::dmat3& jn) {
+  const double length = glm::length(v);
+  if (!(length > 0.0)) return false;
+  n = v / length;
+  jn = (glm::dmat3(1.0) - glm::outerProduct(n, n)) * jv / length;
+  return true;
+}
+
+// Stair6b: a blend of two two-line congruences, T(e1, e11) (exact on faces x+, z+, y+, y-) and
+// its image T(e3, e12) (exact on x-, z-, y+, y-), weighted by w = 1 on x+ and z+, 0 on x- and
+// z-; on y+ and y- both are orthographic in the same direction, so any blend is. w is constant
+// on half-planes through the edges {x = 1/2, z = -1/2} and {x = -1/2, z = 1/2}, where it jumps
+// (those two edges are singular anyway: the face rules disagree there). No piecewise two-line
+// construction can turn between the two families continuously; the blend can. Known weakness:
+// near the segment (1/2, 0, -1/2) - (-1/2, 0, 1/2), which symmetry sends to the centre, the lines
+// run nearly parallel to the y = 0 facelets and |J| grows like 1/distance.
+Direction stairDirection(const glm::dvec3& q) {
+  const double x = q.x, y = q.y, z = q.z;
+  Direction d;
+  const double h = 1.0 - std::fabs(x - z);
+  if (!(h > 0.0)) return d;
+  const double w = glm::clamp(0.5 + 0.5 * (x + z) / h, 0.0, 1.0);
+  const double s = x >= z ? 1.0 : -1.0;
+  const glm::dvec3 grad_w(0.5 * (1.0 / h + s * (x + z) / (h * h)), 0.0,
+                          0.5 * (1.0 / h - s * (x + z) / (h * h)));
+  const glm::dvec3 d1((0.5 - x) * (0.5 + y), (0.5 - y) * (0.5 + y), (z - 0.5) * (0.5 - y));
+  const glm::dmat3 j1 =
+      fromRows({-(0.5 + y), 0.5 - x, 0.0}, {0.0, -2.0 * y, 0.0}, {0.0, 0.5 - z, 0.5 - y});
+  const glm::dvec3 d3((0.5 + x) * (0.5 + y), -(0.5 - y) * (0.5 + y), -(0.5 + z) * (0.5 - y));
+  const glm::dmat3 j3 =
+      fromRows({0.5 + y, 0.5 + x, 0.0}, {0.0, 2.0 * y, 0.0}, {0.0, 0.5 + z, -(0.5 - y)});
+  glm::dvec3 n1(0.0), n3(0.0);
+  glm::dmat3 jn1(0.0), jn3(0.0);
+  const bool ok1 = normalize(d1, j1, n1, jn1), ok3 = normalize(d3, j3, n3, jn3);
+  // d1 vanishes only on e1, e11 (where w = 1), d3 only on e3, e12 (w = 0): singular edges.
+  if ((w > 0.0 && !ok1) || (w < 1.0 && !ok3)) return d;
+  d.v = w * n1 + (1.0 - w) * n3;
+  d.jv = glm::outerProduct(n1 - n3, grad_w) + w * jn1 + (1.0 - w) * jn3;
+  d.ok = true;
+  return d;
+}
+
+Direction canonicalDirection(CellClass cell_class, const glm::dvec3& q) {
+  switch (cell_class) {
+    case CellClass::Corner3: return cornerDirection(q);
+    case CellClass::Edge4a: return edgeDirection(q);
+    case CellClass::Flat4b: return flatDirection();
+    case CellClass::L5: return lDirection(q);
+    case CellClass::Tripod6a: return tripodDirection(q);
+    case CellClass::Stair6b: return stairDirection(q);
+    default: return {};
+  }
+}
+
+// Where the line q + mu v meets a facelet of `pattern`: of the (at most three) points where it
+// meets the planes q[k] = 0, the one inside the cell whose two adjacent octants are one solid,
+// one empty. Each class's line meets the surface exactly once inside the cell, so at most one
+// candidate qualifies (several only where they coincide, on a facelet edge).
+CellProjection crossSurface(uint8_t pattern, const glm::dvec3& q, const Direction& d) {
+  CellProjection result;
+  double best_mu = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    if (d.v[k] == 0.0) continue;
+    const double mu = -q[k] / d.v[k];
+    glm::dvec3 point = q + mu * d.v;
+    point[k] = 0.0;
+    bool inside = true;
+    int quadrant = 0, ambiguous = 0;  // sign bits of the two in-plane coordinates
+    for (int i = 0; i < 3; ++i) {
+      if (i == k) continue;
+      if (std::fabs(point[i]) > 0.5 + kTolerance) inside = false;
+      if (point[i] > kTolerance) quadrant |= 1 << i;
+      else if (point[i] >= -kTolerance) ambiguous |= 1 << i;  // on a facelet edge: either side
+    }
+    if (!inside) continue;
+    int solid_octant = -1;
+    for (int subset = ambiguous;; subset = (subset - 1) & ambiguous) {
+      const int low = quadrant | subset, high = low | (1 << k);
+      const bool low_solid = (pattern >> low) & 1, high_solid = (pattern >> high) & 1;
+      if (low_solid != high_solid) {
+        solid_octant = low_solid ? low : high;
+        break;
+      }
+      if (subset == 0) break;
+    }
+    if (solid_octant < 0) continue;
+    if (result.valid && std::fabs(mu) >= best_mu) continue;
+    best_mu = std::fabs(mu);
+    result.valid = true;
+    result.axis = k;
+    result.octant = solid_octant;
+    result.point = glm::clamp(point, glm::dvec3(-0.5), glm::dvec3(0.5));
+    // P = q + mu(q) v(q) with mu = -q_k / v_k: dP/dq = I + v (grad mu)^T + mu dv/dq.
+    glm::dvec3 grad_mu(0.0);
+    for (int j = 0; j < 3; ++j)
+      grad_mu[j] = (j == k ? -1.0 / d.v[k] : 0.0) + q[k] * d.jv[j][k] / (d.v[k] * d.v[k]);
+    result.jacobian = glm::dmat3(1.0) + glm::outerProduct(d.v, grad_mu) + mu * d.jv;
+    for (int j = 0; j < 3; ++j) result.jacobian[j][k] = 0.0;  // exactly: P_k is 0 identically
+  }
+  return result;
+}
+
+CellProjection invalidProjection(const glm::dvec3& q) {
+  CellProjection result;
+  result.point = q;
+  return result;
+}
+
+bool isManifoldClass(CellClass cell_class) {
+  return cell_class != CellClass::Empty && cell_class != CellClass::Full &&
+         cell_class != CellClass::NonManifold;
+}
+
+}  // namespace
+
+CellProjection projectCanonical(CellClass cell_class, const glm::dvec3& q) {
+  if (!isManifoldClass(cell_class)) return invalidProjection(q);
+  const Direction d = canonicalDirection(cell_class, q);
+  if (!d.ok || d.v == glm::dvec3(0.0)) return invalidProjection(q);
+  CellProjection result = crossSurface(canonicalPattern(cell_class), q, d);
+  if (!result.valid) return invalidProjection(q);
+  return result;
+}
+
+CellProjection projectInCell(uint8_t pattern, const glm::dvec3& q) {
+  const CellConfig& config = cellConfig(pattern);
+  if (!isManifoldClass(config.cell_class)) return invalidProjection(q);
+  // The symmetry maps canonical-frame offsets to cell-frame offsets; it is a signed permutation,
+  // so its inverse is its transpose and every transform below is exact.
+  const glm::mat<3, 3, int>& symmetry = cubeSymmetries()[config.symmetry].matrix;
+  const glm::dmat3 to_cell(symmetry);
+  CellProjection canonical = projectCanonical(config.cell_class, glm::transpose(to_cell) * q);
+  if (!canonical.valid) return invalidProjection(q);
+  CellProjection result;
+  result.valid = true;
+  result.point = to_cell * canonical.point;
+  result.jacobian = to_cell * canonical.jacobian * glm::transpose(to_cell);
+  for (int row = 0; row < 3; ++row)
+    if (symmetry[canonical.axis][row] != 0) result.axis = row;
+  const glm::dvec3 offset((canonical.octant & 1) ? 1.0 : -1.0, (canonical.octant & 2) ? 1.0 : -1.0,
+                          (canonical.octant & 4) ? 1.0 : -1.0);
+  const glm::dvec3 cell_offset = to_cell * offset;
+  result.octant = (cell_offset.x > 0 ? 1 : 0) | (cell_offset.y > 0 ? 2 : 0) |
+                  (cell_offset.z > 0 ? 4 : 0);
+  // Complement: same surface, solid and empty swapped; the solid side is across the facelet.
+  if (config.complement) result.octant ^= 1 << result.axis;
+  return result;
+}
+
+}  // namespace polytile
