@@ -80,6 +80,10 @@ endif()
 if(POLYTILE_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()
+option(POLYTILE_BUILD_FUZZERS "Build the libFuzzer targets of tests/fuzz (clang; scripts/fuzz)" OFF)
+if(POLYTILE_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
+endif()
 
 install(TARGETS polytile polytile_cli EXPORT polytileTargets
   ARCHIVE DESTINATION lib LIBRARY DESTINATION lib RUNTIME DESTINATION bin)

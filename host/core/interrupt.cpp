@@ -42,7 +42,9 @@ void writeAll(int fd, const std::string& text) {
   // Held until _exit: a thread about to create or rename a temporary waits here forever.
   registryMutex().lock();
   for (const std::string& path : registry()) ::unlink(path.c_str());
-  const char* name = signal_number == SIGINT ? "SIGINT" : "SIGTERM";
+  const char* name = signal_number == SIGINT   ? "SIGINT"
+                     : signal_number == SIGHUP ? "SIGHUP"
+                                               : "SIGTERM";
   // A progress bar may have left the cursor mid-line on a terminal.
   writeAll(STDERR_FILENO, std::string(::isatty(STDERR_FILENO) ? "\n" : "") + program +
                               ": interrupted by " + name + "; unfinished outputs were removed\n");
@@ -58,6 +60,7 @@ void installInterruptHandling(const char* program) {
     sigemptyset(&signals);
     sigaddset(&signals, SIGINT);
     sigaddset(&signals, SIGTERM);
+    sigaddset(&signals, SIGHUP);  // the terminal went away: the same situation
     if (const int error = ::pthread_sigmask(SIG_BLOCK, &signals, nullptr); error != 0)
       throw std::system_error(error, std::generic_category(), "pthread_sigmask");
     std::thread(watch, signals, std::string(program)).detach();

@@ -1,16 +1,16 @@
 #pragma once
-// Ctrl-C and SIGTERM during a long command: the process stops at once, removes the temporary
-// files of writes in progress (so no partial output and no stray "*.tmp-<pid>" is left, and
-// previous outputs stay as they were), prints one line and exits 128 + the signal number.
+// Ctrl-C, SIGTERM or SIGHUP during a long command: the process stops at once, removes the
+// temporary files of writes in progress (so no partial output and no stray "*.tmp-<pid>" is left,
+// and previous outputs stay as they were), prints one line and exits 128 + the signal number.
 #include <filesystem>
 #include <functional>
 
 namespace polytile {
 
-// Routes SIGINT and SIGTERM to a watcher thread (blocked everywhere else, taken with sigwait),
-// so the clean-up runs as ordinary code under the registry lock below rather than in a signal
-// handler racing the threads that create files. Call it first thing in main, before any thread
-// exists: threads inherit the blocked signals. `program` prefixes the message
+// Routes SIGINT, SIGTERM and SIGHUP to a watcher thread (blocked everywhere else, taken with
+// sigwait), so the clean-up runs as ordinary code under the registry lock below rather than in a
+// signal handler racing the threads that create files. Call it first thing in main, before any
+// thread exists: threads inherit the blocked signals. `program` prefixes the message
 // ("polytile: interrupted by SIGTERM; unfinished outputs were removed"). Idempotent.
 void installInterruptHandling(const char* program);
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <climits>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <memory>
@@ -153,12 +154,18 @@ Image loadImage(const std::filesystem::path& path, const ImageLoadOptions& optio
   if (sniffed.has_size && (sniffed.width <= 0 || sniffed.height <= 0))
     throw Error(what + ": the image is " + sizeText(sniffed.width, sniffed.height) + " pixels");
 
+  // Refuse absurd sizes from the header before stb does with a vaguer message.
+  if (sniffed.has_size && uint64_t(sniffed.width) * uint64_t(sniffed.height) > options.max_pixels)
+    throw Error(what + ": the image is " + sizeText(sniffed.width, sniffed.height) +
+                " pixels, more than the limit of " + std::to_string(options.max_pixels) + " pixels");
+
   int width = 0, height = 0, channels = 0;
   if (!stbi_info_from_memory(data, length, &width, &height, &channels)) {
     if (sniffed.has_signature)
       throw Error(what + ": the image is truncated or corrupt: " + stbi_failure_reason());
     throw Error(what + ": not a PNG, JPEG, TGA or BMP image");
   }
+  height = std::abs(height);  // stb reports a top-down BMP's height as stored: negative
   if (width <= 0 || height <= 0)
     throw Error(what + ": the image is " + sizeText(width, height) + " pixels");
   const uint64_t pixels = uint64_t(width) * uint64_t(height);

@@ -127,10 +127,12 @@ void checkObjVertexLines(std::string_view text, const std::string& what) {
   size_t line_number = 0;
   size_t pos = 0;
   while (pos < text.size()) {
-    size_t end = text.find('\n', pos);
+    // Lines end at \n, \r\n or a lone \r, as tinyobj reads them.
+    size_t end = text.find_first_of("\r\n", pos);
     if (end == std::string_view::npos) end = text.size();
     std::string_view line = text.substr(pos, end - pos);
     pos = end + 1;
+    if (end + 1 < text.size() && text[end] == '\r' && text[end + 1] == '\n') ++pos;
     ++line_number;
     size_t i = 0;
     while (i < line.size() && isObjSpace(line[i])) ++i;
