@@ -168,6 +168,10 @@ PolytileAsset parseAsset(const std::vector<uint8_t>& bytes, const std::string& w
       r.fail("grid dimension " + std::to_string(asset.grid.dims[axis]) + " out of range");
   }
   if (!(asset.grid.cube_size > 0) || !std::isfinite(asset.grid.cube_size)) r.fail("bad cube size");
+  // Before allocating: a header of a few bytes may declare 1028^3 cubes.
+  const uint64_t cubes = uint64_t(asset.grid.dims.x) * uint64_t(asset.grid.dims.y) *
+                        uint64_t(asset.grid.dims.z);
+  if ((cubes + 7) / 8 > r.remaining()) r.fail("truncated (occupancy)");
   asset.occupancy = Occupancy(asset.grid.dims);
   std::vector<uint8_t> bits;
   r.getBytes(bits, (asset.occupancy.solid.size() + 7) / 8);
@@ -186,7 +190,8 @@ PolytileAsset parseAsset(const std::vector<uint8_t>& bytes, const std::string& w
   asset.gutter = r.get<int32_t>();
   asset.mip_levels = r.get<int32_t>();
   asset.tile_count = r.get<uint32_t>();
-  if (asset.gutter < 1 || !std::has_single_bit(unsigned(asset.gutter)) || asset.tile_size < 4 * asset.gutter ||
+  if (asset.gutter < 1 || asset.gutter > 256 || !std::has_single_bit(unsigned(asset.gutter)) ||
+      asset.tile_size < 4 * asset.gutter ||
       asset.tile_size > 1024 || asset.tile_size % asset.gutter != 0)
     r.fail("bad tile size " + std::to_string(asset.tile_size) + " / gutter " + std::to_string(asset.gutter));
   if (asset.mip_levels != std::countr_zero(unsigned(asset.gutter)) + 1) r.fail("bad mip level count");

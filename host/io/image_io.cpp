@@ -94,6 +94,8 @@ uint32_t readLe32(const unsigned char* p) {
 struct Sniffed {
   bool has_signature = false;
   bool has_size = false;
+  bool png = false;
+  bool maybe_jpeg = false;  // stb takes any file starting 0xFF (fill bytes), then SOI, as JPEG
   int64_t width = 0;
   int64_t height = 0;
 };
@@ -105,6 +107,7 @@ Sniffed sniff(const std::string& bytes) {
   static constexpr unsigned char kPng[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   if (n >= 8 && std::memcmp(p, kPng, 8) == 0) {
     s.has_signature = true;
+    s.png = true;
     if (n >= 24 && std::memcmp(p + 12, "IHDR", 4) == 0) {
       s.has_size = true;
       s.width = readBe32(p + 16);
@@ -121,8 +124,92 @@ Sniffed sniff(const std::string& bytes) {
       s.height = height < 0 ? -int64_t(height) : height;
     }
   }
+  s.maybe_jpeg = n >= 1 && p[0] == 0xff;
   return s;
 }
+
+// stb_image 2.27 (Debian 12) builds a JPEG Huffman table without checking that its 16 code
+// counts sum to at most 256, and writes past the table when they do (fixed upstream in 2.28).
+// Every DHT segment stb would read is checked first, walking the markers as stb does.
+bool jpegHuffmanTablesFit(const std::string& bytes) {
+  const auto* p = reinterpret_cast<const unsigned char*>(bytes.data());
+  const size_t n = bytes.size();
+  auto at = [&](size_t index) -> unsigned { return index < n ? p[index] : 0; };  // as stb reads
+  size_t i = 0;
+  while (i + 1 < n) {
+    const unsigned marker = p[i + 1];
+    // Entropy-coded data, stuffed 0xFF00, fill bytes, and markers without a length (SOI too).
+    if (p[i] != 0xff || marker == 0xff) {
+      ++i;
+      continue;
+    }
+    if (marker == 0x00 || marker == 0x01 || (marker >= 0xd0 && marker <= 0xd9)) {
+      i += 2;
+      continue;
+    }
+    const int64_t length = int64_t(at(i + 2) << 8 | at(i + 3));
+    if (marker == 0xc4) {
+      int64_t left = length - 2;
+      size_t table = i + 4;
+      while (left > 0) {
+        unsigned codes = 0;
+        for (size_t k = 1; k <= 16; ++k) codes += at(table + k);
+        if (codes > 256) return false;
+        left -= 17 + int64_t(codes);
+        table += 17 + codes;
+      }
+      if (left != 0) return true;  // stb refuses the segment after reading it
+    }
+    i += 2 + size_t(length);
+  }
+  return true;
+}
+
+// stb_image allocates each IDAT chunk's declared length (up to 2 GiB) before reading it, so a
+// PNG is first walked chunk by chunk: every chunk must lie inside the file.
+bool pngChunksFit(const std::string& bytes) {
+  const auto* p = reinterpret_cast<const unsigned char*>(bytes.data());
+  size_t offset = 8;
+  while (offset + 8 <= bytes.size()) {
+    const uint64_t length = readBe32(p + offset);
+    if (offset + 12 + length > bytes.size()) return false;
+    if (std::memcmp(p + offset + 4, "IEND", 4) == 0) return true;
+    offset += 12 + size_t(length);
+  }
+  return true;  // no IEND: stb reports that itself
+}
+
+// stb reads zeros past the end of a file instead of failing (BMP and TGA pixels, for one), so
+// it reads through callbacks that note when it asked for bytes that are not there. stb refills
+// its 128-byte buffer with short reads near the end; any other short read, or a refill that
+// finds nothing (stb refills only when it needs the next byte), means a truncated file.
+struct BoundedReader {
+  const std::string& bytes;
+  size_t position = 0;
+  bool read_past_end = false;
+
+  stbi_io_callbacks callbacks() const {
+    stbi_io_callbacks io;
+    io.read = [](void* user, char* out, int size) {
+      auto& self = *static_cast<BoundedReader*>(user);
+      const size_t count = std::min(size_t(size), self.bytes.size() - self.position);
+      if (count < size_t(size) && (count == 0 || size != 128)) self.read_past_end = true;
+      std::memcpy(out, self.bytes.data() + self.position, count);
+      self.position += count;
+      return int(count);
+    };
+    io.skip = [](void* user, int count) {
+      auto& self = *static_cast<BoundedReader*>(user);
+      const int64_t target = int64_t(self.position) + count;
+      self.position = size_t(std::clamp<int64_t>(target, 0, int64_t(self.bytes.size())));
+    };
+    io.eof = [](void* user) {
+      const auto& self = *static_cast<const BoundedReader*>(user);
+      return int(self.position >= self.bytes.size());
+    };
+    return io;
+  }
+};
 
 std::string sizeText(int64_t width, int64_t height) {
   return std::to_string(width) + "x" + std::to_string(height);
@@ -158,6 +245,12 @@ Image loadImage(const std::filesystem::path& path, const ImageLoadOptions& optio
   if (sniffed.has_size && uint64_t(sniffed.width) * uint64_t(sniffed.height) > options.max_pixels)
     throw Error(what + ": the image is " + sizeText(sniffed.width, sniffed.height) +
                 " pixels, more than the limit of " + std::to_string(options.max_pixels) + " pixels");
+  if (sniffed.png && !pngChunksFit(bytes))
+    throw Error(what +
+                ": the image is truncated or corrupt: a PNG chunk runs past the end of the file");
+  if (sniffed.maybe_jpeg && !jpegHuffmanTablesFit(bytes))
+    throw Error(
+        what + ": the image is truncated or corrupt: a JPEG Huffman table has more than 256 codes");
 
   int width = 0, height = 0, channels = 0;
   if (!stbi_info_from_memory(data, length, &width, &height, &channels)) {
@@ -176,24 +269,28 @@ Image loadImage(const std::filesystem::path& path, const ImageLoadOptions& optio
   Image image;
   image.width = width;
   image.height = height;
-  image.rgba.resize(pixels * 4);
   int decoded_width = 0, decoded_height = 0, decoded_channels = 0;
-  if (stbi_is_16_bit_from_memory(data, length)) {
-    std::unique_ptr<stbi_us, StbFree> decoded(stbi_load_16_from_memory(
-        data, length, &decoded_width, &decoded_height, &decoded_channels, 4));
+  BoundedReader reader{bytes};
+  const stbi_io_callbacks io = reader.callbacks();
+  auto checkDecoded = [&](const void* decoded) {
     if (!decoded)
       throw Error(what + ": the image is truncated or corrupt: " + stbi_failure_reason());
+    if (reader.read_past_end)
+      throw Error(what + ": the image is truncated or corrupt: the file ends inside the pixels");
     if (decoded_width != width || decoded_height != height)
       throw Error(what + ": the image is corrupt: its size changed while decoding");
+    image.rgba.resize(pixels * 4);  // only now: the header alone may declare max_pixels
+  };
+  if (stbi_is_16_bit_from_memory(data, length)) {
+    std::unique_ptr<stbi_us, StbFree> decoded(stbi_load_16_from_callbacks(
+        &io, &reader, &decoded_width, &decoded_height, &decoded_channels, 4));
+    checkDecoded(decoded.get());
     for (size_t k = 0; k < image.rgba.size(); ++k)
       image.rgba[k] = static_cast<uint8_t>((uint32_t(decoded.get()[k]) * 255 + 32767) / 65535);
   } else {
-    std::unique_ptr<stbi_uc, StbFree> decoded(
-        stbi_load_from_memory(data, length, &decoded_width, &decoded_height, &decoded_channels, 4));
-    if (!decoded)
-      throw Error(what + ": the image is truncated or corrupt: " + stbi_failure_reason());
-    if (decoded_width != width || decoded_height != height)
-      throw Error(what + ": the image is corrupt: its size changed while decoding");
+    std::unique_ptr<stbi_uc, StbFree> decoded(stbi_load_from_callbacks(
+        &io, &reader, &decoded_width, &decoded_height, &decoded_channels, 4));
+    checkDecoded(decoded.get());
     std::memcpy(image.rgba.data(), decoded.get(), image.rgba.size());
   }
   return image;

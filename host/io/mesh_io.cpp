@@ -164,8 +164,26 @@ void checkObjVertexLines(std::string_view text, const std::string& what) {
   }
 }
 
-Mesh loadObj(const std::string& text, const std::string& what) {
-  checkObjVertexLines(text, what);
+// tinyobj converts a `vw` (skin weight) line's joint id from float to int unchecked (undefined
+// for 1e38); polytile ignores skin weights, so such lines are made comments first.
+std::string withoutSkinWeights(const std::string& text) {
+  std::string out = text;
+  for (size_t pos = 0; pos < out.size();) {
+    size_t i = pos;
+    while (i < out.size() && (out[i] == ' ' || out[i] == '\t')) ++i;
+    if (i + 2 < out.size() && out[i] == 'v' && out[i + 1] == 'w' &&
+        (out[i + 2] == ' ' || out[i + 2] == '\t'))
+      out[i] = '#';
+    const size_t end = out.find_first_of("\r\n", pos);
+    if (end == std::string::npos) break;
+    pos = end + 1;
+  }
+  return out;
+}
+
+Mesh loadObj(const std::string& original, const std::string& what) {
+  checkObjVertexLines(original, what);
+  const std::string text = withoutSkinWeights(original);
   tinyobj::ObjReaderConfig config;
   config.triangulate = true;
   config.vertex_color = false;
