@@ -1,6 +1,17 @@
 // The GPU voxelizer (on whatever device the Context picks; lavapipe here) against the CPU
 // reference, in the same run, on bunny, spot and teapot at resolutions 64 and 256. Both
 // lattices per iteration; counters: triangles/s and touched voxels (cubes + cells)/s.
+//   voxelize_cpu/...       voxelizeReference, single-threaded.
+//   voxelize_gpu/...       voxelizeGpu on one Context kept across iterations (the pipeline is
+//                          built once), fresh buffers and results every call.
+//   voxelize_gpu_warm/...  one GpuVoxelizer and one result kept across iterations: buffers
+//                          and result storage are reused, as a program that voxelizes
+//                          repeatedly (the viewer) does.
+//   voxelize_gpu_cold/...  a CLI-like single call: a new Context (device, pipeline: lavapipe
+//                          compiles the shader with LLVM) and one voxelizeGpu per iteration.
+// Wall-clock time is what counts (UseRealTime); the GPU rows' CPU column is the whole
+// process's CPU time, lavapipe's worker threads included, which shows the work done even on a
+// busy machine. Run with --benchmark_repetitions=5 --benchmark_report_aggregates_only=true.
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -56,6 +67,27 @@ void voxelizeOnGpu(benchmark::State& state, gpu::Context& context, const Input& 
   setCounters(state, input, voxels);
 }
 
+void voxelizeGpuWarm(benchmark::State& state, gpu::Context& context, const Input& input) {
+  GpuVoxelizer voxelizer(context);
+  Voxels voxels;
+  voxelizer.voxelize(input.mesh, input.grid, {}, voxels);  // buffers, pipeline
+  for (auto _ : state) {
+    voxelizer.voxelize(input.mesh, input.grid, {}, voxels);
+    benchmark::DoNotOptimize(voxels.cubes.words.data());
+  }
+  setCounters(state, input, voxels);
+}
+
+void voxelizeGpuCold(benchmark::State& state, const Input& input) {
+  Voxels voxels;
+  for (auto _ : state) {
+    gpu::Context context;
+    voxels = voxelizeGpu(context, input.mesh, input.grid);
+    benchmark::DoNotOptimize(voxels.cubes.words.data());
+  }
+  setCounters(state, input, voxels);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -79,7 +111,21 @@ int main(int argc, char** argv) {
             ("voxelize_gpu/" + suffix).c_str(),
             [&input, &context](benchmark::State& state) { voxelizeOnGpu(state, context, input); })
             ->Unit(benchmark::kMillisecond)
+            ->MeasureProcessCPUTime()
+            ->UseRealTime();
+        benchmark::RegisterBenchmark(
+            ("voxelize_gpu_warm/" + suffix).c_str(),
+            [&input, &context](benchmark::State& state) { voxelizeGpuWarm(state, context, input); })
+            ->Unit(benchmark::kMillisecond)
+            ->MeasureProcessCPUTime()
             ->UseRealTime();  // the calling thread mostly waits on the GPU's fence
+        if (resolution == 256)
+          benchmark::RegisterBenchmark(
+              ("voxelize_gpu_cold/" + suffix).c_str(),
+              [&input](benchmark::State& state) { voxelizeGpuCold(state, input); })
+              ->Unit(benchmark::kMillisecond)
+              ->MeasureProcessCPUTime()
+              ->UseRealTime();
       }
     benchmark::RunSpecifiedBenchmarks();
     benchmark::Shutdown();

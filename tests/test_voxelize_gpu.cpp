@@ -1,6 +1,7 @@
 // voxelizeGpu against voxelizeReference, bit for bit, on both lattices: every shared mesh at
 // several resolutions, hand-made triangles with exactly-touching cases, long rows, and the
-// same work forced through tiny buffers, dispatches and item chunks.
+// same work forced through tiny buffers, dispatches and item chunks, through the staging path
+// of discrete GPUs, and through a GpuVoxelizer that reuses its buffers.
 #include <random>
 #include <sstream>
 #include <string>
@@ -125,7 +126,7 @@ TEST(VoxelizeGpu, HugeTriangleWithLongRowsAt512) {
   VoxelizeGpuStats stats;
   const Voxels gpu = expectSameAsReference(mesh, cubeGrid({512, 512, 512}), {}, &stats);
   EXPECT_GT(gpu.cubes.count(), 100000u);
-  EXPECT_LE(stats.items, 2u * 514u);  // one item per row: rows are long, items few
+  EXPECT_LE(stats.items, 2u * 514u);  // items are rows (or blocks of rows): long, and few
 }
 
 TEST(VoxelizeGpu, RandomTrianglesWithExactContacts) {
@@ -176,6 +177,113 @@ TEST(VoxelizeGpu, ChunkedWorkGivesTheSameBits) {
   EXPECT_GT(chunked_stats.layer_slabs, 10u);
   EXPECT_GT(chunked_stats.dispatches, 2 * chunked_stats.triangle_chunks);
   EXPECT_EQ(chunked_stats.items, plain_stats.items);
+}
+
+// The shader sets exactly the voxels that pass triangleTouchesBox (it solves the test, it does
+// not walk the reference's candidates): that is the reference's result only because the
+// reference's walk reaches every voxel that passes. Check that premise by brute force.
+TEST(VoxelizeGpu, ReferenceSetsExactlyTheVoxelsThatPassTheTest) {
+  std::mt19937 rng(77);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const Grid grid = cubeGrid({9, 8, 7});
+  uint64_t voxels = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    std::array<glm::dvec3, 3> tri;
+    for (glm::dvec3& p : tri) {
+      p = glm::dvec3(unit(rng) * 9, unit(rng) * 8, unit(rng) * 7);
+      if (trial % 4 == 0) p = glm::round(p * 2.0) / 2.0;  // on grid and cell planes
+      if (trial % 9 == 0) p = tri[0];                     // degenerate
+    }
+    const SnappedMesh mesh = triangles({tri});
+    for (Lattice lattice : {Lattice::Cubes, Lattice::Cells}) {
+      const VoxelBits reference = voxelizeReference(mesh, grid, lattice);
+      const glm::ivec3 dims = latticeDims(grid, lattice);
+      const int64_t offset = latticeOffset(lattice);
+      const FixedTriangle fixed_tri{mesh.vertices[0] + offset, mesh.vertices[1] + offset,
+                                    mesh.vertices[2] + offset};
+      VoxelBits brute(dims);
+      for (int z = 0; z < dims.z; ++z)
+        for (int y = 0; y < dims.y; ++y)
+          for (int x = 0; x < dims.x; ++x)
+            if (triangleTouchesBox(fixed_tri, {x, y, z})) brute.set(x, y, z);
+      ASSERT_EQ(difference(reference, brute), "") << "trial " << trial;
+      voxels += brute.count();
+    }
+  }
+  EXPECT_GT(voxels, 300u * 20u);
+}
+
+TEST(VoxelizeGpu, DegenerateAndThinTriangles) {
+  SnappedMesh mesh = triangles({
+      {{{2.5, 3.5, 0.5}, {2.5, 3.5, 11.5}, {2.5, 3.5, 6.0}}},   // a segment along z
+      {{{0.5, 2.0, 4.0}, {11.0, 2.0, 4.0}, {5.0, 2.0, 4.0}}},   // along x, on grid planes
+      {{{3.0, 0.2, 7.7}, {3.0, 11.9, 7.7}, {3.0, 11.9, 7.7}}},  // along y, a repeated vertex
+      {{{1.1, 1.3, 1.7}, {10.3, 9.9, 10.1}, {5.7, 5.6, 5.9}}},  // a long, nearly flat sliver
+  });
+  // Triangles of 1 / 2 in the fixed-point lattice: the normal's dominant component is 1,
+  // the plane's slab up to 3 cubes thick, and its depth range up to 5 voxels.
+  for (int i = 0; i < 12; ++i) {
+    const uint32_t first = uint32_t(mesh.vertices.size());
+    const glm::i64vec3 p(300 + 200 * i, 900 + 150 * i, 1024 + 7 * i);
+    mesh.vertices.push_back(p);
+    mesh.vertices.push_back(p + glm::i64vec3(1, i % 3 == 0 ? 1 : 0, 600));
+    mesh.vertices.push_back(p + glm::i64vec3(i % 2, 1, 2 * i - 500));
+    mesh.triangles.push_back({first, first + 1, first + 2});
+  }
+  const Voxels gpu = expectSameAsReference(mesh, cubeGrid({12, 12, 12}));
+  EXPECT_GT(gpu.cubes.count(), 30u);
+}
+
+TEST(VoxelizeGpu, StagingPathGivesTheSameBits) {
+  // What a discrete GPU does (device-local buffers and copies), here on lavapipe.
+  const Mesh mesh = test::loadSharedMesh("spot");
+  const Grid grid = makeGrid(meshBounds(mesh), {.resolution = 48});
+  const SnappedMesh snapped = snapToLattice(mesh, grid);
+  VoxelizeGpuStats stats;
+  expectSameAsReference(snapped, grid, {.staging = true}, &stats);
+  EXPECT_EQ(stats.submissions, 1u);
+  expectSameAsReference(
+      snapped, grid,
+      {.max_buffer_bytes = 8192, .max_workgroups = 2, .max_items = 500, .staging = true}, &stats);
+  EXPECT_GT(stats.triangle_chunks, 10u);
+}
+
+TEST(VoxelizeGpu, VoxelizerReusesItsBuffers) {
+  const Mesh mesh = test::loadSharedMesh("bunny");
+  const Grid small = makeGrid(meshBounds(mesh), {.resolution = 40});
+  const Grid large = makeGrid(meshBounds(mesh), {.resolution = 96});
+  const SnappedMesh small_mesh = snapToLattice(mesh, small);
+  const SnappedMesh large_mesh = snapToLattice(mesh, large);
+  const Voxels small_cpu = voxelizeReference(small_mesh, small);
+  const Voxels large_cpu = voxelizeReference(large_mesh, large);
+
+  GpuVoxelizer voxelizer(test::sharedContext());
+  Voxels out;
+  VoxelizeGpuStats stats;
+  voxelizer.voxelize(small_mesh, small, {}, out, &stats);
+  EXPECT_GT(stats.buffers_allocated, 0u);
+  EXPECT_EQ(stats.submissions, 1u);
+  EXPECT_EQ(difference(out.cubes, small_cpu.cubes), "");
+  EXPECT_EQ(difference(out.cells, small_cpu.cells), "");
+  // Same size again: nothing allocated. Larger: the buffers grow. Smaller again: the bits
+  // that the larger run left in them must not show.
+  voxelizer.voxelize(small_mesh, small, {}, out, &stats);
+  EXPECT_EQ(stats.buffers_allocated, 0u);
+  EXPECT_EQ(difference(out.cubes, small_cpu.cubes), "");
+  voxelizer.voxelize(large_mesh, large, {}, out, &stats);
+  EXPECT_GT(stats.buffers_allocated, 0u);
+  EXPECT_EQ(difference(out.cubes, large_cpu.cubes), "");
+  EXPECT_EQ(difference(out.cells, large_cpu.cells), "");
+  voxelizer.voxelize(small_mesh, small, {}, out, &stats);
+  EXPECT_EQ(stats.buffers_allocated, 0u);
+  EXPECT_EQ(difference(out.cubes, small_cpu.cubes), "");
+  EXPECT_EQ(difference(out.cells, small_cpu.cells), "");
+  // A lattice left out comes back empty; the other is still right.
+  voxelizer.voxelize(small_mesh, small, {.cubes = false, .cells = true}, out, &stats);
+  EXPECT_TRUE(out.cubes.words.empty());
+  EXPECT_EQ(difference(out.cells, small_cpu.cells), "");
+  const Voxels returned = voxelizer.voxelize(large_mesh, large);
+  EXPECT_TRUE(returned.cubes == large_cpu.cubes && returned.cells == large_cpu.cells);
 }
 
 TEST(VoxelizeGpu, OneLatticeAndOptions) {
