@@ -13,19 +13,6 @@
 namespace polytile {
 namespace {
 
-Mesh axisAlignedBox(glm::vec3 lo, glm::vec3 hi) {
-  Mesh mesh;
-  for (int i = 0; i < 8; ++i)
-    mesh.positions.push_back({i & 1 ? hi.x : lo.x, i & 2 ? hi.y : lo.y, i & 4 ? hi.z : lo.z});
-  const unsigned quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
-                                {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
-  for (const auto& q : quads) {
-    mesh.triangles.push_back({q[0], q[1], q[2]});
-    mesh.triangles.push_back({q[0], q[2], q[3]});
-  }
-  return mesh;
-}
-
 Polycube polycubeOf(const Mesh& mesh, int resolution, PolycubeOptions options = {}) {
   const Grid grid = makeGrid(meshBounds(mesh), {.resolution = resolution});
   return buildPolycube(mesh, grid, voxelizeReference(snapToLattice(mesh, grid), grid), options);
@@ -44,7 +31,7 @@ void expectManifold(const Polycube& polycube, const std::string& what) {
 
 TEST(Polycube, BoxOnGridPlanesIsExactlyItsCubes) {
   const int n = 8;
-  const Mesh box = axisAlignedBox({0, 0, 0}, {2, 2, 2});
+  const Mesh box = test::axisAlignedBox({0, 0, 0}, {2, 2, 2});
   for (Correction correction : {Correction::Thesis, Correction::CentreInside}) {
     const Polycube polycube = polycubeOf(box, n, {.correction = correction});
     EXPECT_EQ(polycube.stats.cubes, uint64_t(n * n * n)) << correctionName(correction);

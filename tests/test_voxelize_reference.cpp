@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "core/grid.h"
+#include "support/test_support.h"
 #include "voxelize/voxelize.h"
 
 namespace polytile {
@@ -119,22 +120,9 @@ TEST(TriangleBox, PredicateAgreesWithPointSamples) {
   }
 }
 
-Mesh axisAlignedBox(glm::vec3 lo, glm::vec3 hi) {
-  Mesh mesh;
-  for (int i = 0; i < 8; ++i)
-    mesh.positions.push_back({i & 1 ? hi.x : lo.x, i & 2 ? hi.y : lo.y, i & 4 ? hi.z : lo.z});
-  const unsigned quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
-                                {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
-  for (const auto& q : quads) {
-    mesh.triangles.push_back({q[0], q[1], q[2]});
-    mesh.triangles.push_back({q[0], q[2], q[3]});
-  }
-  return mesh;
-}
-
 TEST(VoxelizeReference, BoxOnGridPlanesTouchesTheShellOnBothSides) {
   const int n = 8;
-  const Mesh box = axisAlignedBox({-1.0f, 0.5f, 2.0f}, {3.0f, 4.5f, 6.0f});
+  const Mesh box = test::axisAlignedBox({-1.0f, 0.5f, 2.0f}, {3.0f, 4.5f, 6.0f});
   const Grid grid = makeGrid(meshBounds(box), {.resolution = n});
   ASSERT_EQ(grid.dims, glm::ivec3(n + 4));
   const Voxels voxels = voxelizeReference(snapToLattice(box, grid), grid);

@@ -35,6 +35,19 @@ std::vector<std::string> sharedMeshNames() {
   return names;
 }
 
+Mesh axisAlignedBox(glm::vec3 lo, glm::vec3 hi) {
+  Mesh mesh;
+  for (int i = 0; i < 8; ++i)
+    mesh.positions.push_back({i & 1 ? hi.x : lo.x, i & 2 ? hi.y : lo.y, i & 4 ? hi.z : lo.z});
+  const unsigned quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                                {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& q : quads) {
+    mesh.triangles.push_back({q[0], q[1], q[2]});
+    mesh.triangles.push_back({q[0], q[2], q[3]});
+  }
+  return mesh;
+}
+
 std::filesystem::path scratchDir(std::string_view name) {
   const std::filesystem::path dir =
       std::filesystem::temp_directory_path() / "polytile-tests" / std::string(name);

@@ -21,6 +21,9 @@ Mesh loadSharedMesh(std::string_view name);
 // Every mesh under ../shared/assets/meshes, by stem ("bunny", "spot", ...), sorted.
 std::vector<std::string> sharedMeshNames();
 
+// A closed box [lo, hi] of 12 outward-facing triangles.
+Mesh axisAlignedBox(glm::vec3 lo, glm::vec3 hi);
+
 // A fresh, empty directory for a test's outputs (removed and recreated on each call).
 std::filesystem::path scratchDir(std::string_view name);
 
