@@ -1,0 +1,340 @@
+#include "mapping/polycell_map.h"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <string>
+#include <unordered_map>
+
+#include "core/error.h"
+#include "mapping/cell_projection.h"
+#include "voxelize/voxelize.h"
+#include "wang/edge_colouring.h"
+
+namespace polytile {
+
+uint32_t polycellFaceletMask(uint8_t pattern) {
+  uint32_t mask = 0;
+  for (int axis = 0; axis < 3; ++axis) {
+    const int lower = axis == 0 ? 1 : 0, higher = axis == 2 ? 1 : 2;
+    for (int quadrant = 0; quadrant < 4; ++quadrant) {
+      const int low = ((quadrant & 1) << lower) | (((quadrant >> 1) & 1) << higher);
+      const int high = low | (1 << axis);
+      if (((pattern >> low) & 1) != ((pattern >> high) & 1)) mask |= 1u << (4 * axis + quadrant);
+    }
+  }
+  return mask;
+}
+
+uint32_t polycellConfigWord(uint8_t pattern) {
+  const CellConfig& config = cellConfig(pattern);
+  uint32_t word = uint32_t(config.cell_class) & gpu::kPolytileConfigClassMask;
+  if (config.complement) word |= 1u << gpu::kPolytileConfigComplementBit;
+  const glm::mat<3, 3, int>& m = cubeSymmetries()[config.symmetry].matrix;
+  for (int column = 0; column < 3; ++column)
+    for (int row = 0; row < 3; ++row) {
+      if (m[column][row] == 0) continue;
+      const uint32_t code = uint32_t(row) | (m[column][row] < 0 ? 4u : 0u);
+      word |= code << (gpu::kPolytileConfigSymmetryShift + 3 * uint32_t(column));
+    }
+  word |= polycellFaceletMask(pattern) << gpu::kPolytileConfigFaceletShift;
+  return word;
+}
+
+namespace {
+
+constexpr uint32_t kBrickVolume = gpu::kPolytileBrickSize * gpu::kPolytileBrickSize * gpu::kPolytileBrickSize;
+
+// Class priority of a rectangular cell's partner (thesis 4.2: 4b, 4a, 3, 5), then the rest.
+int partnerRank(CellClass cell_class) {
+  switch (cell_class) {
+    case CellClass::Flat4b: return 0;
+    case CellClass::Edge4a: return 1;
+    case CellClass::Corner3: return 2;
+    case CellClass::L5: return 3;
+    case CellClass::Tripod6a: return 4;
+    case CellClass::Stair6b: return 5;
+    default: return -1;
+  }
+}
+
+bool hasProjection(uint8_t pattern) { return partnerRank(cellConfig(pattern).cell_class) >= 0; }
+
+constexpr glm::ivec3 kFaceSteps[6] = {{-1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}, {0, 0, -1}, {0, 0, 1}};
+
+struct Record {
+  uint32_t kind = gpu::kPolytileKindDirect;
+  glm::ivec3 target{0};
+  int merge_axis = 0;
+  bool merge_positive = false;
+};
+
+}  // namespace
+
+PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh) {
+  const Occupancy& occupancy = asset.occupancy;
+  const PolycubeSurface& surface = asset.surface;
+  const glm::ivec3 lattice = occupancy.dims + 1;
+  auto vertexIndex = [&](glm::ivec3 v) {
+    return uint64_t(v.x) + uint64_t(lattice.x) * (uint64_t(v.y) + uint64_t(lattice.y) * uint64_t(v.z));
+  };
+  auto inLattice = [&](glm::ivec3 v) {
+    return glm::all(glm::greaterThanEqual(v, glm::ivec3(0))) && glm::all(glm::lessThan(v, lattice));
+  };
+
+  // Surface face of (cube, direction).
+  std::unordered_map<uint64_t, uint32_t> face_of;
+  face_of.reserve(surface.faces.size() * 2);
+  auto faceKey = [&](glm::ivec3 cube, int direction) {
+    return occupancy.index(cube) * 6 + uint64_t(direction);
+  };
+  for (uint32_t f = 0; f < surface.faces.size(); ++f)
+    face_of.emplace(faceKey(surface.faces[f].cube, int(surface.faces[f].direction)), f);
+
+  // Records: surface cells first (in surface vertex order), then fallbacks.
+  std::vector<glm::ivec3> record_cells;
+  std::vector<Record> records;
+  std::unordered_map<uint64_t, uint32_t> record_of;
+  for (const PolycubeSurface::Vertex& vertex : surface.vertices) {
+    if (!hasProjection(vertex.pattern)) continue;
+    record_of.emplace(vertexIndex(vertex.lattice), uint32_t(records.size()));
+    record_cells.push_back(vertex.lattice);
+    records.push_back({gpu::kPolytileKindDirect, vertex.lattice, 0, false});
+  }
+  PolycellTableStats stats;
+  stats.direct_cells = records.size();
+
+  if (mesh != nullptr) {
+    const VoxelBits cells = voxelizeReference(snapToLattice(*mesh, asset.grid), asset.grid, Lattice::Cells);
+    for (int z = 0; z < lattice.z; ++z)
+      for (int y = 0; y < lattice.y; ++y)
+        for (int x = 0; x < lattice.x; ++x) {
+          if (!cells.test(x, y, z)) continue;
+          const glm::ivec3 v(x, y, z);
+          if (hasProjection(occupancy.pattern(v))) continue;
+          Record record;
+          int best_rank = 99;
+          for (int d = 0; d < 6; ++d) {
+            const glm::ivec3 n = v + kFaceSteps[d];
+            if (!inLattice(n)) continue;
+            const int rank = partnerRank(cellConfig(occupancy.pattern(n)).cell_class);
+            if (rank < 0 || rank >= best_rank) continue;
+            best_rank = rank;
+            record.kind = gpu::kPolytileKindRectangular;
+            record.target = n;
+            record.merge_axis = d / 2;
+            record.merge_positive = (d & 1) != 0;
+          }
+          if (best_rank == 99) {
+            // Last resort: breadth-first over face neighbours to the nearest non-trivial cell.
+            std::deque<glm::ivec3> queue{v};
+            std::unordered_map<uint64_t, bool> seen{{vertexIndex(v), true}};
+            bool found = false;
+            while (!queue.empty() && !found) {
+              const glm::ivec3 c = queue.front();
+              queue.pop_front();
+              for (int d = 0; d < 6 && !found; ++d) {
+                const glm::ivec3 n = c + kFaceSteps[d];
+                if (!inLattice(n) || !seen.emplace(vertexIndex(n), true).second) continue;
+                if (hasProjection(occupancy.pattern(n))) {
+                  record.kind = gpu::kPolytileKindNearest;
+                  record.target = n;
+                  found = true;
+                }
+                queue.push_back(n);
+              }
+            }
+            if (!found) continue;  // no surface at all: stays unmapped
+          }
+          if (record.kind == gpu::kPolytileKindRectangular) ++stats.rectangular_cells;
+          else ++stats.nearest_cells;
+          record_of.emplace(vertexIndex(v), uint32_t(records.size()));
+          record_cells.push_back(v);
+          records.push_back(record);
+        }
+  }
+
+  // Facelet faces of every direct cell, in facelet bit order.
+  std::vector<uint32_t> facelet_faces;
+  std::vector<uint32_t> facelet_base(records.size(), 0);
+  for (size_t r = 0; r < stats.direct_cells; ++r) {
+    const glm::ivec3 v = record_cells[r];
+    const uint8_t pattern = occupancy.pattern(v);
+    facelet_base[r] = uint32_t(facelet_faces.size());
+    const uint32_t mask = polycellFaceletMask(pattern);
+    for (int bit = 0; bit < 12; ++bit) {
+      if (!((mask >> bit) & 1u)) continue;
+      const int axis = bit / 4, quadrant = bit % 4;
+      const int lower = axis == 0 ? 1 : 0, higher = axis == 2 ? 1 : 2;
+      const int low = ((quadrant & 1) << lower) | (((quadrant >> 1) & 1) << higher);
+      const int solid = ((pattern >> low) & 1) ? low : low | (1 << axis);
+      const glm::ivec3 cube = v - 1 + glm::ivec3(solid & 1, (solid >> 1) & 1, (solid >> 2) & 1);
+      // The solid cube on the + side faces -axis, and the other way round.
+      const int direction = 2 * axis + (((solid >> axis) & 1) ? 1 : 0);
+      const auto found = face_of.find(faceKey(cube, direction));
+      if (found == face_of.end()) throw Error("polycell tables: a facelet has no surface face (corrupt polycube)");
+      facelet_faces.push_back(found->second);
+    }
+  }
+  for (size_t r = stats.direct_cells; r < records.size(); ++r)
+    facelet_base[r] = facelet_base[record_of.at(vertexIndex(records[r].target))];
+  stats.facelet_words = facelet_faces.size();
+
+  // Bricks that hold a record, in brick index order.
+  const glm::ivec3 bricks = (lattice + int(gpu::kPolytileBrickSize) - 1) >> int(gpu::kPolytileBrickShift);
+  const uint64_t brick_count = uint64_t(bricks.x) * uint64_t(bricks.y) * uint64_t(bricks.z);
+  std::vector<uint32_t> brick_index(brick_count, gpu::kPolytileNoCell);
+  auto brickOf = [&](glm::ivec3 v) {
+    const glm::ivec3 b = v >> int(gpu::kPolytileBrickShift);
+    return uint64_t(b.x) + uint64_t(bricks.x) * (uint64_t(b.y) + uint64_t(bricks.y) * uint64_t(b.z));
+  };
+  for (const glm::ivec3& v : record_cells) brick_index[brickOf(v)] = 0;
+  uint32_t used_bricks = 0;
+  for (uint32_t& b : brick_index)
+    if (b == 0) b = used_bricks++;
+  stats.bricks = used_bricks;
+
+  const uint64_t total = 256 + brick_count + uint64_t(used_bricks) * kBrickVolume +
+                         uint64_t(records.size()) * gpu::kPolytileRecordWords + facelet_faces.size() +
+                         surface.faces.size();
+  if (total >= (uint64_t(1) << 32))
+    throw Error("polycell tables: " + std::to_string(total) + " words exceed 32-bit offsets");
+
+  PolycellTables tables;
+  gpu::PolytileUniforms& u = tables.uniforms;
+  u.origin = glm::vec4(glm::vec3(asset.grid.origin), float(1.0 / asset.grid.cube_size));
+  u.lattice = glm::ivec4(lattice, asset.parameters.up_axis);
+  u.bricks = glm::ivec4(bricks, int(surface.faces.size()));
+  u.tiles = glm::ivec4(asset.tile_size, asset.gutter, asset.mip_levels, int(asset.tile_count));
+  u.offsets.x = 0;
+  u.offsets.y = 256;
+  u.offsets.z = uint32_t(u.offsets.y + brick_count);
+  u.offsets.w = uint32_t(u.offsets.z + uint64_t(used_bricks) * kBrickVolume);
+  u.offsets2.x = uint32_t(u.offsets.w + records.size() * gpu::kPolytileRecordWords);
+  u.offsets2.y = uint32_t(u.offsets2.x + facelet_faces.size());
+  u.offsets2.z = uint32_t(total);
+  u.offsets2.w = 0;
+
+  std::vector<uint32_t>& w = tables.words;
+  w.assign(size_t(total), 0);
+  for (int pattern = 0; pattern < 256; ++pattern) w[u.offsets.x + uint32_t(pattern)] = polycellConfigWord(uint8_t(pattern));
+  std::copy(brick_index.begin(), brick_index.end(), w.begin() + u.offsets.y);
+  std::fill(w.begin() + u.offsets.z, w.begin() + u.offsets.w, gpu::kPolytileNoCell);
+  for (size_t r = 0; r < records.size(); ++r) {
+    const glm::ivec3 v = record_cells[r];
+    const glm::ivec3 local = v & int(gpu::kPolytileBrickSize - 1);
+    const uint64_t slot = u.offsets.z + uint64_t(brick_index[brickOf(v)]) * kBrickVolume +
+                          uint64_t(local.x) + gpu::kPolytileBrickSize * (uint64_t(local.y) + gpu::kPolytileBrickSize * uint64_t(local.z));
+    w[slot] = uint32_t(r);
+    const Record& record = records[r];
+    uint32_t* out = &w[u.offsets.w + r * gpu::kPolytileRecordWords];
+    out[0] = uint32_t(occupancy.pattern(record.target)) | (record.kind << gpu::kPolytileKindShift) |
+             (uint32_t(record.merge_axis) << gpu::kPolytileMergeAxisShift) |
+             (record.merge_positive ? 1u << gpu::kPolytileMergeSideBit : 0u);
+    out[1] = facelet_base[r];
+    out[2] = uint32_t(record.target.x) | (uint32_t(record.target.y) << 16);
+    out[3] = uint32_t(record.target.z);
+  }
+  std::copy(facelet_faces.begin(), facelet_faces.end(), w.begin() + u.offsets2.x);
+  for (size_t f = 0; f < surface.faces.size(); ++f)
+    w[u.offsets2.y + f] = asset.faces[f].tile | (uint32_t(asset.faces[f].rotation) << gpu::kPolytileRotationShift);
+
+  stats.bytes = total * 4 + sizeof(gpu::PolytileUniforms);
+  stats.dense_bytes = uint64_t(lattice.x) * uint64_t(lattice.y) * uint64_t(lattice.z) * 4;
+  tables.stats = stats;
+  return tables;
+}
+
+PolycellPoint mapPoint(const PolycellTables& tables, const glm::dvec3& object_position) {
+  const gpu::PolytileUniforms& u = tables.uniforms;
+  const std::vector<uint32_t>& w = tables.words;
+  PolycellPoint result;
+  const double inverse_size = double(u.origin.w);
+  const glm::dvec3 g = (object_position - glm::dvec3(u.origin)) * inverse_size;
+  const glm::dvec3 rounded = glm::floor(g + 0.5);
+  const glm::ivec3 lattice(u.lattice);
+  if (!(glm::all(glm::greaterThanEqual(rounded, glm::dvec3(0.0))) &&
+        glm::all(glm::lessThan(rounded, glm::dvec3(lattice)))))
+    return result;
+  const glm::ivec3 v(rounded);
+  result.cell = v;
+  const glm::ivec3 b = v >> int(gpu::kPolytileBrickShift);
+  const uint32_t brick = w[u.offsets.y + uint32_t(b.x) + uint32_t(u.bricks.x) * (uint32_t(b.y) + uint32_t(u.bricks.y) * uint32_t(b.z))];
+  if (brick == gpu::kPolytileNoCell) return result;
+  const glm::ivec3 local = v & int(gpu::kPolytileBrickSize - 1);
+  const uint32_t record_index =
+      w[u.offsets.z + brick * kBrickVolume + uint32_t(local.x) +
+        gpu::kPolytileBrickSize * (uint32_t(local.y) + gpu::kPolytileBrickSize * uint32_t(local.z))];
+  if (record_index == gpu::kPolytileNoCell) return result;
+  const uint32_t* record = &w[u.offsets.w + record_index * gpu::kPolytileRecordWords];
+  const uint8_t pattern = uint8_t(record[0] & 0xFFu);
+  const uint32_t kind = (record[0] >> gpu::kPolytileKindShift) & 3u;
+  const glm::ivec3 target(int(record[2] & 0xFFFFu), int(record[2] >> 16), int(record[3]));
+  result.target = target;
+  result.cell_class = cellConfig(pattern).cell_class;
+
+  // Cell-local coordinates of the target and d q / d g.
+  glm::dvec3 q = g - glm::dvec3(target);
+  glm::dmat3 dq_dg(1.0);
+  if (kind == gpu::kPolytileKindRectangular) {
+    // The two cells as one box, squeezed along the merge axis onto the target cell.
+    const int axis = int((record[0] >> gpu::kPolytileMergeAxisShift) & 3u);
+    const double side = ((record[0] >> gpu::kPolytileMergeSideBit) & 1u) ? 1.0 : -1.0;
+    q[axis] = (q[axis] + 0.5 * side) * 0.5;
+    dq_dg[axis][axis] = 0.5;
+  } else if (kind == gpu::kPolytileKindNearest) {
+    for (int axis = 0; axis < 3; ++axis)
+      if (std::fabs(q[axis]) > 0.5) dq_dg[axis][axis] = 0.0;
+  }
+  q = glm::clamp(q, glm::dvec3(-0.5), glm::dvec3(0.5));
+
+  const CellProjection projection = projectInCell(pattern, q);
+  if (!projection.valid) return result;
+  const int axis = projection.axis, octant = projection.octant;
+  result.surface = glm::dvec3(target) + projection.point;
+
+  // The facelet's surface face.
+  const int lower = axis == 0 ? 1 : 0, higher = axis == 2 ? 1 : 2;
+  const uint32_t bit = uint32_t(4 * axis + ((octant >> lower) & 1) + 2 * ((octant >> higher) & 1));
+  const uint32_t mask = polycellFaceletMask(pattern);
+  const uint32_t facelet = uint32_t(std::popcount(mask & ((1u << bit) - 1u)));
+  result.face = w[u.offsets2.x + record[1] + facelet];
+  const uint32_t face_word = w[u.offsets2.y + result.face];
+  result.tile = face_word & ((1u << gpu::kPolytileRotationShift) - 1u);
+  result.rotation = face_word >> gpu::kPolytileRotationShift;
+
+  // Face coordinates in the face's frame, origin at its corner of smallest u and v.
+  const Direction direction = Direction(2 * axis + ((octant >> axis) & 1));
+  const FaceFrame frame = faceFrame(direction, u.lattice.w);
+  const glm::dvec3 cube = glm::dvec3(target - 1 + glm::ivec3(octant & 1, (octant >> 1) & 1, (octant >> 2) & 1));
+  auto along = [&](const glm::ivec3& e, glm::dvec3& row) {
+    for (int a = 0; a < 3; ++a) {
+      if (e[a] == 0) continue;
+      row = glm::dvec3(0.0);
+      row[a] = double(e[a]);
+      return e[a] > 0 ? result.surface[a] - cube[a] : cube[a] + 1.0 - result.surface[a];
+    }
+    return 0.0;
+  };
+  glm::dvec3 row_u(0.0), row_v(0.0);
+  result.face_uv = glm::clamp(glm::dvec2(along(frame.u, row_u), along(frame.v, row_v)), 0.0, 1.0);
+  // d face_uv / d object = rows (u, v) . J . dq/dg / s.
+  const glm::dmat3 chain = projection.jacobian * dq_dg * inverse_size;
+  for (int c = 0; c < 3; ++c) {
+    result.face_jacobian[c][0] = glm::dot(row_u, chain[c]);
+    result.face_jacobian[c][1] = glm::dot(row_v, chain[c]);
+  }
+
+  // Stored tile coordinates: turn counter-clockwise `rotation` times about the centre.
+  glm::dvec2 t = result.face_uv;
+  for (uint32_t r = 0; r < result.rotation; ++r) t = glm::dvec2(1.0 - t.y, t.x);
+  result.tile_uv = t;
+  result.kind = kind == gpu::kPolytileKindDirect        ? PolycellKind::Direct
+                : kind == gpu::kPolytileKindRectangular ? PolycellKind::Rectangular
+                                                        : PolycellKind::Nearest;
+  return result;
+}
+
+}  // namespace polytile

@@ -1,0 +1,75 @@
+#pragma once
+// The polycell mapping's lookup data and its CPU reference mapper (DESIGN §4). The tables are
+// exactly what shaders/polytile.glsl reads (layout: shaders/shared/polytile_layout.h); the CPU
+// mapper reads the same words, in double precision, so the GPU mapper and the renderer can be
+// checked against it.
+#include <cstdint>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "asset/asset.h"
+#include "core/mesh.h"
+#include "polycube/cell_config.h"
+#include "polytile_layout.h"
+
+namespace polytile {
+
+// The configuration word of an 8-cube pattern (polytile_layout.h: class, complement, symmetry,
+// facelet mask).
+uint32_t polycellConfigWord(uint8_t pattern);
+// The facelet mask alone (bits 4 * axis + quadrant).
+uint32_t polycellFaceletMask(uint8_t pattern);
+
+struct PolycellTableStats {
+  uint64_t bricks = 0;              // bricks holding at least one record
+  uint64_t direct_cells = 0;        // surface cells (their own projection)
+  uint64_t rectangular_cells = 0;   // trivial model cells merged with a face neighbour
+  uint64_t nearest_cells = 0;       // trivial model cells with no non-trivial face neighbour
+  uint64_t facelet_words = 0;
+  uint64_t bytes = 0;               // uniforms + tables
+  uint64_t dense_bytes = 0;         // what one word per lattice vertex would take instead
+};
+
+struct PolycellTables {
+  gpu::PolytileUniforms uniforms{};
+  std::vector<uint32_t> words;  // all tables, at the offsets in `uniforms`
+  PolycellTableStats stats;
+};
+
+// Builds the lookup data of an asset. With `mesh` (the mesh the asset was built from), every
+// trivial cell the mesh touches (dual-lattice voxelization) gets a fallback record: a
+// rectangular cell with a non-trivial face neighbour (priority 4b, 4a, 3, 5, then the others;
+// ties by direction order -x, +x, -y, +y, -z, +z) or, failing that, the nearest non-trivial
+// cell by breadth-first search over face neighbours. Without a mesh only surface cells have
+// records. Throws polytile::Error when the tables would not fit 32-bit word offsets.
+PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh = nullptr);
+
+enum class PolycellKind : uint8_t { Unmapped, Direct, Rectangular, Nearest };
+
+struct PolycellPoint {
+  PolycellKind kind = PolycellKind::Unmapped;
+  glm::ivec3 cell{0};         // lattice vertex whose record was read (round(g))
+  glm::ivec3 target{0};       // lattice vertex whose projection was used
+  CellClass cell_class = CellClass::Empty;  // of the target
+  glm::dvec3 surface{0.0};    // projected point, grid coordinates
+  uint32_t face = 0;          // polycube surface face (extractSurface order)
+  glm::dvec2 face_uv{0.0};    // in [0, 1]^2, the face's frame (faceFrame with the up axis)
+  uint32_t tile = 0;          // stored tile (array layer)
+  uint32_t rotation = 0;
+  glm::dvec2 tile_uv{0.0};    // stored tile coordinates in [0, 1]^2, gutter excluded
+  // d face_uv / d object position (glm: 3 columns, 2 rows), within the projection piece used.
+  glm::dmat3x2 face_jacobian{0.0};
+  bool mapped() const { return kind != PolycellKind::Unmapped; }
+};
+
+// Maps an object-space point through the tables (the reference for polytile.glsl).
+PolycellPoint mapPoint(const PolycellTables& tables, const glm::dvec3& object_position);
+
+// Texture coordinate in the stored tile image (gutters included) of stored tile coordinates.
+inline glm::dvec2 storedTexcoord(const gpu::PolytileUniforms& uniforms, const glm::dvec2& tile_uv) {
+  const double t = uniforms.tiles.x, g = uniforms.tiles.y;
+  return (glm::dvec2(g) + tile_uv * t) / (t + 2.0 * g);
+}
+
+}  // namespace polytile

@@ -1,0 +1,89 @@
+// Data layout of the polycell include (shaders/polytile.glsl), shared by C++
+// (host/mapping/polycell_tables.cpp) and GLSL: written once, checked by static_assert on the
+// C++ side. An engine binds three descriptors in the set it names with POLYTILE_SET:
+//
+//   binding kPolytileUniformsBinding  uniform PolytileUniforms (std140): grid, offsets, sizes
+//   binding kPolytileTablesBinding    readonly buffer of uint: all lookup tables, one after
+//                                     another, at the word offsets the uniforms give
+//   binding kPolytileTilesBinding     sampler2DArray: the Wang tiles with gutters and mips
+//
+// Lookup of a point g in grid coordinates (cube edge = 1): the cell is the nearest lattice
+// vertex v = round(g). Its brick (kPolytileBrickSize^3 lattice vertices) is found in the brick
+// index; a brick with no surface cell is absent, so memory follows the surface, not the grid
+// volume. The brick's word for v is the cell's record index or kPolytileNoCell.
+#ifndef POLYTILE_POLYTILE_LAYOUT_H
+#define POLYTILE_POLYTILE_LAYOUT_H
+
+#ifdef __cplusplus
+#include <cstdint>
+
+#include <glm/glm.hpp>
+
+namespace polytile::gpu {
+using uint = uint32_t;
+using vec4 = glm::vec4;
+using ivec4 = glm::ivec4;
+using uvec4 = glm::uvec4;
+#define POLYTILE_CONSTANT inline constexpr
+#else
+#define POLYTILE_CONSTANT const
+#endif
+
+POLYTILE_CONSTANT uint kPolytileUniformsBinding = 0u;
+POLYTILE_CONSTANT uint kPolytileTablesBinding = 1u;
+POLYTILE_CONSTANT uint kPolytileTilesBinding = 2u;
+
+// Lattice vertices per brick edge (a power of two) and its log2.
+POLYTILE_CONSTANT uint kPolytileBrickSize = 8u;
+POLYTILE_CONSTANT uint kPolytileBrickShift = 3u;
+POLYTILE_CONSTANT uint kPolytileNoCell = 0xFFFFFFFFu;
+
+// Configuration table: 256 words, one per 8-cube pattern (cell_config.h bit order):
+//   bits 0..3   cell class (CellClass: 3 Corner3 .. 8 Stair6b; 0..2 have no projection)
+//   bit  4      complement (solid and empty swapped against the canonical pattern)
+//   bits 5..13  the symmetry M (canonical -> cell) by columns: column j = sign * e_axis, with
+//               axis in bits 5 + 3j .. 6 + 3j and sign (1 = negative) in bit 7 + 3j
+//   bits 14..25 facelet mask: bit 4 * axis + quadrant set when the facelet on plane
+//               q[axis] = 0 in that quadrant separates a solid octant from an empty one;
+//               quadrant bit 0 = the lower other axis positive, bit 1 = the higher one
+POLYTILE_CONSTANT uint kPolytileConfigClassMask = 0xFu;
+POLYTILE_CONSTANT uint kPolytileConfigComplementBit = 4u;
+POLYTILE_CONSTANT uint kPolytileConfigSymmetryShift = 5u;
+POLYTILE_CONSTANT uint kPolytileConfigFaceletShift = 14u;
+
+// A cell record is 4 words:
+//   x: bits 0..7 pattern of the cell whose projection is used (the target), bits 8..9 kind,
+//      bits 10..11 merge axis and bit 12 merge side (1 = the target is on the + side) of a
+//      rectangular cell
+//   y: index of the target's first facelet word: its surface faces, one word per set bit of
+//      its facelet mask in bit order
+//   z: target lattice vertex x | y << 16;  w: target lattice vertex z
+POLYTILE_CONSTANT uint kPolytileRecordWords = 4u;
+POLYTILE_CONSTANT uint kPolytileKindDirect = 0u;       // the cell's own projection
+POLYTILE_CONSTANT uint kPolytileKindRectangular = 1u;  // trivial cell merged with a neighbour
+POLYTILE_CONSTANT uint kPolytileKindNearest = 2u;      // last resort: nearest non-trivial cell
+POLYTILE_CONSTANT uint kPolytileKindShift = 8u;
+POLYTILE_CONSTANT uint kPolytileMergeAxisShift = 10u;
+POLYTILE_CONSTANT uint kPolytileMergeSideBit = 12u;
+
+// Face table: one word per polycube surface face: stored tile | rotation << 30 (face texel x
+// = stored texel at x turned counter-clockwise `rotation` quarter turns about the centre).
+POLYTILE_CONSTANT uint kPolytileRotationShift = 30u;
+
+struct PolytileUniforms {
+  vec4 origin;       // xyz: object-space position of lattice vertex (0,0,0); w: 1 / cube size
+  ivec4 lattice;     // xyz: lattice vertices per axis (cube dims + 1); w: up axis (0, 1, 2)
+  ivec4 bricks;      // xyz: bricks per axis; w: number of surface faces
+  ivec4 tiles;       // x: T, y: G, z: mip levels, w: stored tiles (layers)
+  uvec4 offsets;     // word offsets in the tables: x configs, y brick index, z brick cells,
+                     // w cell records
+  uvec4 offsets2;    // x: facelet faces, y: face table, z: total words, w: 0
+};
+
+#ifdef __cplusplus
+static_assert(sizeof(PolytileUniforms) == 96, "std140 layout of PolytileUniforms");
+}  // namespace polytile::gpu
+#endif
+#undef POLYTILE_CONSTANT
+
+#endif  // POLYTILE_POLYTILE_LAYOUT_H

@@ -1,0 +1,188 @@
+// The polycell lookup tables and the CPU reference mapper: every sample of a real mesh maps onto
+// a real polycube face, through the face's frame and tile, and the mapping is continuous across
+// cell faces with mixed cubes.
+#include <cstdio>
+#include <map>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "eval/surface_sampling.h"
+#include "mapping/cell_projection.h"
+#include "mapping/polycell_map.h"
+#include "pipeline/build_pipeline.h"
+#include "support/test_support.h"
+#include "wang/edge_colouring.h"
+
+namespace polytile {
+namespace {
+
+struct Built {
+  Mesh mesh;
+  PolytileAsset asset;
+  PolycellTables tables;
+};
+
+const Built& built(const std::string& name, int resolution) {
+  static std::map<std::pair<std::string, int>, Built> cache;
+  auto found = cache.find({name, resolution});
+  if (found != cache.end()) return found->second;
+  Built b;
+  b.mesh = test::loadSharedMesh(name);
+  const Image texture = loadImage(test::sharedAsset("textures/gimp-walnut.png"));
+  BuildOptions options;
+  options.polycube.grid.resolution = resolution;
+  options.polycube.voxelizer = Voxelizer::Cpu;
+  options.tiles.tile_size = 32;
+  options.tiles.synthesis.method = Synthesis::Quilt;
+  const BuildReport report = runBuildPipeline(b.mesh, texture, options, nullptr);
+  b.asset = makeAsset(b.mesh, report, options);
+  b.tables = buildPolycellTables(b.asset, &b.mesh);
+  return cache.emplace(std::make_pair(name, resolution), std::move(b)).first->second;
+}
+
+TEST(PolycellMap, ConfigWordsDescribeTheTable) {
+  for (int p = 0; p < 256; ++p) {
+    const uint8_t pattern = uint8_t(p);
+    const uint32_t word = polycellConfigWord(pattern);
+    const CellConfig& config = cellConfig(pattern);
+    EXPECT_EQ(word & gpu::kPolytileConfigClassMask, uint32_t(config.cell_class));
+    EXPECT_EQ((word >> gpu::kPolytileConfigComplementBit) & 1u, config.complement ? 1u : 0u);
+    const glm::mat<3, 3, int>& m = cubeSymmetries()[config.symmetry].matrix;
+    for (int column = 0; column < 3; ++column) {
+      const uint32_t code = (word >> (gpu::kPolytileConfigSymmetryShift + 3 * column)) & 7u;
+      glm::ivec3 decoded(0);
+      decoded[int(code & 3u)] = (code & 4u) ? -1 : 1;
+      EXPECT_EQ(decoded, m[column]) << "pattern " << p << " column " << column;
+    }
+    const uint32_t mask = word >> gpu::kPolytileConfigFaceletShift;
+    EXPECT_EQ(std::popcount(mask), int(config.facelets)) << "pattern " << p;
+  }
+}
+
+// The mapped point lies on the face the tables name, at the face coordinates reported.
+void expectOnFace(const Built& b, const PolycellPoint& point) {
+  const PolycubeSurface::Face& face = b.asset.surface.faces[point.face];
+  const int axis = directionAxis(face.direction);
+  const double plane = face.cube[axis] + (directionSign(face.direction) > 0 ? 1.0 : 0.0);
+  EXPECT_NEAR(point.surface[axis], plane, 1e-9);
+  for (int a = 0; a < 3; ++a) {
+    if (a == axis) continue;
+    EXPECT_GE(point.surface[a], face.cube[a] - 1e-9);
+    EXPECT_LE(point.surface[a], face.cube[a] + 1.0 + 1e-9);
+  }
+  const FaceFrame frame = faceFrame(face.direction, b.asset.parameters.up_axis);
+  // Reconstruct the point from its face coordinates.
+  glm::dvec3 corner(face.cube);
+  for (int a = 0; a < 3; ++a) {
+    if (a == axis) corner[a] = plane;
+    else if (frame.u[a] < 0 || frame.v[a] < 0) corner[a] += 1.0;
+  }
+  const glm::dvec3 rebuilt = corner + point.face_uv.x * glm::dvec3(frame.u) + point.face_uv.y * glm::dvec3(frame.v);
+  EXPECT_LT(glm::length(rebuilt - point.surface), 1e-9);
+  EXPECT_EQ(point.tile, b.asset.faces[point.face].tile);
+  EXPECT_EQ(point.rotation, b.asset.faces[point.face].rotation);
+}
+
+class PolycellMapOnMesh : public ::testing::TestWithParam<std::tuple<std::string, int>> {};
+
+TEST_P(PolycellMapOnMesh, EverySampleMapsOntoItsFace) {
+  const auto& [name, resolution] = GetParam();
+  const Built& b = built(name, resolution);
+  const auto samples = sampleSurface(b.mesh, 20000, 7);
+  size_t unmapped = 0, fallback = 0;
+  for (const SurfaceSample& sample : samples) {
+    const PolycellPoint point = mapPoint(b.tables, sample.position);
+    if (!point.mapped()) {
+      ++unmapped;
+      continue;
+    }
+    if (point.kind != PolycellKind::Direct) ++fallback;
+    expectOnFace(b, point);
+    EXPECT_TRUE(glm::all(glm::greaterThanEqual(point.tile_uv, glm::dvec2(0.0))) &&
+                glm::all(glm::lessThanEqual(point.tile_uv, glm::dvec2(1.0))));
+    if (::testing::Test::HasFailure()) break;
+  }
+  EXPECT_EQ(unmapped, 0u);
+  RecordProperty("fallback_fraction", std::to_string(double(fallback) / double(samples.size())));
+}
+
+// Points 1e-4 cube apart across a cell face whose four cubes are mixed map to the same surface
+// point. Where the two faces' rules disagree at a cell edge no projection can be continuous
+// (docs/projections.md): turning around the edge at distance d the image must travel ~0.7 cube
+// along an arc of length ~pi d / 2, so the jump of a pair straddling the face near it is at
+// least ~0.45 * 1e-4 / d. The test asserts the 1e-3 from 0.1 cube away and the blow-up
+// bound K * 1e-4 / d (K = 2, 8 for 6b, as the projection tests) from 0.05 on, and reports the
+// share of pairs within 1e-3 at 0.05 per class pair.
+TEST_P(PolycellMapOnMesh, ContinuousAcrossMixedCellFaces) {
+  const auto& [name, resolution] = GetParam();
+  const Built& b = built(name, resolution);
+  const Occupancy& occupancy = b.asset.occupancy;
+  const auto samples = sampleSurface(b.mesh, 100000, 11);
+  std::mt19937_64 random(3);
+  constexpr double kStep = 1e-4;
+  struct PairStats {
+    size_t pairs = 0, within = 0;
+    double worst = 0.0;
+  };
+  std::map<std::string, PairStats> by_classes;
+  size_t pairs = 0;
+  for (const SurfaceSample& sample : samples) {
+    const glm::dvec3 g = b.asset.grid.toGrid(sample.position);
+    // Move the sample onto the nearest cell face along a random axis, then straddle it.
+    const int axis = int(random() % 3);
+    glm::dvec3 on_face = glm::floor(g + 0.5);
+    on_face[axis] = std::floor(g[axis]) + 0.5;
+    for (int k = 0; k < 3; ++k)
+      if (k != axis) on_face[k] = g[k];
+    glm::ivec3 v0 = glm::ivec3(glm::floor(g + 0.5));
+    v0[axis] = int(std::floor(g[axis]));
+    // The four cubes around the face: v0's octants on the + side of the axis.
+    int solid = 0;
+    for (int c = 0; c < 8; ++c)
+      if ((c >> axis) & 1) solid += occupancy.at(v0 - 1 + glm::ivec3(c & 1, (c >> 1) & 1, (c >> 2) & 1));
+    if (solid == 0 || solid == 4) continue;
+    double d = 1.0;  // distance to the face's edges, on which the singular sets lie
+    for (int k = 0; k < 3; ++k)
+      if (k != axis) d = std::min(d, 0.5 - std::fabs(on_face[k] - v0[k]));
+    if (d < 0.05) continue;
+    glm::dvec3 a = on_face, c = on_face;
+    a[axis] -= 0.5 * kStep;
+    c[axis] += 0.5 * kStep;
+    const PolycellPoint pa = mapPoint(b.tables, b.asset.grid.toWorld(a));
+    const PolycellPoint pc = mapPoint(b.tables, b.asset.grid.toWorld(c));
+    if (pa.kind != PolycellKind::Direct || pc.kind != PolycellKind::Direct) continue;
+    ++pairs;
+    const double jump = glm::length(pa.surface - pc.surface);
+    std::string key = std::string(cellClassName(pa.cell_class)) + "|" + std::string(cellClassName(pc.cell_class));
+    if (pa.cell_class > pc.cell_class)
+      key = std::string(cellClassName(pc.cell_class)) + "|" + std::string(cellClassName(pa.cell_class));
+    PairStats& stats = by_classes[key];
+    ++stats.pairs;
+    stats.within += jump <= 1e-3;
+    stats.worst = std::max(stats.worst, jump);
+    const bool stair = pa.cell_class == CellClass::Stair6b || pc.cell_class == CellClass::Stair6b;
+    const double bound = d >= 0.1 ? 1e-3 : std::max(1e-3, (stair ? 8.0 : 2.0) * kStep / d);
+    EXPECT_LE(jump, bound) << key << " at distance " << d << " from the face's edges, cells "
+                           << pa.cell.x << "," << pa.cell.y << "," << pa.cell.z;
+    if (::testing::Test::HasFailure()) break;
+  }
+  EXPECT_GT(pairs, 1000u);
+  std::string report;
+  for (const auto& [key, stats] : by_classes)
+    report += key + ": " + std::to_string(stats.pairs) + " pairs, " +
+              std::to_string(100.0 * double(stats.within) / double(stats.pairs)) + "% within 1e-3, worst " +
+              std::to_string(stats.worst) + "; ";
+  RecordProperty("continuity", report);
+  std::printf("%s_%d continuity: %s\n", name.c_str(), resolution, report.c_str());
+}
+
+INSTANTIATE_TEST_SUITE_P(SharedMeshes, PolycellMapOnMesh,
+                         ::testing::Combine(::testing::Values("sphere", "bunny", "spot", "teapot", "torus"),
+                                            ::testing::Values(16, 32)),
+                         [](const auto& test_info) {
+                           return std::get<0>(test_info.param) + "_" + std::to_string(std::get<1>(test_info.param));
+                         });
+
+}  // namespace
+}  // namespace polytile
