@@ -35,6 +35,7 @@ find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
 # ---- shaders: compiled at build time, embedded as SPIR-V words ----
 file(GLOB POLYTILE_SHADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/shaders/*.glsl)
 list(FILTER POLYTILE_SHADERS EXCLUDE REGEX "/polytile\\.glsl$")
+list(FILTER POLYTILE_SHADERS EXCLUDE REGEX "/polytile_projection\\.glsl$")
 polytile_embed_shaders(polytile_shaders
   SOURCES ${POLYTILE_SHADERS}
   INCLUDE_DIRS ${CMAKE_CURRENT_SOURCE_DIR}/shaders)

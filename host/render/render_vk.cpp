@@ -15,7 +15,7 @@ DeviceImage::DeviceImage(const Context& context, const ImageDesc& desc, std::str
   info.format = desc.format;
   info.extent = {desc.width, desc.height, 1};
   info.mipLevels = desc.mip_levels;
-  info.arrayLayers = 1;
+  info.arrayLayers = desc.layers > 0 ? desc.layers : 1;
   info.samples = desc.samples;
   info.tiling = VK_IMAGE_TILING_OPTIMAL;
   info.usage = desc.usage;
@@ -43,9 +43,9 @@ DeviceImage::DeviceImage(const Context& context, const ImageDesc& desc, std::str
 
   auto view_info = makeInfo<VkImageViewCreateInfo>(VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO);
   view_info.image = image;
-  view_info.viewType = VK_IMAGE_VIEW_TYPE_2D;
+  view_info.viewType = desc.layers > 0 ? VK_IMAGE_VIEW_TYPE_2D_ARRAY : VK_IMAGE_VIEW_TYPE_2D;
   view_info.format = desc.format;
-  view_info.subresourceRange = {desc.aspect, 0, desc.mip_levels, 0, 1};
+  view_info.subresourceRange = {desc.aspect, 0, desc.mip_levels, 0, VK_REMAINING_ARRAY_LAYERS};
   VkImageView view = VK_NULL_HANDLE;
   VK_CHECK(vkCreateImageView(device, &view_info, nullptr, &view));
   view_ = UniqueImageView(device, view);
@@ -63,7 +63,7 @@ void imageBarrier(VkCommandBuffer command_buffer, VkImage image, VkImageAspectFl
   barrier.srcQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
   barrier.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
   barrier.image = image;
-  barrier.subresourceRange = {aspect, 0, VK_REMAINING_MIP_LEVELS, 0, 1};
+  barrier.subresourceRange = {aspect, 0, VK_REMAINING_MIP_LEVELS, 0, VK_REMAINING_ARRAY_LAYERS};
   vkCmdPipelineBarrier(command_buffer, src_stage, dst_stage, 0, 0, nullptr, 0, nullptr, 1,
                        &barrier);
 }

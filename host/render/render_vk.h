@@ -24,6 +24,7 @@ struct ImageDesc {
   VkFormat format = VK_FORMAT_UNDEFINED;
   uint32_t width = 0, height = 0;  // > 0, within maxImageDimension2D
   uint32_t mip_levels = 1;
+  uint32_t layers = 0;  // 0: a plain 2D image and view; n >= 1: a 2D array of n layers
   VkSampleCountFlagBits samples = VK_SAMPLE_COUNT_1_BIT;
   VkImageUsageFlags usage = 0;
   VkImageAspectFlags aspect = VK_IMAGE_ASPECT_COLOR_BIT;  // of the view
@@ -49,7 +50,8 @@ class DeviceImage {
   ImageDesc desc_;
 };
 
-// A layout transition of all mip levels of `image` (one aspect), with the given scopes.
+// A layout transition of all mip levels and layers of `image` (one aspect), with the given
+// scopes.
 void imageBarrier(VkCommandBuffer command_buffer, VkImage image, VkImageAspectFlags aspect,
                   VkImageLayout old_layout, VkImageLayout new_layout,
                   VkPipelineStageFlags src_stage, VkAccessFlags src_access,

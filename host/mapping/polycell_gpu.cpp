@@ -1,0 +1,305 @@
+#include "mapping/polycell_gpu.h"
+
+#include <algorithm>
+#include <cstring>
+#include <string>
+
+#include "core/error.h"
+#include "render/render_vk.h"
+#include "vk/buffer.h"
+#include "vk/check.h"
+#include "vk/context.h"
+#include "vk/shaders.h"
+
+namespace polytile {
+
+static_assert(offsetof(gpu::PolytileUniforms, lattice) == 16 && offsetof(gpu::PolytileUniforms, bricks) == 32 &&
+              offsetof(gpu::PolytileUniforms, tiles) == 48 && offsetof(gpu::PolytileUniforms, offsets) == 64 &&
+              offsetof(gpu::PolytileUniforms, offsets2) == 80);
+
+struct PolycellResources::Impl {
+  gpu::Buffer uniforms, tables;
+  gpu::DeviceImage tiles;
+  gpu::UniqueSampler sampler;
+  gpu::UniqueDescriptorSetLayout set_layout;
+  gpu::UniqueDescriptorPool pool;
+  VkDescriptorSet set = VK_NULL_HANDLE;
+  uint64_t bytes = 0;
+};
+
+PolycellResources::PolycellResources(gpu::Context& context, const PolycellTables& tables,
+                                     const PolytileAsset& asset, VkShaderStageFlags stages)
+    : impl_(std::make_unique<Impl>()) {
+  const VkDevice device = context.device();
+  const VkPhysicalDeviceLimits& limits = context.limits();
+  const std::string device_name(context.deviceName());
+  const uint64_t table_bytes = uint64_t(tables.words.size()) * 4;
+  if (table_bytes > limits.maxStorageBufferRange)
+    throw Error("the polycell tables need " + std::to_string(table_bytes) + " bytes; " + device_name +
+                " binds at most " + std::to_string(limits.maxStorageBufferRange) +
+                " (maxStorageBufferRange): use a coarser cube size");
+  if (asset.tile_count == 0 || asset.tile_count > limits.maxImageArrayLayers)
+    throw Error("the asset has " + std::to_string(asset.tile_count) + " tiles; " + device_name +
+                " holds at most " + std::to_string(limits.maxImageArrayLayers) +
+                " layers in one image (maxImageArrayLayers)");
+  const uint32_t size = uint32_t(asset.storedSize(0));
+  if (size > limits.maxImageDimension2D)
+    throw Error("tiles of " + std::to_string(size) + " texels exceed " + device_name + "'s " +
+                std::to_string(limits.maxImageDimension2D) + " (maxImageDimension2D)");
+
+  impl_->uniforms = gpu::Buffer(context, sizeof(gpu::PolytileUniforms), gpu::MemoryDomain::Upload,
+                                VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
+  std::memcpy(impl_->uniforms.mapped(), &tables.uniforms, sizeof(gpu::PolytileUniforms));
+  impl_->tables = gpu::uploadBuffer(context, std::span<const uint32_t>(tables.words),
+                                    VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+
+  const uint32_t levels = uint32_t(asset.mip_levels);
+  impl_->tiles = gpu::DeviceImage(context,
+                                  {.format = VK_FORMAT_R8G8B8A8_SRGB,
+                                   .width = size,
+                                   .height = size,
+                                   .mip_levels = levels,
+                                   .layers = asset.tile_count,
+                                   .usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT},
+                                  "the tile array");
+  VkDeviceSize staging_bytes = 0;
+  std::vector<VkBufferImageCopy> copies;
+  for (uint32_t level = 0; level < levels; ++level) {
+    const uint32_t n = uint32_t(asset.storedSize(int(level)));
+    VkBufferImageCopy copy{};
+    copy.bufferOffset = staging_bytes;
+    copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, level, 0, asset.tile_count};
+    copy.imageExtent = {n, n, 1};
+    copies.push_back(copy);
+    staging_bytes += asset.mip_texels[level].size();
+  }
+  {
+    const gpu::Buffer staging(context, staging_bytes, gpu::MemoryDomain::Upload, VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
+    for (uint32_t level = 0; level < levels; ++level)
+      std::memcpy(staging.mapped() + copies[level].bufferOffset, asset.mip_texels[level].data(),
+                  asset.mip_texels[level].size());
+    context.submitAndWait([&](VkCommandBuffer command_buffer) {
+      gpu::imageBarrier(command_buffer, impl_->tiles.image(), VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
+                        VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, 0,
+                        VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT);
+      vkCmdCopyBufferToImage(command_buffer, staging.get(), impl_->tiles.image(), VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                             uint32_t(copies.size()), copies.data());
+      gpu::imageBarrier(command_buffer, impl_->tiles.image(), VK_IMAGE_ASPECT_COLOR_BIT,
+                        VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL,
+                        VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
+                        VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                        VK_ACCESS_SHADER_READ_BIT);
+      gpu::memoryBarrier(command_buffer, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
+                         VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                         VK_ACCESS_SHADER_READ_BIT);
+    });
+  }
+  impl_->bytes = table_bytes + sizeof(gpu::PolytileUniforms) + staging_bytes;
+
+  // Trilinear within a tile; the gutters make clamping at the stored image's edge harmless.
+  auto sampler_info = gpu::makeInfo<VkSamplerCreateInfo>(VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO);
+  sampler_info.magFilter = VK_FILTER_LINEAR;
+  sampler_info.minFilter = VK_FILTER_LINEAR;
+  sampler_info.mipmapMode = VK_SAMPLER_MIPMAP_MODE_LINEAR;
+  sampler_info.addressModeU = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
+  sampler_info.addressModeV = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
+  sampler_info.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
+  sampler_info.maxLod = float(levels - 1);
+  VkSampler sampler = VK_NULL_HANDLE;
+  VK_CHECK(vkCreateSampler(device, &sampler_info, nullptr, &sampler));
+  impl_->sampler = gpu::UniqueSampler(device, sampler);
+
+  const VkDescriptorSetLayoutBinding bindings[] = {
+      {gpu::kPolytileUniformsBinding, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, stages, nullptr},
+      {gpu::kPolytileTablesBinding, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, stages, nullptr},
+      {gpu::kPolytileTilesBinding, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, stages, nullptr}};
+  auto set_info = gpu::makeInfo<VkDescriptorSetLayoutCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO);
+  set_info.bindingCount = 3;
+  set_info.pBindings = bindings;
+  VkDescriptorSetLayout set_layout = VK_NULL_HANDLE;
+  VK_CHECK(vkCreateDescriptorSetLayout(device, &set_info, nullptr, &set_layout));
+  impl_->set_layout = gpu::UniqueDescriptorSetLayout(device, set_layout);
+
+  const VkDescriptorPoolSize pool_sizes[] = {{VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1},
+                                             {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1},
+                                             {VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1}};
+  auto pool_info = gpu::makeInfo<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
+  pool_info.maxSets = 1;
+  pool_info.poolSizeCount = 3;
+  pool_info.pPoolSizes = pool_sizes;
+  VkDescriptorPool pool = VK_NULL_HANDLE;
+  VK_CHECK(vkCreateDescriptorPool(device, &pool_info, nullptr, &pool));
+  impl_->pool = gpu::UniqueDescriptorPool(device, pool);
+  auto allocate = gpu::makeInfo<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
+  allocate.descriptorPool = pool;
+  allocate.descriptorSetCount = 1;
+  allocate.pSetLayouts = &set_layout;
+  VK_CHECK(vkAllocateDescriptorSets(device, &allocate, &impl_->set));
+
+  const VkDescriptorBufferInfo uniform_info{impl_->uniforms.get(), 0, sizeof(gpu::PolytileUniforms)};
+  const VkDescriptorBufferInfo table_info{impl_->tables.get(), 0, VK_WHOLE_SIZE};
+  const VkDescriptorImageInfo image_info{sampler, impl_->tiles.view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+  VkWriteDescriptorSet writes[3];
+  for (int i = 0; i < 3; ++i) {
+    writes[i] = gpu::makeInfo<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);
+    writes[i].dstSet = impl_->set;
+    writes[i].dstBinding = bindings[i].binding;
+    writes[i].descriptorCount = 1;
+    writes[i].descriptorType = bindings[i].descriptorType;
+  }
+  writes[0].pBufferInfo = &uniform_info;
+  writes[1].pBufferInfo = &table_info;
+  writes[2].pImageInfo = &image_info;
+  vkUpdateDescriptorSets(device, 3, writes, 0, nullptr);
+}
+
+PolycellResources::~PolycellResources() = default;
+VkDescriptorSetLayout PolycellResources::setLayout() const { return impl_->set_layout.get(); }
+VkDescriptorSet PolycellResources::set() const { return impl_->set; }
+uint64_t PolycellResources::deviceBytes() const { return impl_->bytes; }
+
+namespace {
+constexpr uint32_t kMapGroupSize = 64;
+constexpr uint32_t kMapBatch = 1u << 20;  // points per submission: 80 MiB of buffers at most
+constexpr VkDeviceSize kIdBytes = 16, kValueBytes = 48;
+struct MapBatch {
+  uint32_t first, count;
+};
+}  // namespace
+
+struct GpuPolycellMapper::Impl {
+  gpu::Context& context;
+  VkDescriptorSet polycell_set;
+  gpu::UniqueDescriptorSetLayout set_layout;
+  gpu::UniquePipelineLayout layout;
+  gpu::UniquePipeline pipeline;
+  gpu::UniqueDescriptorPool pool;
+  explicit Impl(gpu::Context& c) : context(c) {}
+};
+
+GpuPolycellMapper::GpuPolycellMapper(gpu::Context& context, const PolycellResources& resources)
+    : impl_(std::make_unique<Impl>(context)) {
+  const VkDevice device = context.device();
+  impl_->polycell_set = resources.set();
+  VkDescriptorSetLayoutBinding bindings[3];
+  for (uint32_t i = 0; i < 3; ++i)
+    bindings[i] = {i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+  auto set_info = gpu::makeInfo<VkDescriptorSetLayoutCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO);
+  set_info.bindingCount = 3;
+  set_info.pBindings = bindings;
+  VkDescriptorSetLayout set_layout = VK_NULL_HANDLE;
+  VK_CHECK(vkCreateDescriptorSetLayout(device, &set_info, nullptr, &set_layout));
+  impl_->set_layout = gpu::UniqueDescriptorSetLayout(device, set_layout);
+
+  const VkDescriptorSetLayout set_layouts[2] = {set_layout, resources.setLayout()};
+  const VkPushConstantRange push_range{VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(MapBatch)};
+  auto layout_info = gpu::makeInfo<VkPipelineLayoutCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO);
+  layout_info.setLayoutCount = 2;
+  layout_info.pSetLayouts = set_layouts;
+  layout_info.pushConstantRangeCount = 1;
+  layout_info.pPushConstantRanges = &push_range;
+  VkPipelineLayout layout = VK_NULL_HANDLE;
+  VK_CHECK(vkCreatePipelineLayout(device, &layout_info, nullptr, &layout));
+  impl_->layout = gpu::UniquePipelineLayout(device, layout);
+
+  const std::span<const uint32_t> code = embeddedShader("map_points.comp");
+  auto module_info = gpu::makeInfo<VkShaderModuleCreateInfo>(VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO);
+  module_info.codeSize = code.size_bytes();
+  module_info.pCode = code.data();
+  VkShaderModule module = VK_NULL_HANDLE;
+  VK_CHECK(vkCreateShaderModule(device, &module_info, nullptr, &module));
+  const gpu::UniqueShaderModule shader(device, module);
+  auto pipeline_info = gpu::makeInfo<VkComputePipelineCreateInfo>(VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO);
+  pipeline_info.stage = gpu::makeInfo<VkPipelineShaderStageCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO);
+  pipeline_info.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
+  pipeline_info.stage.module = module;
+  pipeline_info.stage.pName = "main";
+  pipeline_info.layout = layout;
+  VkPipeline pipeline = VK_NULL_HANDLE;
+  VK_CHECK(vkCreateComputePipelines(device, context.pipelineCache(), 1, &pipeline_info, nullptr, &pipeline));
+  impl_->pipeline = gpu::UniquePipeline(device, pipeline);
+
+  const VkDescriptorPoolSize pool_size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 3};
+  auto pool_info = gpu::makeInfo<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
+  pool_info.flags = VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT;
+  pool_info.maxSets = 1;
+  pool_info.poolSizeCount = 1;
+  pool_info.pPoolSizes = &pool_size;
+  VkDescriptorPool pool = VK_NULL_HANDLE;
+  VK_CHECK(vkCreateDescriptorPool(device, &pool_info, nullptr, &pool));
+  impl_->pool = gpu::UniqueDescriptorPool(device, pool);
+}
+
+GpuPolycellMapper::~GpuPolycellMapper() = default;
+
+std::vector<GpuPolycellPoint> GpuPolycellMapper::map(std::span<const glm::vec3> positions) {
+  gpu::Context& context = impl_->context;
+  const VkDevice device = context.device();
+  std::vector<GpuPolycellPoint> results(positions.size());
+  const uint32_t max_groups = context.limits().maxComputeWorkGroupCount[0];
+  for (size_t start = 0; start < positions.size(); start += kMapBatch) {
+    const uint32_t count = uint32_t(std::min<size_t>(kMapBatch, positions.size() - start));
+    const gpu::Buffer points(context, VkDeviceSize(count) * 16, gpu::MemoryDomain::Upload);
+    const gpu::Buffer ids(context, VkDeviceSize(count) * kIdBytes, gpu::MemoryDomain::Readback);
+    const gpu::Buffer values(context, VkDeviceSize(count) * kValueBytes, gpu::MemoryDomain::Readback);
+    auto* packed = reinterpret_cast<glm::vec4*>(points.mapped());
+    for (uint32_t i = 0; i < count; ++i) packed[i] = glm::vec4(positions[start + i], 1.0f);
+
+    auto allocate = gpu::makeInfo<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
+    allocate.descriptorPool = impl_->pool.get();
+    allocate.descriptorSetCount = 1;
+    const VkDescriptorSetLayout set_layout = impl_->set_layout.get();
+    allocate.pSetLayouts = &set_layout;
+    VkDescriptorSet set = VK_NULL_HANDLE;
+    VK_CHECK(vkAllocateDescriptorSets(device, &allocate, &set));
+    const VkDescriptorBufferInfo infos[3] = {{points.get(), 0, VK_WHOLE_SIZE},
+                                             {ids.get(), 0, VK_WHOLE_SIZE},
+                                             {values.get(), 0, VK_WHOLE_SIZE}};
+    VkWriteDescriptorSet writes[3];
+    for (uint32_t i = 0; i < 3; ++i) {
+      writes[i] = gpu::makeInfo<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);
+      writes[i].dstSet = set;
+      writes[i].dstBinding = i;
+      writes[i].descriptorCount = 1;
+      writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+      writes[i].pBufferInfo = &infos[i];
+    }
+    vkUpdateDescriptorSets(device, 3, writes, 0, nullptr);
+
+    context.submitAndWait([&](VkCommandBuffer command_buffer) {
+      vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE, impl_->pipeline.get());
+      const VkDescriptorSet sets[2] = {set, impl_->polycell_set};
+      vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE, impl_->layout.get(), 0, 2, sets, 0,
+                              nullptr);
+      const uint32_t groups = (count + kMapGroupSize - 1) / kMapGroupSize;
+      for (uint32_t group = 0; group < groups; group += max_groups) {
+        const MapBatch batch{group * kMapGroupSize, count};
+        vkCmdPushConstants(command_buffer, impl_->layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(batch), &batch);
+        vkCmdDispatch(command_buffer, std::min(max_groups, groups - group), 1, 1);
+      }
+      gpu::memoryBarrier(command_buffer, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
+                         VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
+    });
+    VK_CHECK(vkFreeDescriptorSets(device, impl_->pool.get(), 1, &set));
+
+    const auto* id_words = reinterpret_cast<const glm::uvec4*>(ids.mapped());
+    const auto* value_words = reinterpret_cast<const glm::vec4*>(values.mapped());
+    for (uint32_t i = 0; i < count; ++i) {
+      GpuPolycellPoint& out = results[start + i];
+      const glm::uvec4 id = id_words[i];
+      out.kind = PolycellKind(std::min<uint32_t>(id.x, 3));
+      out.cell_class = CellClass(id.y & 0xFFu);
+      out.rotation = id.y >> 8;
+      out.face = id.z;
+      out.tile = id.w;
+      const glm::vec4 uv = value_words[3 * i];
+      out.face_uv = {uv.x, uv.y};
+      out.tile_uv = {uv.z, uv.w};
+      out.surface = glm::vec3(value_words[3 * i + 1]);
+      out.colour = value_words[3 * i + 2];
+    }
+  }
+  return results;
+}
+
+}  // namespace polytile

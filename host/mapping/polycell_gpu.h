@@ -1,0 +1,69 @@
+#pragma once
+// The polycell include's resources on a device (shaders/polytile.glsl): its uniforms, the
+// lookup tables and the tile array with mips, behind one descriptor set layout of three
+// bindings; and a compute mapper that runs the include on batches of points
+// (shaders/map_points.comp.glsl), checked against the CPU reference mapPoint().
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include <glm/glm.hpp>
+#include <vulkan/vulkan.h>
+
+#include "asset/asset.h"
+#include "mapping/polycell_map.h"
+
+namespace polytile {
+
+namespace gpu {
+class Context;
+}
+
+class PolycellResources {
+ public:
+  // Uploads `tables` and the asset's tiles. `stages` may use the set. Throws polytile::Error
+  // when the device's limits (storage buffer range, array layers, image size) cannot hold
+  // them, naming the limit; VulkanError when the device fails.
+  PolycellResources(gpu::Context& context, const PolycellTables& tables, const PolytileAsset& asset,
+                    VkShaderStageFlags stages = VK_SHADER_STAGE_FRAGMENT_BIT | VK_SHADER_STAGE_COMPUTE_BIT);
+  ~PolycellResources();
+  PolycellResources(const PolycellResources&) = delete;
+  PolycellResources& operator=(const PolycellResources&) = delete;
+
+  VkDescriptorSetLayout setLayout() const;
+  VkDescriptorSet set() const;  // bind at the index the shader's POLYTILE_SET names
+  uint64_t deviceBytes() const;  // tables + tiles + uniforms
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// What map_points.comp reports for one point (float precision).
+struct GpuPolycellPoint {
+  PolycellKind kind = PolycellKind::Unmapped;
+  CellClass cell_class = CellClass::Empty;
+  uint32_t face = 0, tile = 0, rotation = 0;
+  glm::vec2 face_uv{0.0f}, tile_uv{0.0f};
+  glm::vec3 surface{0.0f};  // grid coordinates
+  glm::vec4 colour{0.0f};   // level-0 bilinear texel, linear RGB (the tiles are sRGB)
+};
+
+// Maps points with the include on the GPU. Keeps its pipeline; not thread-safe.
+class GpuPolycellMapper {
+ public:
+  GpuPolycellMapper(gpu::Context& context, const PolycellResources& resources);
+  ~GpuPolycellMapper();
+  GpuPolycellMapper(const GpuPolycellMapper&) = delete;
+  GpuPolycellMapper& operator=(const GpuPolycellMapper&) = delete;
+
+  // Object-space points; any count (split into dispatches within the device's limits).
+  std::vector<GpuPolycellPoint> map(std::span<const glm::vec3> positions);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace polytile

@@ -1,0 +1,196 @@
+// polytile.glsl: the polycell mapping as an include for any Vulkan shader (DESIGN §4).
+//
+//   #define POLYTILE_SET 1          // the descriptor set the three bindings live in
+//   #include "polytile.glsl"
+//   ...
+//   vec4 albedo = polytileTexture(object_position, dFdx(object_position), dFdy(object_position));
+//
+// Pass the object-space position the asset was built in (or the optimized polycube-space
+// attribute) and its screen derivatives. Never let the hardware differentiate the tile
+// coordinate: it jumps at tile borders; polytileTexture samples with textureGrad from the
+// position's derivatives pushed through the projection's Jacobian. Bindings and table layout:
+// shared/polytile_layout.h. No push constants. The CPU reference is mapPoint() in
+// host/mapping/polycell_map.cpp; the two agree to float precision.
+#ifndef POLYTILE_GLSL
+#define POLYTILE_GLSL
+
+#ifndef POLYTILE_SET
+#error "polytile.glsl: #define POLYTILE_SET (the descriptor set of its bindings) before including it"
+#endif
+
+#include "shared/polytile_layout.h"
+#include "polytile_projection.glsl"
+
+layout(std140, set = POLYTILE_SET, binding = kPolytileUniformsBinding) uniform PolytileUniformBlock {
+  PolytileUniforms polytile_uniforms;
+};
+layout(std430, set = POLYTILE_SET, binding = kPolytileTablesBinding) readonly buffer PolytileTableBlock {
+  uint polytile_words[];
+};
+#ifndef POLYTILE_NO_TILES
+layout(set = POLYTILE_SET, binding = kPolytileTilesBinding) uniform sampler2DArray polytile_tiles;
+#endif
+
+struct PolytileMapping {
+  uint kind;         // kPolytileKind* + 1, or 0 when unmapped
+  uint cell_class;   // class of the projecting cell (CellClass values)
+  ivec3 cell;        // lattice vertex whose record was read
+  vec3 surface;      // projected point, grid coordinates
+  uint face;         // polycube surface face
+  vec2 face_uv;      // [0, 1]^2 in the face's frame
+  uint tile;         // array layer
+  uint rotation;     // quarter turns
+  vec2 tile_uv;      // stored tile coordinates, gutter excluded
+  vec2 duv_dx;       // d tile_uv / d screen x and y (zero without derivatives)
+  vec2 duv_dy;
+};
+
+const uint kPolytileUnmapped = 0u;
+
+// Unit axis vector of a face frame: +-e_axis.
+vec3 polytileAxis(int axis, float sign_value) {
+  vec3 e = vec3(0.0);
+  e[axis] = sign_value;
+  return e;
+}
+
+PolytileMapping polytileMap(vec3 position, vec3 dpdx, vec3 dpdy) {
+  PolytileMapping m;
+  m.kind = kPolytileUnmapped;
+  m.cell_class = 0u;
+  m.cell = ivec3(0);
+  m.surface = vec3(0.0);
+  m.face = 0u;
+  m.face_uv = vec2(0.0);
+  m.tile = 0u;
+  m.rotation = 0u;
+  m.tile_uv = vec2(0.0);
+  m.duv_dx = vec2(0.0);
+  m.duv_dy = vec2(0.0);
+
+  const float inverse_size = polytile_uniforms.origin.w;
+  const vec3 g = (position - polytile_uniforms.origin.xyz) * inverse_size;
+  const vec3 rounded = floor(g + 0.5);
+  const ivec3 lattice = polytile_uniforms.lattice.xyz;
+  if (any(lessThan(rounded, vec3(0.0))) || any(greaterThanEqual(rounded, vec3(lattice)))) return m;
+  const ivec3 v = ivec3(rounded);
+  m.cell = v;
+  const uvec3 b = uvec3(v) >> kPolytileBrickShift;
+  const uvec3 bricks = uvec3(polytile_uniforms.bricks.xyz);
+  const uint brick = polytile_words[polytile_uniforms.offsets.y + b.x + bricks.x * (b.y + bricks.y * b.z)];
+  if (brick == kPolytileNoCell) return m;
+  const uvec3 local = uvec3(v) & (kPolytileBrickSize - 1u);
+  const uint record_index =
+      polytile_words[polytile_uniforms.offsets.z + brick * kPolytileBrickSize * kPolytileBrickSize * kPolytileBrickSize +
+                     local.x + kPolytileBrickSize * (local.y + kPolytileBrickSize * local.z)];
+  if (record_index == kPolytileNoCell) return m;
+  const uint record_base = polytile_uniforms.offsets.w + record_index * kPolytileRecordWords;
+  const uint head = polytile_words[record_base];
+  const uint facelet_base = polytile_words[record_base + 1u];
+  const uint target_xy = polytile_words[record_base + 2u];
+  const ivec3 target = ivec3(int(target_xy & 0xFFFFu), int(target_xy >> 16), int(polytile_words[record_base + 3u]));
+  const uint pattern = head & 0xFFu;
+  const uint kind = (head >> kPolytileKindShift) & 3u;
+  const uint config = polytile_words[polytile_uniforms.offsets.x + pattern];
+
+  // Cell-local coordinates of the target and d q / d g (diagonal).
+  vec3 q = g - vec3(target);
+  vec3 dq_dg = vec3(1.0);
+  if (kind == kPolytileKindRectangular) {
+    // The two cells as one box, squeezed along the merge axis onto the target cell.
+    const int axis = int((head >> kPolytileMergeAxisShift) & 3u);
+    const float side = ((head >> kPolytileMergeSideBit) & 1u) != 0u ? 1.0 : -1.0;
+    q[axis] = (q[axis] + 0.5 * side) * 0.5;
+    dq_dg[axis] = 0.5;
+  } else if (kind == kPolytileKindNearest) {
+    dq_dg = vec3(lessThanEqual(abs(q), vec3(0.5)));
+  }
+  q = clamp(q, vec3(-0.5), vec3(0.5));
+
+  const PolytileProjection projection = polytileProjectInCell(config, q);
+  if (!projection.valid) return m;
+  const int axis = projection.axis;
+  const int octant = projection.octant;
+  m.surface = vec3(target) + projection.point;
+  m.cell_class = config & kPolytileConfigClassMask;
+
+  // The facelet's surface face: its index among the set bits of the facelet mask.
+  const int lower = axis == 0 ? 1 : 0;
+  const int higher = axis == 2 ? 1 : 2;
+  const uint bit = uint(4 * axis + ((octant >> lower) & 1) + 2 * ((octant >> higher) & 1));
+  const uint mask = config >> kPolytileConfigFaceletShift;
+  const uint facelet = uint(bitCount(mask & ((1u << bit) - 1u)));
+  m.face = polytile_words[polytile_uniforms.offsets2.x + facelet_base + facelet];
+  const uint face_word = polytile_words[polytile_uniforms.offsets2.y + m.face];
+  m.tile = face_word & ((1u << kPolytileRotationShift) - 1u);
+  m.rotation = face_word >> kPolytileRotationShift;
+
+  // The face's frame (faceFrame in host/wang/edge_colouring.cpp): normal n out of the solid
+  // cube; side faces have v = up, top and bottom u = the axis after up.
+  const bool solid_on_plus = ((octant >> axis) & 1) != 0;
+  const vec3 n = polytileAxis(axis, solid_on_plus ? -1.0 : 1.0);
+  const int up = polytile_uniforms.lattice.w;
+  vec3 fu, fv;
+  if (axis != up) {
+    fv = polytileAxis(up, 1.0);
+    fu = cross(fv, n);
+  } else {
+    fu = polytileAxis((up + 1) % 3, 1.0);
+    fv = cross(n, fu);
+  }
+  // Face coordinates from the solid cube's centre: 1/2 + the offset along u and v.
+  const vec3 cube_centre = vec3(target - 1 + ivec3(octant & 1, (octant >> 1) & 1, (octant >> 2) & 1)) + 0.5;
+  m.face_uv = clamp(vec2(dot(fu, m.surface - cube_centre), dot(fv, m.surface - cube_centre)) + 0.5, 0.0, 1.0);
+
+  // Derivatives: rows (u, v) . J . dq/dg / s applied to the position's screen derivatives.
+  const mat3 chain = projection.jacobian * mat3(vec3(dq_dg.x, 0.0, 0.0), vec3(0.0, dq_dg.y, 0.0), vec3(0.0, 0.0, dq_dg.z));
+  const vec3 dsx = chain * (dpdx * inverse_size);
+  const vec3 dsy = chain * (dpdy * inverse_size);
+  vec2 dx = vec2(dot(fu, dsx), dot(fv, dsx));
+  vec2 dy = vec2(dot(fu, dsy), dot(fv, dsy));
+
+  // Stored tile: turn counter-clockwise `rotation` times about the centre.
+  vec2 t = m.face_uv;
+  for (uint r = 0u; r < m.rotation; ++r) {
+    t = vec2(1.0 - t.y, t.x);
+    dx = vec2(-dx.y, dx.x);
+    dy = vec2(-dy.y, dy.x);
+  }
+  m.tile_uv = t;
+  m.duv_dx = dx;
+  m.duv_dy = dy;
+  m.kind = kind + 1u;
+  return m;
+}
+
+// Texture coordinate inside the stored tile image (gutters included).
+vec2 polytileStoredTexcoord(vec2 tile_uv) {
+  const float t = float(polytile_uniforms.tiles.x);
+  const float g = float(polytile_uniforms.tiles.y);
+  return (vec2(g) + tile_uv * t) / (t + 2.0 * g);
+}
+
+#ifndef POLYTILE_NO_TILES
+// The texel of a mapping, filtered with the footprint of the position's derivatives. The
+// footprint is capped at the coarsest stored level so the filter never reads past a gutter.
+vec4 polytileSample(PolytileMapping m) {
+  if (m.kind == kPolytileUnmapped) return vec4(1.0, 0.0, 1.0, 1.0);
+  const float t = float(polytile_uniforms.tiles.x);
+  const float g = float(polytile_uniforms.tiles.y);
+  const float to_stored = t / (t + 2.0 * g);
+  const float max_texels = exp2(float(polytile_uniforms.tiles.z - 1));  // coarsest level
+  const float limit = max_texels / (t + 2.0 * g);
+  vec2 gx = m.duv_dx * to_stored;
+  vec2 gy = m.duv_dy * to_stored;
+  const float lx = length(gx), ly = length(gy);
+  if (lx > limit) gx *= limit / lx;
+  if (ly > limit) gy *= limit / ly;
+  return textureGrad(polytile_tiles, vec3(polytileStoredTexcoord(m.tile_uv), float(m.tile)), gx, gy);
+}
+
+vec4 polytileTexture(vec3 position, vec3 dpdx, vec3 dpdy) {
+  return polytileSample(polytileMap(position, dpdx, dpdy));
+}
+#endif
+
+#endif  // POLYTILE_GLSL

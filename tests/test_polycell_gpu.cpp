@@ -1,0 +1,121 @@
+// The runtime include on the GPU (shaders/polytile.glsl through map_points.comp) against the
+// CPU reference mapper: same face and kind, the 2D point within 1e-4 of a tile, on real meshes.
+#include <cstdio>
+#include <map>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "eval/surface_sampling.h"
+#include "mapping/polycell_gpu.h"
+#include "mapping/polycell_map.h"
+#include "pipeline/build_pipeline.h"
+#include "support/test_support.h"
+#include "vk/context.h"
+
+namespace polytile {
+namespace {
+
+class PolycellGpu : public ::testing::TestWithParam<std::tuple<std::string, int>> {};
+
+// Distance from g to the nearest cell boundary (half-integer plane): where float and double
+// may pick different cells.
+double cellBoundaryDistance(const glm::dvec3& g) {
+  double d = 1.0;
+  for (int k = 0; k < 3; ++k) d = std::min(d, std::fabs(g[k] - std::floor(g[k]) - 0.5));
+  return d;
+}
+
+// Distance of a face point to its face's border or to the facelet lines through the middle,
+// where float and double may pick neighbouring faces for the same surface point.
+double faceBorderDistance(const glm::dvec2& uv) {
+  double d = 1.0;
+  for (int k = 0; k < 2; ++k)
+    d = std::min({d, uv[k], 1.0 - uv[k], std::fabs(uv[k] - 0.5)});
+  return d;
+}
+
+TEST_P(PolycellGpu, AgreesWithTheCpuReference) {
+  const auto& [name, resolution] = GetParam();
+  const Mesh mesh = test::loadSharedMesh(name);
+  const Image texture = loadImage(test::sharedAsset("textures/gimp-brick.png"));
+  BuildOptions options;
+  options.polycube.grid.resolution = resolution;
+  options.polycube.voxelizer = Voxelizer::Cpu;
+  options.tiles.tile_size = 32;
+  options.tiles.synthesis.method = Synthesis::Quilt;
+  const BuildReport report = runBuildPipeline(mesh, texture, options, nullptr);
+  const PolytileAsset asset = makeAsset(mesh, report, options);
+  const PolycellTables tables = buildPolycellTables(asset, &mesh);
+
+  // Points on the mesh, and points off it (a cube's worth around), where fallbacks and the
+  // unmapped answer are exercised too.
+  std::vector<glm::vec3> points;
+  for (const SurfaceSample& sample : sampleSurface(mesh, 30000, 5)) points.push_back(glm::vec3(sample.position));
+  std::mt19937_64 random(9);
+  const double s = asset.grid.cube_size;
+  for (const SurfaceSample& sample : sampleSurface(mesh, 10000, 6)) {
+    glm::dvec3 offset;
+    for (int k = 0; k < 3; ++k) offset[k] = (double(random() >> 11) * 0x1.0p-53 - 0.5) * 2.0 * s;
+    points.push_back(glm::vec3(sample.position + offset));
+  }
+
+  gpu::Context& context = test::sharedContext();
+  PolycellResources resources(context, tables, asset);
+  GpuPolycellMapper mapper(context, resources);
+  const std::vector<GpuPolycellPoint> gpu_points = mapper.map(points);
+  ASSERT_EQ(gpu_points.size(), points.size());
+
+  size_t compared = 0, ambiguous = 0, mapped = 0, singular = 0;
+  double worst = 0.0;
+  for (size_t i = 0; i < points.size(); ++i) {
+    const glm::dvec3 p(points[i]);  // the float position both mappers see
+    const PolycellPoint cpu = mapPoint(tables, p);
+    const GpuPolycellPoint& gpu = gpu_points[i];
+    const glm::dvec3 g = asset.grid.toGrid(p);
+    const bool near_boundary = cellBoundaryDistance(g) < 1e-4 || (cpu.mapped() && faceBorderDistance(cpu.face_uv) < 1e-4);
+    if (gpu.kind != cpu.kind || (cpu.mapped() && gpu.face != cpu.face)) {
+      if (near_boundary) {
+        ++ambiguous;
+        continue;
+      }
+      ADD_FAILURE() << "point " << i << ": cpu kind " << int(cpu.kind) << " face " << cpu.face << " uv "
+                    << cpu.face_uv.x << "," << cpu.face_uv.y << " gpu kind " << int(gpu.kind) << " face " << gpu.face
+                    << " uv " << gpu.face_uv.x << "," << gpu.face_uv.y;
+      if (::testing::Test::HasFailure() && i > 10) break;
+      continue;
+    }
+    ++compared;
+    if (!cpu.mapped()) continue;
+    ++mapped;
+    // Next to a singular set the projection amplifies float rounding of q by |J| ~ 1/distance
+    // (docs/projections.md): such points are counted, not compared.
+    const glm::dmat3x2 jacobian = cpu.face_jacobian * s;
+    const double gain = std::max({glm::length(glm::dvec2(jacobian[0])), glm::length(glm::dvec2(jacobian[1])),
+                                  glm::length(glm::dvec2(jacobian[2]))});
+    if (gain > 50.0) {
+      ++singular;
+      continue;
+    }
+    EXPECT_EQ(gpu.tile, cpu.tile);
+    EXPECT_EQ(gpu.rotation, cpu.rotation);
+    const double error = glm::length(glm::dvec2(gpu.tile_uv) - cpu.tile_uv);
+    worst = std::max(worst, error);
+    EXPECT_LE(error, 1e-4) << "point " << i << " class " << cellClassName(cpu.cell_class);
+  }
+  EXPECT_LT(double(ambiguous), 0.005 * double(points.size())) << ambiguous << " ambiguous points";
+  EXPECT_GT(mapped, 30000u * 99 / 100);
+  EXPECT_LT(double(singular), 0.01 * double(mapped)) << singular << " points next to singular sets";
+  RecordProperty("worst_tile_uv_error", std::to_string(worst));
+  std::printf("%s_%d: %zu compared, %zu mapped, %zu ambiguous, %zu near singular sets, worst tile_uv error %.3g\n",
+              name.c_str(), resolution, compared, mapped, ambiguous, singular, worst);
+}
+
+INSTANTIATE_TEST_SUITE_P(SharedMeshes, PolycellGpu,
+                         ::testing::Combine(::testing::Values("sphere", "bunny", "teapot"), ::testing::Values(16, 64)),
+                         [](const auto& test_info) {
+                           return std::get<0>(test_info.param) + "_" + std::to_string(std::get<1>(test_info.param));
+                         });
+
+}  // namespace
+}  // namespace polytile
