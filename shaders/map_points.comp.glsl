@@ -25,7 +25,7 @@ void main() {
   ids[i] = uvec4(m.kind, m.cell_class | (m.rotation << 8), m.face, m.tile);
   vec4 colour = vec4(0.0);
   if (m.kind != kPolytileUnmapped)
-    colour = textureLod(polytile_tiles, vec3(polytileStoredTexcoord(m.tile_uv), float(m.tile)), 0.0);
+    colour = textureLod(polytile_tiles, polytileTexcoord(m.tile, m.tile_uv), 0.0);
   values[3u * i] = vec4(m.face_uv, m.tile_uv);
   values[3u * i + 1u] = vec4(m.surface, 0.0);
   values[3u * i + 2u] = colour;

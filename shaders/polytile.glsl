@@ -170,6 +170,23 @@ vec2 polytileStoredTexcoord(vec2 tile_uv) {
   return (vec2(g) + tile_uv * t) / (t + 2.0 * g);
 }
 
+// Where stored tile `tile` is in the tile array: xy offset and scale of its atlas slot in the
+// layer, z the layer.
+vec4 polytileSlot(uint tile, out float layer) {
+  const uint columns = max(polytile_uniforms.offsets2.w, 1u);
+  const uint per_layer = columns * columns;
+  const uint slot = tile % per_layer;
+  layer = float(tile / per_layer);
+  return vec4(float(slot % columns), float(slot / columns), 1.0 / float(columns), 0.0);
+}
+
+// The tile array coordinate (xy, layer) of stored tile coordinates.
+vec3 polytileTexcoord(uint tile, vec2 tile_uv) {
+  float layer;
+  const vec4 slot = polytileSlot(tile, layer);
+  return vec3((slot.xy + polytileStoredTexcoord(tile_uv)) * slot.z, layer);
+}
+
 #ifndef POLYTILE_NO_TILES
 // The texel of a mapping, filtered with the footprint of the position's derivatives. The
 // footprint is capped at the coarsest stored level so the filter never reads past a gutter.
@@ -180,12 +197,14 @@ vec4 polytileSample(PolytileMapping m) {
   const float to_stored = t / (t + 2.0 * g);
   const float max_texels = exp2(float(polytile_uniforms.tiles.z - 1));  // coarsest level
   const float limit = max_texels / (t + 2.0 * g);
+  float layer;
+  const float slot_scale = polytileSlot(m.tile, layer).z;
   vec2 gx = m.duv_dx * to_stored;
   vec2 gy = m.duv_dy * to_stored;
   const float lx = length(gx), ly = length(gy);
   if (lx > limit) gx *= limit / lx;
   if (ly > limit) gy *= limit / ly;
-  return textureGrad(polytile_tiles, vec3(polytileStoredTexcoord(m.tile_uv), float(m.tile)), gx, gy);
+  return textureGrad(polytile_tiles, polytileTexcoord(m.tile, m.tile_uv), gx * slot_scale, gy * slot_scale);
 }
 
 vec4 polytileTexture(vec3 position, vec3 dpdx, vec3 dpdy) {

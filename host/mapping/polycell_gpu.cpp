@@ -38,45 +38,67 @@ PolycellResources::PolycellResources(gpu::Context& context, const PolycellTables
     throw Error("the polycell tables need " + std::to_string(table_bytes) + " bytes; " + device_name +
                 " binds at most " + std::to_string(limits.maxStorageBufferRange) +
                 " (maxStorageBufferRange): use a coarser cube size");
-  if (asset.tile_count == 0 || asset.tile_count > limits.maxImageArrayLayers)
-    throw Error("the asset has " + std::to_string(asset.tile_count) + " tiles; " + device_name +
-                " holds at most " + std::to_string(limits.maxImageArrayLayers) +
-                " layers in one image (maxImageArrayLayers)");
-  const uint32_t size = uint32_t(asset.storedSize(0));
-  if (size > limits.maxImageDimension2D)
-    throw Error("tiles of " + std::to_string(size) + " texels exceed " + device_name + "'s " +
-                std::to_string(limits.maxImageDimension2D) + " (maxImageDimension2D)");
+  // Tiles go one per array layer; past maxImageArrayLayers, each layer holds an atlas of
+  // columns x columns tiles (their gutters keep filtering inside each slot at every level).
+  const uint32_t tile_size = uint32_t(asset.storedSize(0));
+  const uint32_t max_layers = std::max(limits.maxImageArrayLayers, 1u);
+  uint32_t columns = 1;
+  while (uint64_t(columns) * columns * max_layers < asset.tile_count) ++columns;
+  const uint64_t size = uint64_t(columns) * tile_size;
+  if (asset.tile_count == 0 || size > limits.maxImageDimension2D)
+    throw Error("the asset's " + std::to_string(asset.tile_count) + " tiles of " + std::to_string(tile_size) +
+                " texels do not fit " + device_name + "'s tile arrays (" + std::to_string(max_layers) +
+                " layers of at most " + std::to_string(limits.maxImageDimension2D) + " texels a side)");
+  const uint32_t per_layer = columns * columns;
+  const uint32_t layers = (asset.tile_count + per_layer - 1) / per_layer;
+  gpu::PolytileUniforms uniforms = tables.uniforms;
+  uniforms.offsets2.w = columns;
 
   impl_->uniforms = gpu::Buffer(context, sizeof(gpu::PolytileUniforms), gpu::MemoryDomain::Upload,
                                 VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
-  std::memcpy(impl_->uniforms.mapped(), &tables.uniforms, sizeof(gpu::PolytileUniforms));
+  std::memcpy(impl_->uniforms.mapped(), &uniforms, sizeof(gpu::PolytileUniforms));
   impl_->tables = gpu::uploadBuffer(context, std::span<const uint32_t>(tables.words),
                                     VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
 
   const uint32_t levels = uint32_t(asset.mip_levels);
   impl_->tiles = gpu::DeviceImage(context,
                                   {.format = VK_FORMAT_R8G8B8A8_SRGB,
-                                   .width = size,
-                                   .height = size,
+                                   .width = uint32_t(size),
+                                   .height = uint32_t(size),
                                    .mip_levels = levels,
-                                   .layers = asset.tile_count,
+                                   .layers = layers,
                                    .usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT},
                                   "the tile array");
+  // Level by level: one copy for all layers with one tile each, else one per tile.
   VkDeviceSize staging_bytes = 0;
   std::vector<VkBufferImageCopy> copies;
+  std::vector<VkDeviceSize> level_offsets;
   for (uint32_t level = 0; level < levels; ++level) {
     const uint32_t n = uint32_t(asset.storedSize(int(level)));
-    VkBufferImageCopy copy{};
-    copy.bufferOffset = staging_bytes;
-    copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, level, 0, asset.tile_count};
-    copy.imageExtent = {n, n, 1};
-    copies.push_back(copy);
+    level_offsets.push_back(staging_bytes);
+    if (columns == 1) {
+      VkBufferImageCopy copy{};
+      copy.bufferOffset = staging_bytes;
+      copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, level, 0, asset.tile_count};
+      copy.imageExtent = {n, n, 1};
+      copies.push_back(copy);
+    } else {
+      for (uint32_t tile = 0; tile < asset.tile_count; ++tile) {
+        const uint32_t slot = tile % per_layer;
+        VkBufferImageCopy copy{};
+        copy.bufferOffset = staging_bytes + VkDeviceSize(tile) * n * n * 4;
+        copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, level, tile / per_layer, 1};
+        copy.imageOffset = {int32_t((slot % columns) * n), int32_t((slot / columns) * n), 0};
+        copy.imageExtent = {n, n, 1};
+        copies.push_back(copy);
+      }
+    }
     staging_bytes += asset.mip_texels[level].size();
   }
   {
     const gpu::Buffer staging(context, staging_bytes, gpu::MemoryDomain::Upload, VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
     for (uint32_t level = 0; level < levels; ++level)
-      std::memcpy(staging.mapped() + copies[level].bufferOffset, asset.mip_texels[level].data(),
+      std::memcpy(staging.mapped() + level_offsets[level], asset.mip_texels[level].data(),
                   asset.mip_texels[level].size());
     context.submitAndWait([&](VkCommandBuffer command_buffer) {
       gpu::imageBarrier(command_buffer, impl_->tiles.image(), VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,

@@ -215,7 +215,7 @@ PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh)
   u.offsets2.x = uint32_t(u.offsets.w + records.size() * gpu::kPolytileRecordWords);
   u.offsets2.y = uint32_t(u.offsets2.x + facelet_faces.size());
   u.offsets2.z = uint32_t(total);
-  u.offsets2.w = 0;
+  u.offsets2.w = 1;  // one tile per layer; PolycellResources packs atlases where needed
 
   std::vector<uint32_t>& w = tables.words;
   w.assign(size_t(total), 0);

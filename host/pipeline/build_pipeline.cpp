@@ -50,13 +50,34 @@ PolytileAsset makeAsset(const Mesh& mesh, const BuildReport& report, const Build
   asset.grid = polycube.grid;
   asset.occupancy = polycube.occupancy;
   asset.surface = polycube.surface;
+  return withTileSet(asset, tiles);
+}
+
+TileSetOptions tileSetOptionsOf(const PolytileAsset& asset, int threads) {
+  const AssetBuildParameters& p = asset.parameters;
+  TileSetOptions options;
+  options.tile_size = asset.tile_size;
+  options.gutter = asset.gutter;
+  options.colouring.pool_size = p.samples;
+  options.colouring.samples_per_axis = p.samples_per_axis;
+  options.colouring.up_axis = p.up_axis;
+  options.colouring.seed = p.seed;
+  options.synthesis.method = parseSynthesis(p.synthesis);
+  options.synthesis.gradient_normalized = p.gradient_normalized;
+  options.synthesis.threads = threads;
+  return options;
+}
+
+PolytileAsset withTileSet(const PolytileAsset& source, const TileSet& tiles) {
+  PolytileAsset asset = source;
+  asset.faces.clear();
   asset.faces.reserve(tiles.faces.size());
   for (const FaceTile& face : tiles.faces) asset.faces.push_back({face.tile, face.rotation});
   asset.tile_size = tiles.tile_size;
   asset.gutter = tiles.gutter;
   asset.mip_levels = tiles.mipLevels();
   asset.tile_count = uint32_t(tiles.tiles.size());
-  asset.mip_texels.resize(size_t(asset.mip_levels));
+  asset.mip_texels.assign(size_t(asset.mip_levels), {});
   for (int level = 0; level < asset.mip_levels; ++level)
     for (const TileImage& tile : tiles.tiles) {
       const std::vector<uint8_t>& texels = tile.mips[size_t(level)];

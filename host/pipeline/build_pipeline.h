@@ -30,6 +30,13 @@ BuildReport runBuildPipeline(const Mesh& mesh, const Image& texture, const Build
 // The asset of a finished build (copies the tiles' texels into per-level arrays).
 PolytileAsset makeAsset(const Mesh& mesh, const BuildReport& report, const BuildOptions& options);
 
+// The tile options an asset was built with (its AssetBuildParameters), for rebuilding tiles
+// on its polycube: the naive ablation, another seed.
+TileSetOptions tileSetOptionsOf(const PolytileAsset& asset, int threads = 0);
+
+// `asset` with its faces' tiles replaced by `tiles` (built on asset.surface).
+PolytileAsset withTileSet(const PolytileAsset& asset, const TileSet& tiles);
+
 // Stats JSON of a build: the polycube keys plus the tile keys (docs/stats.md).
 std::string buildStatsJson(const BuildReport& report, const BuildOptions& options);
 

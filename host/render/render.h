@@ -5,6 +5,7 @@
 // screen derivatives. No window system is involved.
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -17,13 +18,23 @@ namespace polytile {
 namespace gpu {
 class Context;
 }
+class PolycellResources;
 
 enum class ShadingMode {
   Plain,      // object-space planar projection on the bounding box's largest plane, one fetch:
               // the cost floor
   Triplanar,  // three axis projections blended by |n|^4: the engine baseline (DESIGN §6)
   Normals,    // debug: the stored bytes are object-space normal * 0.5 + 0.5
+  // The polycell mapping (shaders/polytile.glsl); these need Renderer::setPolycell.
+  Polytile,     // the Wang tiles: polytile's own shading
+  Cells,        // debug: cells coloured by class, fallback cells darker
+  Distortion,   // debug: anisotropy of surface -> tile as a heat map (blue 1, red >= 4)
+  TileBorders,  // the tiles with their borders drawn
 };
+inline bool isPolycellMode(ShadingMode mode) {
+  return mode == ShadingMode::Polytile || mode == ShadingMode::Cells || mode == ShadingMode::Distortion ||
+         mode == ShadingMode::TileBorders;
+}
 
 // An orbit camera around the centre of the mesh's bounding box, y up.
 struct Camera {
@@ -47,6 +58,9 @@ struct RenderOptions {
                              // diagonal
   bool mipmaps = true;       // false: sample mip level 0 only, bilinear (as the CPU reference does)
   int frames = 1;            // renders of the same image, in [1, 10000], each timed separately
+  // Frame (and scale the texture to) this box instead of the mesh's own bounds: renders of
+  // different meshes of one model (the mesh, its polycube) then share one view.
+  std::optional<Bounds> frame_bounds;
 };
 
 struct RenderResult {
@@ -88,6 +102,10 @@ class Renderer {
   // too large size, a sample count the device lacks, non-finite or out-of-range camera,
   // scale, background or frame count; VulkanError when the device fails.
   RenderResult render(const RenderOptions& options);
+
+  // The polycell include's resources for the polytile modes (bound as set 1). They must
+  // outlive the Renderer's use of them; nullptr detaches.
+  void setPolycell(const PolycellResources* resources);
 
   // The G-buffer pass for options.width x options.height with options.camera (the mode,
   // lighting, texture and frames are ignored; msaa must be 1). Throws like render().

@@ -84,7 +84,7 @@ ReferenceRender renderMeshReference(const Mesh& mesh, const Image& texture,
   validateMesh(mesh, "renderMeshReference");
   const bool samples_texture = options.mode != ShadingMode::Normals;
   if (samples_texture) checkTexture(texture, "renderMeshReference");
-  const RenderView view = makeRenderView(meshBounds(mesh), options);
+  const RenderView view = makeRenderView(options.frame_bounds ? *options.frame_bounds : meshBounds(mesh), options);
   const std::vector<glm::vec3> normals = vertexNormals(mesh);
   const int width = options.width, height = options.height;
   const size_t pixel_count = size_t(width) * size_t(height);

@@ -46,7 +46,7 @@ void checkRenderOptions(const RenderOptions& options, std::string_view what) {
     throw Error(prefix + ": frames is " + std::to_string(options.frames) + "; it must be in [1, " +
                 std::to_string(kMaxRenderFrames) + "]");
   if (options.mode != ShadingMode::Plain && options.mode != ShadingMode::Triplanar &&
-      options.mode != ShadingMode::Normals)
+      options.mode != ShadingMode::Normals && !isPolycellMode(options.mode))
     throw Error(prefix + ": unknown shading mode " + std::to_string(int(options.mode)));
   const Camera& camera = options.camera;
   checkRange(what, "camera yaw (degrees)", camera.yaw_degrees, -1e6, 1e6);

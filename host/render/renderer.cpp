@@ -12,6 +12,7 @@
 #include "render/render.h"
 #include "render/render_setup.h"
 #include "render/render_vk.h"
+#include "mapping/polycell_gpu.h"
 #include "render_layout.h"
 #include "vk/buffer.h"
 #include "vk/check.h"
@@ -56,6 +57,11 @@ const char* shaderFor(ShadingMode mode) {
       return "render_triplanar.frag";
     case ShadingMode::Normals:
       return "render_normals.frag";
+    case ShadingMode::Polytile:
+    case ShadingMode::Cells:
+    case ShadingMode::Distortion:
+    case ShadingMode::TileBorders:
+      return "render_polytile.frag";
   }
   return "render_triplanar.frag";  // unreachable: checkRenderOptions rejects other values
 }
@@ -68,6 +74,14 @@ const char* modeName(ShadingMode mode) {
       return "Triplanar";
     case ShadingMode::Normals:
       return "Normals";
+    case ShadingMode::Polytile:
+      return "Polytile";
+    case ShadingMode::Cells:
+      return "Cells";
+    case ShadingMode::Distortion:
+      return "Distortion";
+    case ShadingMode::TileBorders:
+      return "TileBorders";
   }
   return "?";
 }
@@ -195,6 +209,9 @@ struct Renderer::Impl {
   gpu::UniqueSampler mip_sampler, level0_sampler;
   gpu::UniqueDescriptorSetLayout set_layout;
   gpu::UniquePipelineLayout pipeline_layout;
+  const PolycellResources* polycell = nullptr;
+  VkDescriptorSetLayout polycell_set_layout = VK_NULL_HANDLE;  // of polycell_layout
+  gpu::UniquePipelineLayout polycell_layout;  // set 0 + the polycell include's set 1
   gpu::UniqueDescriptorPool descriptor_pool;  // frees the sets
   VkDescriptorSet mip_set = VK_NULL_HANDLE, level0_set = VK_NULL_HANDLE;
   gpu::UniqueQueryPool query_pool;  // two timestamps, reused by every frame
@@ -213,7 +230,7 @@ struct Renderer::Impl {
   // Submits `frames` renders of the prepared targets, the last one read back; returns the
   // GPU time of each (empty without timestamps).
   std::vector<double> draw(Pass pass, VkPipeline pipeline, VkDescriptorSet set,
-                           std::span<const VkClearValue> clear_values, int frames);
+                           std::span<const VkClearValue> clear_values, int frames, bool polycell_set = false);
 };
 
 Renderer::Impl::Impl(gpu::Context& context_in, const Mesh& mesh, const Image& texture_image)
@@ -475,7 +492,7 @@ VkPipeline Renderer::Impl::pipeline(Pass pass, ShadingMode mode, VkSampleCountFl
         context,
         {.vertex_shader = "render_mesh.vert",
          .fragment_shader = pass == Pass::GBuffer ? "render_gbuffer.frag" : shaderFor(mode),
-         .layout = pipeline_layout.get(),
+         .layout = pass == Pass::Forward && isPolycellMode(mode) ? polycell_layout.get() : pipeline_layout.get(),
          .render_pass = renderPass(pass, samples),
          .samples = samples,
          .color_attachments = pass == Pass::GBuffer ? gpu::kGBufferTargetCount : 1u,
@@ -563,22 +580,27 @@ Targets& Renderer::Impl::ensureTargets(Pass pass, uint32_t width, uint32_t heigh
 }
 
 void Renderer::Impl::writeUniforms(const RenderOptions& options) {
-  const RenderView view = makeRenderView(bounds, options);
+  const RenderView view = makeRenderView(options.frame_bounds ? *options.frame_bounds : bounds, options);
   RenderUniforms values{};
   values.mvp = glm::mat4(view.mvp);  // products in double, then rounded once
   values.model = glm::mat4(1.0f);
   values.camera_position = glm::vec4(glm::vec3(view.eye), 1.0f);
   values.light_direction = glm::vec4(glm::vec3(view.light), 0.0f);
+  float polytile_view = 0.0f;
+  if (options.mode == ShadingMode::Cells) polytile_view = 1.0f;
+  if (options.mode == ShadingMode::Distortion) polytile_view = 2.0f;
+  if (options.mode == ShadingMode::TileBorders) polytile_view = 3.0f;
   values.texture_params = glm::vec4(float(view.texture_frequency), gpu::kTriplanarSharpness,
-                                    options.lit ? 1.0f : 0.0f, 0.0f);
-  values.plain_u = glm::vec4(glm::vec3(view.plain_u), 0.0f);
+                                    options.lit ? 1.0f : 0.0f, polytile_view);
+  values.plain_u = glm::vec4(glm::vec3(view.plain_u), options.mipmaps ? 0.0f : 1.0f);
   values.plain_v = glm::vec4(glm::vec3(view.plain_v), 0.0f);
   // The previous submission has completed (submitAndWait), so nothing reads the buffer now.
   std::memcpy(uniforms.mapped(), &values, sizeof(values));
 }
 
 std::vector<double> Renderer::Impl::draw(Pass pass, VkPipeline pipeline_handle, VkDescriptorSet set,
-                                         std::span<const VkClearValue> clear_values, int frames) {
+                                         std::span<const VkClearValue> clear_values, int frames,
+                                         bool polycell_set) {
   Targets& target = *targets;
   std::vector<double> frame_ms;
   for (int frame = 0; frame < frames; ++frame) {
@@ -599,8 +621,14 @@ std::vector<double> Renderer::Impl::draw(Pass pass, VkPipeline pipeline_handle, 
       const VkViewport viewport{0, 0, float(target.width), float(target.height), 0, 1};
       vkCmdSetViewport(command_buffer, 0, 1, &viewport);
       vkCmdSetScissor(command_buffer, 0, 1, &begin.renderArea);
-      vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_GRAPHICS,
-                              pipeline_layout.get(), gpu::kRenderSet, 1, &set, 0, nullptr);
+      if (polycell_set) {
+        const VkDescriptorSet sets[2] = {set, polycell->set()};
+        vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_GRAPHICS, polycell_layout.get(),
+                                gpu::kRenderSet, 2, sets, 0, nullptr);
+      } else {
+        vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_GRAPHICS,
+                                pipeline_layout.get(), gpu::kRenderSet, 1, &set, 0, nullptr);
+      }
       const VkBuffer vertex_buffer = vertices.get();
       const VkDeviceSize vertex_offset = 0;
       vkCmdBindVertexBuffers(command_buffer, 0, 1, &vertex_buffer, &vertex_offset);
@@ -642,10 +670,31 @@ Renderer::Renderer(gpu::Context& context, const Mesh& mesh, const Image& texture
 
 Renderer::~Renderer() = default;
 
+void Renderer::setPolycell(const PolycellResources* resources) {
+  impl_->polycell = resources;
+  if (resources == nullptr || resources->setLayout() == impl_->polycell_set_layout) return;
+  // A new set layout: pipelines made with the old polycell layout are stale.
+  for (auto it = impl_->pipelines.begin(); it != impl_->pipelines.end();)
+    it = isPolycellMode(std::get<1>(it->first)) ? impl_->pipelines.erase(it) : std::next(it);
+  impl_->polycell_set_layout = resources->setLayout();
+  const VkDescriptorSetLayout layouts[2] = {impl_->set_layout.get(), impl_->polycell_set_layout};
+  static_assert(gpu::kRenderSet == 0 && gpu::kRenderPolytileSet == 1);
+  auto layout_info = gpu::makeInfo<VkPipelineLayoutCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO);
+  layout_info.setLayoutCount = 2;
+  layout_info.pSetLayouts = layouts;
+  VkPipelineLayout layout = VK_NULL_HANDLE;
+  VK_CHECK(vkCreatePipelineLayout(impl_->context.device(), &layout_info, nullptr, &layout));
+  impl_->polycell_layout = gpu::UniquePipelineLayout(impl_->context.device(), layout);
+}
+
 RenderResult Renderer::render(const RenderOptions& options) {
   checkRenderOptions(options, "render");
   impl_->checkDevice(Pass::Forward, options, "render");
-  if (options.mode != ShadingMode::Normals && !impl_->has_texture)
+  const bool polycell_mode = isPolycellMode(options.mode);
+  if (polycell_mode && impl_->polycell == nullptr)
+    throw Error(std::string("render: ShadingMode::") + modeName(options.mode) +
+                " needs the polycell resources of an asset (Renderer::setPolycell)");
+  if (options.mode != ShadingMode::Normals && !polycell_mode && !impl_->has_texture)
     throw Error(std::string("render: ShadingMode::") + modeName(options.mode) +
                 " samples a texture, and this Renderer was made without one");
   const auto samples = VkSampleCountFlagBits(options.msaa);
@@ -663,7 +712,7 @@ RenderResult Renderer::render(const RenderOptions& options) {
   RenderResult result;
   result.gpu_frame_ms = impl_->draw(
       Pass::Forward, pipeline, options.mipmaps ? impl_->mip_set : impl_->level0_set,
-      std::span(clear_values, samples == VK_SAMPLE_COUNT_1_BIT ? 2 : 3), options.frames);
+      std::span(clear_values, samples == VK_SAMPLE_COUNT_1_BIT ? 2 : 3), options.frames, polycell_mode);
   result.image = {options.width, options.height, std::vector<uint8_t>(size_t(width) * height * 4)};
   std::memcpy(result.image.rgba.data(), target.readback.mapped(), result.image.rgba.size());
   return result;

@@ -77,7 +77,10 @@ struct PolytileUniforms {
   ivec4 tiles;       // x: T, y: G, z: mip levels, w: stored tiles (layers)
   uvec4 offsets;     // word offsets in the tables: x configs, y brick index, z brick cells,
                      // w cell records
-  uvec4 offsets2;    // x: facelet faces, y: face table, z: total words, w: 0
+  uvec4 offsets2;    // x: facelet faces, y: face table, z: total words, w: tiles per atlas
+                     // row: each array layer holds w x w stored tiles (1 unless there are more
+                     // tiles than the device's array layers); tile t is in layer t / w^2, at
+                     // column (t % w^2) % w and row (t % w^2) / w
 };
 
 #ifdef __cplusplus

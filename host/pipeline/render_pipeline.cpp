@@ -1,0 +1,119 @@
+#include "pipeline/render_pipeline.h"
+
+#include <algorithm>
+#include <cstring>
+#include <memory>
+
+#include "core/error.h"
+#include "mapping/polycell_gpu.h"
+#include "mapping/polycell_map.h"
+#include "pipeline/build_pipeline.h"
+#include "vk/context.h"
+#include "wang/tile_set.h"
+
+namespace polytile {
+
+namespace {
+constexpr std::pair<RenderShader, std::string_view> kShaderNames[] = {
+    {RenderShader::Polytile, "polytile"}, {RenderShader::Triplanar, "triplanar"},
+    {RenderShader::Naive, "naive"},       {RenderShader::Polycube, "polycube"},
+    {RenderShader::Cells, "cells"},       {RenderShader::Distortion, "distortion"},
+    {RenderShader::Borders, "borders"},   {RenderShader::Plain, "plain"}};
+}  // namespace
+
+std::string_view renderShaderName(RenderShader shader) {
+  for (const auto& [value, name] : kShaderNames)
+    if (value == shader) return name;
+  return "?";
+}
+
+RenderShader parseRenderShader(std::string_view name) {
+  std::string names;
+  for (const auto& [value, known] : kShaderNames) {
+    if (known == name) return value;
+    names += (names.empty() ? "" : ", ") + std::string(known);
+  }
+  throw Error("unknown shader '" + std::string(name) + "'; use one of " + names);
+}
+
+bool renderShaderNeedsTexture(RenderShader shader) {
+  return shader == RenderShader::Triplanar || shader == RenderShader::Naive || shader == RenderShader::Plain;
+}
+
+Mesh polycubeMesh(const PolytileAsset& asset) {
+  Mesh mesh;
+  const PolycubeSurface& surface = asset.surface;
+  mesh.positions.reserve(surface.vertices.size());
+  for (const PolycubeSurface::Vertex& vertex : surface.vertices)
+    mesh.positions.push_back(glm::vec3(asset.grid.toWorld(glm::dvec3(vertex.lattice))));
+  mesh.triangles.reserve(surface.faces.size() * 2);
+  for (const PolycubeSurface::Face& face : surface.faces) {
+    mesh.triangles.push_back({face.vertices[0], face.vertices[1], face.vertices[2]});
+    mesh.triangles.push_back({face.vertices[0], face.vertices[2], face.vertices[3]});
+  }
+  return mesh;
+}
+
+RenderViewResult renderView(gpu::Context& context, const Mesh& mesh, const PolytileAsset& asset,
+                            const Image* texture, const RenderViewOptions& options) {
+  if (!(fingerprintMesh(mesh) == asset.mesh))
+    throw Error("render: the mesh (" + std::to_string(mesh.positions.size()) + " vertices, " +
+                std::to_string(mesh.triangles.size()) + " triangles) is not the one the asset was built from (" +
+                std::to_string(asset.mesh.vertices) + " vertices, " + std::to_string(asset.mesh.triangles) +
+                " triangles)");
+  const bool needs_texture = renderShaderNeedsTexture(options.shader);
+  if (needs_texture && (texture == nullptr || texture->rgba.empty()))
+    throw Error("render: the " + std::string(renderShaderName(options.shader)) +
+                " shader needs the texture the asset was built from (--texture)");
+  if (options.turntable < 1 || options.turntable > 64)
+    throw Error("render: turntable must be in [1, 64], not " + std::to_string(options.turntable));
+
+  RenderOptions render = options.render;
+  switch (options.shader) {
+    case RenderShader::Triplanar: render.mode = ShadingMode::Triplanar; break;
+    case RenderShader::Plain: render.mode = ShadingMode::Plain; break;
+    case RenderShader::Cells: render.mode = ShadingMode::Cells; break;
+    case RenderShader::Distortion: render.mode = ShadingMode::Distortion; break;
+    case RenderShader::Borders: render.mode = ShadingMode::TileBorders; break;
+    default: render.mode = ShadingMode::Polytile; break;
+  }
+  // Every shader frames the mesh's own box, so the polycube is drawn in the mesh's view.
+  if (!render.frame_bounds) render.frame_bounds = meshBounds(mesh);
+
+  // The asset whose tiles are drawn: the naive ablation rebuilds them unmatched.
+  const PolytileAsset* drawn = &asset;
+  PolytileAsset naive;
+  if (options.shader == RenderShader::Naive) {
+    TileSetOptions tile_options = tileSetOptionsOf(asset, options.threads);
+    tile_options.colouring.naive = true;
+    naive = withTileSet(asset, buildTileSet(asset.surface, *texture, tile_options));
+    drawn = &naive;
+  }
+  const Mesh polycube = options.shader == RenderShader::Polycube ? polycubeMesh(asset) : Mesh{};
+  const Mesh& drawn_mesh = options.shader == RenderShader::Polycube ? polycube : mesh;
+
+  std::unique_ptr<PolycellResources> resources;
+  RenderViewResult result;
+  if (isPolycellMode(render.mode)) {
+    const PolycellTables tables = buildPolycellTables(*drawn, &mesh);
+    resources = std::make_unique<PolycellResources>(context, tables, *drawn);
+    result.polycell_bytes = resources->deviceBytes();
+  }
+  Renderer renderer(context, drawn_mesh, needs_texture ? *texture : Image{});
+  renderer.setPolycell(resources.get());
+
+  const int views = options.turntable;
+  result.image = {render.width * views, render.height, std::vector<uint8_t>(size_t(render.width) * size_t(views) * size_t(render.height) * 4)};
+  for (int view = 0; view < views; ++view) {
+    RenderOptions view_options = render;
+    view_options.camera.yaw_degrees = render.camera.yaw_degrees + 360.0 * view / views;
+    const RenderResult frame = renderer.render(view_options);
+    result.gpu_frame_ms.insert(result.gpu_frame_ms.end(), frame.gpu_frame_ms.begin(), frame.gpu_frame_ms.end());
+    for (int y = 0; y < render.height; ++y)
+      std::memcpy(&result.image.rgba[(size_t(y) * size_t(result.image.width) + size_t(view) * size_t(render.width)) * 4],
+                  &frame.image.rgba[size_t(y) * size_t(render.width) * 4], size_t(render.width) * 4);
+  }
+  return result;
+}
+
+}  // namespace polytile

@@ -1,0 +1,55 @@
+#pragma once
+// `polytile render`: a mesh drawn with one of polytile's shaders or a baseline, one view or a
+// turntable of views side by side (DESIGN §4, §6).
+#include <string>
+#include <string_view>
+
+#include "asset/asset.h"
+#include "core/mesh.h"
+#include "io/image_io.h"
+#include "render/render.h"
+
+namespace polytile {
+
+namespace gpu {
+class Context;
+}
+
+enum class RenderShader {
+  Polytile,    // the asset's Wang tiles through the polycell mapping
+  Triplanar,   // the engine baseline (needs the texture)
+  Naive,       // the asset's polycube with unmatched tiles: the seam ablation (needs the texture)
+  Polycube,    // the tiled polycube itself, in the mesh's view
+  Cells,       // cells coloured by class
+  Distortion,  // anisotropy heat map
+  Borders,     // the tiles with their borders drawn
+  Plain,       // one planar fetch: the cost floor (needs the texture)
+};
+std::string_view renderShaderName(RenderShader shader);
+// Throws polytile::Error listing the names for anything else.
+RenderShader parseRenderShader(std::string_view name);
+bool renderShaderNeedsTexture(RenderShader shader);
+
+struct RenderViewOptions {
+  RenderShader shader = RenderShader::Polytile;
+  RenderOptions render;  // size, msaa, camera, lighting; its mode is set from `shader`
+  int turntable = 1;     // views at yaw + 360 k / turntable, side by side (1 = one view)
+  int threads = 0;       // tile synthesis for the naive tiles
+};
+
+struct RenderViewResult {
+  Image image;  // turntable * width x height
+  std::vector<double> gpu_frame_ms;  // of every view's frames
+  uint64_t polycell_bytes = 0;       // device memory of the tables and tiles
+};
+
+// Renders `mesh` (the mesh the asset was built from) with `asset`; `texture` is needed by the
+// shaders that sample it (renderShaderNeedsTexture), else may be null. Throws polytile::Error
+// for a mesh that is not the asset's, a missing texture, bad sizes (turntable in [1, 64]).
+RenderViewResult renderView(gpu::Context& context, const Mesh& mesh, const PolytileAsset& asset,
+                            const Image* texture, const RenderViewOptions& options);
+
+// The polycube surface of an asset as a triangle mesh in the mesh's object space.
+Mesh polycubeMesh(const PolytileAsset& asset);
+
+}  // namespace polytile

@@ -1,0 +1,82 @@
+// The polytile shading modes: the runtime include (polytile.glsl, set kRenderPolytileSet) on
+// the object-space position and its screen derivatives. texture_params.w picks the view:
+// 0 the tiles, 1 cells coloured by class, 2 a distortion heat map, 3 the tiles with their
+// borders drawn; plain_u.w = 1 samples mip level 0 only (the CPU reference's filter).
+#version 460
+#extension GL_GOOGLE_include_directive : require
+
+#include "shared/render_layout.h"
+#define POLYTILE_SET kRenderPolytileSet
+#include "polytile.glsl"
+
+layout(std140, set = kRenderSet, binding = kRenderUniformsBinding) uniform Uniforms {
+  RenderUniforms u;
+};
+
+layout(location = 0) in vec3 object_position;
+layout(location = 1) in vec3 object_normal;
+
+layout(location = 0) out vec4 out_colour;
+
+// Colours per cell class (CellClass 3..8), fallbacks darkened; magenta: unmapped.
+vec3 classColour(uint cell_class) {
+  const vec3 colours[6] = vec3[6](vec3(0.90, 0.30, 0.25), vec3(0.95, 0.70, 0.20), vec3(0.35, 0.70, 0.35),
+                                  vec3(0.25, 0.55, 0.90), vec3(0.60, 0.40, 0.85), vec3(0.30, 0.80, 0.80));
+  return cell_class >= 3u && cell_class <= 8u ? colours[cell_class - 3u] : vec3(1.0, 0.0, 1.0);
+}
+
+// Blue (isotropic) through green and yellow to red (anisotropy 4 and more), on log2.
+vec3 heat(float anisotropy) {
+  const float x = clamp(log2(max(anisotropy, 1.0)) / 2.0, 0.0, 1.0);
+  return clamp(vec3(2.0 * x - 0.5, 1.5 - abs(2.0 * x - 1.0) * 1.5, 1.0 - 2.0 * x), 0.0, 1.0);
+}
+
+// Anisotropy of surface -> tile from the screen derivatives of both (a 2x2 in the tangent
+// basis of dpdx, dpdy).
+float anisotropy(vec3 dpdx, vec3 dpdy, vec2 duv_dx, vec2 duv_dy) {
+  const float a11 = length(dpdx);
+  if (a11 <= 0.0) return 1.0;
+  const vec3 e1 = dpdx / a11;
+  const float a12 = dot(dpdy, e1);
+  const float a22 = length(dpdy - a12 * e1);
+  if (a22 <= 0.0) return 1.0;
+  // J = B S^-1, S = [[a11, a12], [0, a22]] (columns: screen x, y in the tangent basis).
+  const mat2 s_inverse = mat2(vec2(1.0 / a11, 0.0), vec2(-a12 / (a11 * a22), 1.0 / a22));
+  const mat2 j = mat2(duv_dx, duv_dy) * s_inverse;
+  const float p = dot(j[0], j[0]) + dot(j[1], j[1]);
+  const float det = abs(determinant(j));
+  const float root = sqrt(max(p * p - 4.0 * det * det, 0.0));
+  const float s1 = sqrt(0.5 * (p + root)), s2 = sqrt(max(0.5 * (p - root), 0.0));
+  return s2 > 0.0 ? s1 / s2 : 1e3;
+}
+
+void main() {
+  const vec3 dpdx = dFdxFine(object_position), dpdy = dFdyFine(object_position);
+  const PolytileMapping m = polytileMap(object_position, dpdx, dpdy);
+  const uint view = uint(u.texture_params.w + 0.5);
+  vec3 albedo;
+  if (m.kind == kPolytileUnmapped) {
+    albedo = vec3(1.0, 0.0, 1.0);
+  } else if (view == 1u) {
+    albedo = classColour(m.cell_class) * (m.kind == kPolytileKindDirect + 1u ? 1.0 : 0.45);
+  } else if (view == 2u) {
+    albedo = heat(anisotropy(dpdx, dpdy, m.duv_dx, m.duv_dy));
+  } else {
+    albedo = u.plain_u.w > 0.5
+                 ? textureLod(polytile_tiles, polytileTexcoord(m.tile, m.tile_uv), 0.0).rgb
+                 : polytileSample(m).rgb;
+    if (view == 3u) {
+      // Tile borders: about one pixel wide, from the tile coordinate's screen footprint.
+      const vec2 footprint = abs(m.duv_dx) + abs(m.duv_dy);
+      const vec2 edge = min(m.tile_uv, 1.0 - m.tile_uv) / max(footprint, vec2(1e-6));
+      if (min(edge.x, edge.y) < 1.0) albedo = vec3(1.0, 0.9, 0.1);
+    }
+  }
+  vec3 colour = albedo;
+  if (u.texture_params.z > 0.5) {
+    const float length_n = length(object_normal);
+    const vec3 n = length_n > 0.0 ? object_normal / length_n : vec3(0.0, 1.0, 0.0);
+    colour = renderLight(albedo, n, u.camera_position.xyz - object_position, u.light_direction.xyz, true);
+  }
+  out_colour = vec4(colour, 1.0);
+}
