@@ -12,6 +12,7 @@
 #include "core/error.h"
 #include "core/interrupt.h"
 #include "core/memory_budget.h"
+#include "eval/evaluate.h"
 #include "io/mesh_io.h"
 #include <unistd.h>
 
@@ -215,6 +216,85 @@ int runBuild(const PolycubeCommand& polycube, const BuildCommand& command,
   return 0;
 }
 
+// ---- eval ----
+struct EvalCommand {
+  std::string mesh_path;
+  std::string asset_path;
+  std::string texture_path;
+  std::string shader = "polytile";
+  size_t samples = 1000000;
+  uint64_t seed = 1;
+  int threads = 0;
+  std::string stats_path;
+};
+
+CLI::App* addEvalCommand(CLI::App& app, EvalCommand& options) {
+  CLI::App* command = app.add_subcommand(
+      "eval", "measure coverage, seams, distortion and repetition of an asset on its mesh");
+  command->add_option("--mesh", options.mesh_path, "the mesh the asset was built from")
+      ->required();
+  command->add_option("--asset", options.asset_path, "asset file (polytile build)")->required();
+  command->add_option("--texture", options.texture_path,
+                      "the sample image the asset was built from (triplanar and naive need it)");
+  command->add_option("--shader", options.shader, "polytile, triplanar or naive")
+      ->check(CLI::IsMember({"polytile", "triplanar", "naive"}));
+  command->add_option("--samples", options.samples, "surface samples")
+      ->check(CLI::Range(size_t(1), kMaxEvaluationSamples));
+  command->add_option("--seed", options.seed, "random seed of the samples and walks");
+  command->add_option("--threads", options.threads, "worker threads (default: all cores)")
+      ->check(CLI::NonNegativeNumber);
+  command->add_option("--stats", options.stats_path, "write the measures as JSON to FILE");
+  return command;
+}
+
+// The measures of DESIGN §5 for one shader (docs/stats.md, "polytile eval").
+int runEval(const EvalCommand& command) {
+  EvaluationOptions options;
+  options.shader = parseEvaluationShader(command.shader);
+  options.samples = command.samples;
+  options.seed = command.seed;
+  options.threads = command.threads;
+  if (options.shader != EvaluationShader::Polytile && command.texture_path.empty())
+    throw Error("--shader " + command.shader +
+                " needs --texture (the image the asset was built from)");
+  if (!command.stats_path.empty()) checkOutputDirectory(command.stats_path);
+  const Mesh mesh = loadMesh(command.mesh_path);
+  const PolytileAsset asset = loadAsset(command.asset_path);
+  if (!(fingerprintMesh(mesh) == asset.mesh))
+    throw Error(command.asset_path + " was built from another mesh than " + command.mesh_path +
+                " (" + std::to_string(asset.mesh.vertices) + " vertices, " +
+                std::to_string(asset.mesh.triangles) + " triangles; this one has " +
+                std::to_string(mesh.positions.size()) + " and " +
+                std::to_string(mesh.triangles.size()) + ", or other positions)");
+  std::optional<Image> texture;
+  if (!command.texture_path.empty()) texture = loadImage(command.texture_path);
+  const Evaluation result = evaluate(mesh, asset, texture ? &*texture : nullptr, options);
+  writeStats(command.stats_path, evaluationJson(result));
+
+  auto show = [](const std::optional<double>& value) {
+    return value ? std::to_string(*value) : std::string("n/a");
+  };
+  std::cout << "eval " << evaluationShaderName(result.shader) << ": " << result.samples
+            << " samples, coverage " << result.coverage;
+  if (result.fallback_area_fraction)
+    std::cout << ", fallback area " << *result.fallback_area_fraction;
+  std::cout << "\n  seam ratio: tile edges " << show(result.seam_ratio_tile_edges)
+            << " (off corners " << show(result.seam_ratio_tile_edges_off_corners)
+            << "), cell faces " << show(result.seam_ratio_cell_faces) << "; "
+            << result.pairs.measured << " pairs, mean difference " << result.pairs.mean_difference
+            << "\n";
+  if (const auto& d = result.distortion)
+    std::cout << "  anisotropy mean " << d->anisotropy_mean << ", p95 " << show(d->anisotropy_p95)
+              << ", p99 " << show(d->anisotropy_p99) << "; area scale p05 " << d->area_scale_p05
+              << ", p95 " << d->area_scale_p95 << ", compressed " << d->compressed_area_fraction
+              << "\n";
+  if (result.distinct_tiles_per_face)
+    std::cout << "  " << result.tiles << " tiles for " << result.faces << " faces ("
+              << *result.distinct_tiles_per_face << " per face)\n";
+  std::cout << "  " << result.timings_ms.at("total") << " ms\n";
+  return 0;
+}
+
 // Bundled assets: $POLYTILE_ASSETS, ./assets, next to the executable, or the source tree.
 fs::path findBundledAssets() {
   std::vector<fs::path> candidates;
@@ -298,6 +378,9 @@ int main(int argc, char** argv) {
   addBuildOptions(*build_command, build);
   addCommonOptions(*build_command, common);
 
+  EvalCommand eval;
+  CLI::App* eval_command = addEvalCommand(app, eval);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
@@ -307,6 +390,7 @@ int main(int argc, char** argv) {
     if (*demo) return runDemo(demo_output, common);
     if (*polycube_command) return runPolycube(polycube, common);
     if (*build_command) return runBuild(build_polycube, build, common);
+    if (*eval_command) return runEval(eval);
   } catch (const Error& error) {
     std::cerr << "polytile: error: " << error.what() << "\n";
     return 1;

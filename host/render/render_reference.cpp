@@ -63,6 +63,11 @@ glm::dvec3 shade(const RenderOptions& options, const RenderView& view, const Lin
                w.z * texture->bilinear({q.x, -q.y});
       break;
     }
+    case ShadingMode::Polytile:
+    case ShadingMode::Cells:
+    case ShadingMode::Distortion:
+    case ShadingMode::TileBorders:
+      break;  // refused by renderMeshReference
     case ShadingMode::Normals: {
       // Stored bytes are n * 0.5 + 0.5: undo the attachment's sRGB encoding.
       glm::dvec3 linear;
@@ -81,6 +86,9 @@ glm::dvec3 shade(const RenderOptions& options, const RenderView& view, const Lin
 ReferenceRender renderMeshReference(const Mesh& mesh, const Image& texture,
                                     const RenderOptions& options) {
   checkRenderOptions(options, "renderMeshReference");
+  if (isPolycellMode(options.mode))
+    throw Error("renderMeshReference: the polycell modes' reference is mapPoint on the G-buffer "
+                "(tests/test_render_polytile.cpp), not this rasterizer");
   validateMesh(mesh, "renderMeshReference");
   const bool samples_texture = options.mode != ShadingMode::Normals;
   if (samples_texture) checkTexture(texture, "renderMeshReference");

@@ -1,0 +1,675 @@
+#include "eval/evaluate.h"
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <numbers>
+#include <thread>
+#include <utility>
+
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+#include "eval/surface_sampling.h"
+#include "mapping/polycell_map.h"
+#include "render/render_setup.h"
+#include "render_layout.h"
+#include "wang/tile_set.h"
+
+namespace polytile {
+
+std::string_view evaluationShaderName(EvaluationShader shader) {
+  switch (shader) {
+    case EvaluationShader::Polytile:
+      return "polytile";
+    case EvaluationShader::Triplanar:
+      return "triplanar";
+    case EvaluationShader::Naive:
+      return "naive";
+  }
+  return "polytile";
+}
+
+EvaluationShader parseEvaluationShader(std::string_view name) {
+  for (EvaluationShader shader :
+       {EvaluationShader::Polytile, EvaluationShader::Triplanar, EvaluationShader::Naive})
+    if (name == evaluationShaderName(shader)) return shader;
+  throw Error("unknown shader '" + std::string(name) + "'; use polytile, triplanar or naive");
+}
+
+// ---- walks on the surface ----
+
+SurfaceWalker::SurfaceWalker(const Mesh& mesh) : mesh_(&mesh) {
+  const size_t count = mesh.triangles.size();
+  neighbour_.assign(count * 3, kNoNeighbour);
+  // (edge key, triangle * 3 + k), sorted: edges shared by exactly two triangles are linked.
+  std::vector<std::pair<uint64_t, uint32_t>> edges;
+  edges.reserve(count * 3);
+  for (uint32_t t = 0; t < count; ++t)
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = mesh.triangles[t][(k + 1) % 3], b = mesh.triangles[t][(k + 2) % 3];
+      if (a == b) continue;
+      edges.emplace_back((uint64_t(std::min(a, b)) << 32) | std::max(a, b), t * 3 + uint32_t(k));
+    }
+  std::sort(edges.begin(), edges.end());
+  for (size_t i = 0; i < edges.size();) {
+    size_t j = i;
+    while (j < edges.size() && edges[j].first == edges[i].first) ++j;
+    if (j - i == 2) {
+      neighbour_[edges[i].second] = edges[i + 1].second;
+      neighbour_[edges[i + 1].second] = edges[i].second;
+    }
+    i = j;
+  }
+}
+
+std::optional<SurfaceWalker::End> SurfaceWalker::walk(uint32_t triangle, glm::dvec3 barycentric,
+                                                      glm::dvec3 direction, double length) const {
+  const Mesh& mesh = *mesh_;
+  uint32_t t = triangle;
+  glm::dvec3 lambda = barycentric;
+  double remaining = length;
+  int entry = -1;  // local edge we came in through: never an exit right away
+  for (uint32_t crossings = 0; crossings <= kMaxCrossings; ++crossings) {
+    const glm::uvec3 tri = mesh.triangles[t];
+    const glm::dvec3 p[3] = {glm::dvec3(mesh.positions[tri[0]]), glm::dvec3(mesh.positions[tri[1]]),
+                             glm::dvec3(mesh.positions[tri[2]])};
+    glm::dvec3 n = glm::cross(p[1] - p[0], p[2] - p[0]);
+    const double area2 = glm::length(n);
+    const double scale2 = glm::dot(p[1] - p[0], p[1] - p[0]) + glm::dot(p[2] - p[0], p[2] - p[0]);
+    if (!(area2 > 1e-14 * scale2)) return std::nullopt;
+    n /= area2;
+    // Keep the direction tangent (unfolding rounds) and unit.
+    direction -= glm::dot(direction, n) * n;
+    const double direction_length = glm::length(direction);
+    if (!(direction_length > 0)) return std::nullopt;
+    direction /= direction_length;
+    // Rate of change of each barycentric weight along the direction: grad lambda_k =
+    // n x (p[k+2] - p[k+1]) / (2 area).
+    glm::dvec3 rate;
+    for (int k = 0; k < 3; ++k)
+      rate[k] = glm::dot(glm::cross(n, p[(k + 2) % 3] - p[(k + 1) % 3]), direction) / area2;
+    double exit_distance = std::numeric_limits<double>::infinity();
+    int exit = -1;
+    for (int k = 0; k < 3; ++k) {
+      if (k == entry || !(rate[k] < 0)) continue;
+      const double d = std::max(lambda[k], 0.0) / -rate[k];
+      if (d < exit_distance) exit_distance = d, exit = k;
+    }
+    if (exit < 0 || remaining <= exit_distance) {
+      lambda += remaining * rate;
+      lambda = glm::max(lambda, glm::dvec3(0.0));
+      lambda /= lambda.x + lambda.y + lambda.z;
+      return End{lambda.x * p[0] + lambda.y * p[1] + lambda.z * p[2], t, lambda, crossings};
+    }
+    remaining -= exit_distance;
+    lambda += exit_distance * rate;
+    const uint32_t link = neighbour_[t * 3 + uint32_t(exit)];
+    if (link == kNoNeighbour) return std::nullopt;
+    // The crossing point on the edge (a, b) and the unfolded direction in the neighbour.
+    const int ka = (exit + 1) % 3, kb = (exit + 2) % 3;
+    double wa = std::max(lambda[ka], 0.0), wb = std::max(lambda[kb], 0.0);
+    if (!(wa + wb > 0)) wa = wb = 0.5;
+    const double sum = wa + wb;
+    wa /= sum, wb /= sum;
+    const glm::dvec3 x = wa * p[ka] + wb * p[kb];
+    const glm::dvec3 edge = glm::normalize(p[kb] - p[ka]);
+    const double along = glm::dot(direction, edge);
+    const double across = std::sqrt(std::max(0.0, 1.0 - along * along));
+
+    const uint32_t next = link / 3;
+    const int opposite = int(link % 3);
+    const glm::uvec3 next_tri = mesh.triangles[next];
+    const glm::dvec3 apex(mesh.positions[next_tri[opposite]]);
+    glm::dvec3 inward = (apex - x) - glm::dot(apex - x, edge) * edge;
+    const double inward_length = glm::length(inward);
+    if (!(inward_length > 0)) return std::nullopt;
+    inward /= inward_length;
+    direction = along * edge + across * inward;
+    glm::dvec3 next_lambda(0.0);
+    for (int k = 0; k < 3; ++k) {
+      if (next_tri[k] == tri[ka])
+        next_lambda[k] = wa;
+      else if (next_tri[k] == tri[kb])
+        next_lambda[k] = wb;
+    }
+    lambda = next_lambda;
+    entry = opposite;
+    t = next;
+  }
+  return std::nullopt;
+}
+
+// ---- distortion ----
+
+TexelDistortion texelDistortion(const glm::dmat3x2& face_jacobian, const glm::dvec3& tangent_u,
+                                const glm::dvec3& tangent_v, int tile_size, double cube_size) {
+  const glm::dvec2 cu = double(tile_size) * (face_jacobian * tangent_u);
+  const glm::dvec2 cv = double(tile_size) * (face_jacobian * tangent_v);
+  // M = [a b; c d] with columns cu, cv; closed-form singular values of a 2x2 matrix.
+  const double a = cu.x, b = cv.x, c = cu.y, d = cv.y;
+  const double q = std::hypot(a + d, c - b), r = std::hypot(a - d, b + c);
+  TexelDistortion result;
+  result.sigma1 = 0.5 * (q + r);
+  result.sigma2 = 0.5 * std::fabs(q - r);
+  // A true zero (a squeezed axis) and rounding noise against sigma1 are both "singular".
+  if (result.sigma2 <= 1e-12 * result.sigma1) result.sigma2 = 0;
+  result.anisotropy =
+      result.sigma2 > 0 ? result.sigma1 / result.sigma2 : std::numeric_limits<double>::infinity();
+  const double nominal = double(tile_size) / cube_size;
+  result.area_scale = result.sigma1 * result.sigma2 / (nominal * nominal);
+  return result;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double millisecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+uint64_t splitMix64(uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+// sRGB byte -> linear light, once.
+const std::array<float, 256>& srgbTable() {
+  static const std::array<float, 256> table = [] {
+    std::array<float, 256> t{};
+    for (int i = 0; i < 256; ++i) t[size_t(i)] = float(srgbToLinear(i / 255.0));
+    return t;
+  }();
+  return table;
+}
+
+// Level-0 tiles (gutters included) in linear light, read bilinearly with the coordinates
+// clamped inside each stored tile, as the runtime sampler does.
+class LinearTiles {
+ public:
+  LinearTiles(int size, size_t tile_count, const std::vector<const uint8_t*>& tiles)
+      : size_(size), texels_(size_t(size) * size_t(size) * tile_count) {
+    const auto& table = srgbTable();
+    const size_t per_tile = size_t(size) * size_t(size);
+    for (size_t t = 0; t < tile_count; ++t)
+      for (size_t i = 0; i < per_tile; ++i)
+        for (int c = 0; c < 3; ++c)
+          texels_[t * per_tile + i][c] = table[tiles[t][i * 4 + size_t(c)]];
+  }
+
+  // `texcoord` in [0, 1]^2 of the stored tile; row y holds v = (y + 0.5) / size.
+  glm::dvec3 bilinear(uint32_t tile, glm::dvec2 texcoord) const {
+    const double x = texcoord.x * size_ - 0.5, y = texcoord.y * size_ - 0.5;
+    const double x0 = std::floor(x), y0 = std::floor(y);
+    const double fx = x - x0, fy = y - y0;
+    const int ix0 = std::clamp(int(x0), 0, size_ - 1), ix1 = std::clamp(int(x0) + 1, 0, size_ - 1);
+    const int iy0 = std::clamp(int(y0), 0, size_ - 1), iy1 = std::clamp(int(y0) + 1, 0, size_ - 1);
+    const size_t base = size_t(tile) * size_t(size_) * size_t(size_);
+    auto texel = [&](int ix, int iy) {
+      return glm::dvec3(texels_[base + size_t(iy) * size_t(size_) + size_t(ix)]);
+    };
+    return (1 - fy) * ((1 - fx) * texel(ix0, iy0) + fx * texel(ix1, iy0)) +
+           fy * ((1 - fx) * texel(ix0, iy1) + fx * texel(ix1, iy1));
+  }
+
+ private:
+  int size_;
+  std::vector<glm::vec3> texels_;
+};
+
+// The input texture in linear light, bilinear with wrap-around (render_reference.cpp's twin:
+// uv (0, 0) is the image's top-left corner).
+class WrappedTexture {
+ public:
+  explicit WrappedTexture(const Image& image)
+      : width_(image.width), height_(image.height), texels_(size_t(width_) * size_t(height_)) {
+    const auto& table = srgbTable();
+    for (size_t i = 0; i < texels_.size(); ++i)
+      for (int c = 0; c < 3; ++c) texels_[i][c] = table[image.rgba[i * 4 + size_t(c)]];
+  }
+
+  glm::dvec3 bilinear(glm::dvec2 uv) const {
+    const double x = uv.x * width_ - 0.5, y = uv.y * height_ - 0.5;
+    const double x0 = std::floor(x), y0 = std::floor(y);
+    const double fx = x - x0, fy = y - y0;
+    auto texel = [&](double tx, double ty) {
+      return glm::dvec3(
+          texels_[size_t(wrap(ty, height_)) * size_t(width_) + size_t(wrap(tx, width_))]);
+    };
+    return (1 - fy) * ((1 - fx) * texel(x0, y0) + fx * texel(x0 + 1, y0)) +
+           fy * ((1 - fx) * texel(x0, y0 + 1) + fx * texel(x0 + 1, y0 + 1));
+  }
+
+ private:
+  static int wrap(double i, int size) {
+    const double m = std::fmod(i, double(size));
+    return std::clamp(int(m < 0 ? m + size : m), 0, size - 1);
+  }
+  int width_, height_;
+  std::vector<glm::vec3> texels_;
+};
+
+struct ChunkTotals {
+  uint64_t mapped = 0, rectangular = 0, nearest = 0;
+  uint64_t dropped = 0, unmapped_pairs = 0, measured = 0;
+  uint64_t different_faces = 0, same_face = 0, different_cells = 0, same_cell = 0;
+  uint64_t off_corners = 0, per_texel_different = 0, per_texel_same = 0;
+  double sum_all = 0, sum_different_faces = 0, sum_same_face = 0, sum_different_cells = 0,
+         sum_same_cell = 0, sum_off_corners = 0, sum_per_texel_different = 0,
+         sum_per_texel_same = 0;
+  uint64_t finite_anisotropy = 0, singular = 0, compressed = 0;
+  double anisotropy_sum = 0;
+
+  void add(const ChunkTotals& o) {
+    mapped += o.mapped, rectangular += o.rectangular, nearest += o.nearest;
+    dropped += o.dropped, unmapped_pairs += o.unmapped_pairs, measured += o.measured;
+    different_faces += o.different_faces, same_face += o.same_face;
+    different_cells += o.different_cells, same_cell += o.same_cell;
+    sum_all += o.sum_all, sum_different_faces += o.sum_different_faces;
+    sum_same_face += o.sum_same_face, sum_different_cells += o.sum_different_cells;
+    sum_same_cell += o.sum_same_cell;
+    off_corners += o.off_corners, sum_off_corners += o.sum_off_corners;
+    per_texel_different += o.per_texel_different, per_texel_same += o.per_texel_same;
+    sum_per_texel_different += o.sum_per_texel_different;
+    sum_per_texel_same += o.sum_per_texel_same;
+    finite_anisotropy += o.finite_anisotropy, singular += o.singular, compressed += o.compressed;
+    anisotropy_sum += o.anisotropy_sum;
+  }
+};
+
+// Nearest-rank percentile of sorted-on-demand values (p in (0, 1]).
+double percentile(std::vector<double>& values, double p) {
+  const size_t n = values.size();
+  size_t rank = size_t(std::ceil(p * double(n)));
+  rank = std::clamp<size_t>(rank, 1, n);
+  std::nth_element(values.begin(), values.begin() + ptrdiff_t(rank - 1), values.end());
+  return values[rank - 1];
+}
+
+std::optional<double> ratio(double numerator, uint64_t numerator_count, double denominator,
+                            uint64_t denominator_count) {
+  if (numerator_count == 0 || denominator_count == 0) return std::nullopt;
+  const double mean_denominator = denominator / double(denominator_count);
+  if (!(mean_denominator > 0)) return std::nullopt;
+  return numerator / double(numerator_count) / mean_denominator;
+}
+
+constexpr size_t kChunk = 4096;
+
+}  // namespace
+
+Evaluation evaluate(const Mesh& mesh, const PolytileAsset& asset, const Image* texture,
+                    const EvaluationOptions& options) {
+  const Clock::time_point start = Clock::now();
+  const MeshFingerprint fingerprint = fingerprintMesh(mesh);
+  if (!(fingerprint == asset.mesh))
+    throw Error("the mesh (" + std::to_string(fingerprint.vertices) + " vertices, " +
+                std::to_string(fingerprint.triangles) +
+                " triangles) is not the one the asset was built from (" +
+                std::to_string(asset.mesh.vertices) + " vertices, " +
+                std::to_string(asset.mesh.triangles) + " triangles" +
+                (fingerprint.vertices == asset.mesh.vertices &&
+                         fingerprint.triangles == asset.mesh.triangles
+                     ? ", other positions or indices"
+                     : "") +
+                ")");
+  if (options.samples < 1 || options.samples > kMaxEvaluationSamples)
+    throw Error("samples must be in [1, " + std::to_string(kMaxEvaluationSamples) + "], not " +
+                std::to_string(options.samples));
+  const bool triplanar = options.shader == EvaluationShader::Triplanar;
+  const bool naive = options.shader == EvaluationShader::Naive;
+  if ((triplanar || naive) && (texture == nullptr || texture->rgba.empty()))
+    throw Error(std::string("the ") + std::string(evaluationShaderName(options.shader)) +
+                " shader needs the texture the asset was built from (--texture)");
+  if (texture != nullptr && !texture->rgba.empty()) checkTexture(*texture, "eval");
+  if (!(options.texture_scale >= 0) || !std::isfinite(options.texture_scale))
+    throw Error("eval: the texture scale must be a finite number >= 0");
+  const unsigned threads = options.threads > 0 ? unsigned(options.threads)
+                                               : std::max(1u, std::thread::hardware_concurrency());
+
+  Evaluation result;
+  result.shader = options.shader;
+  result.samples = options.samples;
+  result.faces = uint32_t(asset.surface.faces.size());
+  const int tile_size = asset.tile_size;
+  const double cube_size = asset.grid.cube_size;
+  result.walk_length = 0.5 * cube_size / double(tile_size);
+
+  // The mapping and the tiles it reads.
+  Clock::time_point step = Clock::now();
+  PolycellTables tables;
+  std::optional<LinearTiles> tiles;
+  if (!triplanar) {
+    tables = buildPolycellTables(asset, &mesh);
+    result.timings_ms["tables"] = millisecondsSince(step);
+    const int stored = asset.storedSize(0);
+    if (naive) {
+      step = Clock::now();
+      const AssetBuildParameters& p = asset.parameters;
+      TileSetOptions tile_options;
+      tile_options.tile_size = asset.tile_size;
+      tile_options.gutter = asset.gutter;
+      tile_options.colouring.pool_size = p.samples;
+      tile_options.colouring.samples_per_axis = p.samples_per_axis;
+      tile_options.colouring.up_axis = p.up_axis;
+      tile_options.colouring.seed = p.seed;
+      tile_options.colouring.naive = true;
+      tile_options.synthesis.method = parseSynthesis(p.synthesis);
+      tile_options.synthesis.gradient_normalized = p.gradient_normalized;
+      tile_options.synthesis.threads = int(threads);
+      const TileSet set = buildTileSet(asset.surface, *texture, tile_options);
+      for (size_t f = 0; f < set.faces.size(); ++f)
+        tables.words[tables.uniforms.offsets2.y + f] =
+            set.faces[f].tile | (uint32_t(set.faces[f].rotation) << gpu::kPolytileRotationShift);
+      tables.uniforms.tiles.w = int(set.tiles.size());
+      std::vector<const uint8_t*> pointers;
+      for (const TileImage& tile : set.tiles) pointers.push_back(tile.mips[0].data());
+      tiles.emplace(stored, set.tiles.size(), pointers);
+      result.tiles = uint32_t(set.tiles.size());
+      result.timings_ms["naive_tiles"] = millisecondsSince(step);
+    } else {
+      std::vector<const uint8_t*> pointers;
+      const size_t per_tile = size_t(stored) * size_t(stored) * 4;
+      for (uint32_t t = 0; t < asset.tile_count; ++t)
+        pointers.push_back(asset.mip_texels[0].data() + size_t(t) * per_tile);
+      tiles.emplace(stored, asset.tile_count, pointers);
+      result.tiles = asset.tile_count;
+    }
+    result.distinct_tiles_per_face =
+        result.faces == 0 ? 0.0 : double(result.tiles) / double(result.faces);
+  }
+
+  std::optional<WrappedTexture> wrapped;
+  std::vector<glm::vec3> vertex_normals;
+  double frequency = 1;
+  if (triplanar) {
+    wrapped.emplace(*texture);
+    vertex_normals = vertexNormals(mesh);
+    const double diagonal = glm::length(meshBounds(mesh).extent());
+    const double scale = options.texture_scale > 0 ? options.texture_scale : diagonal / 8.0;
+    frequency = 1.0 / std::max(scale, 1e-30);
+  }
+
+  step = Clock::now();
+  const std::vector<SurfaceSample> samples = sampleSurface(mesh, options.samples, options.seed);
+  const SurfaceWalker walker(mesh);
+  result.timings_ms["sampling"] = millisecondsSince(step);
+
+  step = Clock::now();
+  const size_t count = samples.size();
+  const size_t chunks = (count + kChunk - 1) / kChunk;
+  std::vector<ChunkTotals> totals(chunks);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> anisotropy(triplanar ? 0 : count, nan),
+      area_scale(triplanar ? 0 : count, nan);
+  const uint64_t direction_stream = splitMix64(options.seed ^ 0x6576616C2D77616Cull);
+
+  struct Colour {
+    bool valid = false;
+    glm::dvec3 rgb{0.0};
+    PolycellPoint point;
+  };
+  auto colourAt = [&](const glm::dvec3& position, uint32_t triangle, const glm::dvec3& lambda) {
+    Colour c;
+    if (triplanar) {
+      const glm::uvec3 tri = mesh.triangles[triangle];
+      glm::dvec3 n = lambda.x * glm::dvec3(vertex_normals[tri.x]) +
+                     lambda.y * glm::dvec3(vertex_normals[tri.y]) +
+                     lambda.z * glm::dvec3(vertex_normals[tri.z]);
+      const double length = glm::length(n);
+      n = length > 0 ? n / length : glm::dvec3(0, 1, 0);
+      glm::dvec3 w;
+      for (int a = 0; a < 3; ++a) w[a] = std::pow(std::abs(n[a]), double(gpu::kTriplanarSharpness));
+      w /= w.x + w.y + w.z;
+      const glm::dvec3 q = position * frequency;
+      c.rgb = w.x * wrapped->bilinear({q.z, -q.y}) + w.y * wrapped->bilinear({q.x, q.z}) +
+              w.z * wrapped->bilinear({q.x, -q.y});
+      c.valid = true;
+      return c;
+    }
+    c.point = mapPoint(tables, position);
+    if (!c.point.mapped()) return c;
+    c.rgb = tiles->bilinear(c.point.tile, storedTexcoord(tables.uniforms, c.point.tile_uv));
+    c.valid = true;
+    return c;
+  };
+
+  // Chebyshev distance of face coordinates to the nearest face corner, in fractions of a face;
+  // within G texels of a corner the tiles' corner squares do not match across edges.
+  auto cornerDistance = [](const glm::dvec2& uv) {
+    return std::max(std::min(uv.x, 1.0 - uv.x), std::min(uv.y, 1.0 - uv.y));
+  };
+  const double corner_margin = double(asset.gutter) / double(tile_size);
+
+  auto runChunk = [&](size_t chunk) {
+    ChunkTotals& out = totals[chunk];
+    const size_t end = std::min(count, (chunk + 1) * kChunk);
+    for (size_t i = chunk * kChunk; i < end; ++i) {
+      const SurfaceSample& sample = samples[i];
+      const glm::dvec3 lambda(1.0 - sample.barycentric.x - sample.barycentric.y,
+                              sample.barycentric.x, sample.barycentric.y);
+      const Colour here = colourAt(sample.position, sample.triangle, lambda);
+      const glm::uvec3 tri = mesh.triangles[sample.triangle];
+      const glm::dvec3 tangent_u =
+          glm::normalize(glm::dvec3(mesh.positions[tri.y]) - glm::dvec3(mesh.positions[tri.x]));
+      const glm::dvec3 tangent_v = glm::cross(sample.normal, tangent_u);
+      if (!triplanar && here.valid) {
+        ++out.mapped;
+        out.rectangular += here.point.kind == PolycellKind::Rectangular;
+        out.nearest += here.point.kind == PolycellKind::Nearest;
+        const TexelDistortion d =
+            texelDistortion(here.point.face_jacobian, tangent_u, tangent_v, tile_size, cube_size);
+        anisotropy[i] = d.anisotropy;
+        area_scale[i] = d.area_scale;
+        if (d.sigma2 > 0) {
+          ++out.finite_anisotropy;
+          out.anisotropy_sum += d.anisotropy;
+        } else {
+          ++out.singular;
+        }
+        out.compressed += d.area_scale < kCompressedAreaScale;
+      }
+      if (triplanar) ++out.mapped;
+
+      const uint64_t bits = splitMix64(direction_stream + uint64_t(i));
+      const double angle = double(bits >> 11) * 0x1.0p-53 * 2.0 * std::numbers::pi;
+      const glm::dvec3 direction = std::cos(angle) * tangent_u + std::sin(angle) * tangent_v;
+      const auto walked = walker.walk(sample.triangle, lambda, direction, result.walk_length);
+      if (!walked) {
+        ++out.dropped;
+        continue;
+      }
+      if (!here.valid) {
+        ++out.unmapped_pairs;
+        continue;
+      }
+      const Colour there = colourAt(walked->position, walked->triangle, walked->barycentric);
+      if (!there.valid) {
+        ++out.unmapped_pairs;
+        continue;
+      }
+      const double difference = glm::length(here.rgb - there.rgb);
+      ++out.measured;
+      out.sum_all += difference;
+      if (triplanar) continue;
+      // Distance between the two images on the polycube, in texels (a chord across a bent edge).
+      const double texels =
+          glm::length(here.point.surface - there.point.surface) * double(tile_size);
+      if (here.point.face != there.point.face) {
+        ++out.different_faces;
+        out.sum_different_faces += difference;
+        if (cornerDistance(here.point.face_uv) >= corner_margin &&
+            cornerDistance(there.point.face_uv) >= corner_margin) {
+          ++out.off_corners;
+          out.sum_off_corners += difference;
+        }
+        if (texels > 0) {
+          ++out.per_texel_different;
+          out.sum_per_texel_different += difference / texels;
+        }
+        continue;
+      }
+      ++out.same_face;
+      out.sum_same_face += difference;
+      if (texels > 0) {
+        ++out.per_texel_same;
+        out.sum_per_texel_same += difference / texels;
+      }
+      if (here.point.cell != there.point.cell) {
+        ++out.different_cells;
+        out.sum_different_cells += difference;
+      } else {
+        ++out.same_cell;
+        out.sum_same_cell += difference;
+      }
+    }
+  };
+
+  // Fixed chunks, any thread order; totals are reduced in chunk order below.
+  std::atomic<size_t> next_chunk{0};
+  std::exception_ptr failure;
+  std::atomic<bool> failed{false};
+  auto worker = [&] {
+    try {
+      for (size_t c; !failed && (c = next_chunk.fetch_add(1)) < chunks;) runChunk(c);
+    } catch (...) {
+      if (!failed.exchange(true)) failure = std::current_exception();
+    }
+  };
+  const unsigned worker_count = unsigned(std::min<size_t>(threads, std::max<size_t>(chunks, 1)));
+  if (worker_count <= 1) {
+    worker();
+  } else {
+    std::vector<std::thread> pool;
+    for (unsigned w = 0; w < worker_count; ++w) pool.emplace_back(worker);
+    for (std::thread& thread : pool) thread.join();
+  }
+  if (failure) std::rethrow_exception(failure);
+
+  ChunkTotals sum;
+  for (const ChunkTotals& chunk : totals) sum.add(chunk);
+  const double m = double(count);
+  result.coverage = double(sum.mapped) / m;
+  PairStats& pairs = result.pairs;
+  pairs.walked = count;
+  pairs.dropped_boundary = sum.dropped;
+  pairs.unmapped = sum.unmapped_pairs;
+  pairs.measured = sum.measured;
+  auto mean = [](double s, uint64_t n) { return n ? s / double(n) : 0.0; };
+  pairs.mean_difference = mean(sum.sum_all, sum.measured);
+  if (!triplanar) {
+    result.rectangular_area_fraction = double(sum.rectangular) / m;
+    result.nearest_area_fraction = double(sum.nearest) / m;
+    result.fallback_area_fraction = double(sum.rectangular + sum.nearest) / m;
+    pairs.different_faces = sum.different_faces;
+    pairs.same_face = sum.same_face;
+    pairs.different_cells = sum.different_cells;
+    pairs.same_cell = sum.same_cell;
+    pairs.mean_difference_different_faces = mean(sum.sum_different_faces, sum.different_faces);
+    pairs.mean_difference_same_face = mean(sum.sum_same_face, sum.same_face);
+    pairs.mean_difference_different_cells = mean(sum.sum_different_cells, sum.different_cells);
+    pairs.mean_difference_same_cell = mean(sum.sum_same_cell, sum.same_cell);
+    pairs.different_faces_off_corners = sum.off_corners;
+    pairs.mean_difference_different_faces_off_corners = mean(sum.sum_off_corners, sum.off_corners);
+    result.seam_ratio_tile_edges =
+        ratio(sum.sum_different_faces, sum.different_faces, sum.sum_same_face, sum.same_face);
+    result.seam_ratio_cell_faces =
+        ratio(sum.sum_different_cells, sum.different_cells, sum.sum_same_cell, sum.same_cell);
+    result.seam_ratio_tile_edges_off_corners =
+        ratio(sum.sum_off_corners, sum.off_corners, sum.sum_same_face, sum.same_face);
+    result.seam_ratio_tile_edges_per_texel =
+        ratio(sum.sum_per_texel_different, sum.per_texel_different, sum.sum_per_texel_same,
+              sum.per_texel_same);
+
+    if (sum.mapped > 0) {
+      DistortionStats d;
+      d.anisotropy_mean = mean(sum.anisotropy_sum, sum.finite_anisotropy);
+      d.compressed_area_fraction = double(sum.compressed) / double(sum.mapped);
+      d.singular_area_fraction = double(sum.singular) / double(sum.mapped);
+      std::vector<double> values;
+      values.reserve(size_t(sum.mapped));
+      for (double a : anisotropy)
+        if (!std::isnan(a)) values.push_back(a);
+      const double p95 = percentile(values, 0.95), p99 = percentile(values, 0.99);
+      if (std::isfinite(p95)) d.anisotropy_p95 = p95;
+      if (std::isfinite(p99)) d.anisotropy_p99 = p99;
+      values.clear();
+      for (double a : area_scale)
+        if (!std::isnan(a)) values.push_back(a);
+      d.area_scale_p05 = percentile(values, 0.05);
+      d.area_scale_p95 = percentile(values, 0.95);
+      result.distortion = d;
+    }
+  }
+  result.timings_ms["measures"] = millisecondsSince(step);
+  result.timings_ms["total"] = millisecondsSince(start);
+  return result;
+}
+
+std::string evaluationJson(const Evaluation& e) {
+  using Json = nlohmann::ordered_json;
+  auto optional = [](const std::optional<double>& value) {
+    return value ? Json(*value) : Json(nullptr);
+  };
+  Json json;
+  json["shader"] = std::string(evaluationShaderName(e.shader));
+  json["samples"] = e.samples;
+  json["walk_length"] = e.walk_length;
+  json["coverage"] = e.coverage;
+  json["seam_ratio_tile_edges"] = optional(e.seam_ratio_tile_edges);
+  json["seam_ratio_cell_faces"] = optional(e.seam_ratio_cell_faces);
+  json["seam_ratio_tile_edges_off_corners"] = optional(e.seam_ratio_tile_edges_off_corners);
+  json["seam_ratio_tile_edges_per_texel"] = optional(e.seam_ratio_tile_edges_per_texel);
+  const std::optional<DistortionStats>& d = e.distortion;
+  json["anisotropy_mean"] = d ? Json(d->anisotropy_mean) : Json(nullptr);
+  json["anisotropy_p95"] = d ? optional(d->anisotropy_p95) : Json(nullptr);
+  json["anisotropy_p99"] = d ? optional(d->anisotropy_p99) : Json(nullptr);
+  json["area_scale_p05"] = d ? Json(d->area_scale_p05) : Json(nullptr);
+  json["area_scale_p95"] = d ? Json(d->area_scale_p95) : Json(nullptr);
+  json["compressed_area_fraction"] = d ? Json(d->compressed_area_fraction) : Json(nullptr);
+  json["singular_area_fraction"] = d ? Json(d->singular_area_fraction) : Json(nullptr);
+  json["fallback_area_fraction"] = optional(e.fallback_area_fraction);
+  json["rectangular_area_fraction"] = optional(e.rectangular_area_fraction);
+  json["nearest_area_fraction"] = optional(e.nearest_area_fraction);
+  json["distinct_tiles_per_face"] = optional(e.distinct_tiles_per_face);
+  const bool tiled = e.shader != EvaluationShader::Triplanar;
+  json["tiles"] = tiled ? Json(e.tiles) : Json(nullptr);
+  json["faces"] = e.faces;
+  const PairStats& p = e.pairs;
+  Json& pairs = json["pairs"];
+  pairs["walked"] = p.walked;
+  pairs["dropped_boundary"] = p.dropped_boundary;
+  pairs["unmapped"] = p.unmapped;
+  pairs["measured"] = p.measured;
+  pairs["different_faces"] = tiled ? Json(p.different_faces) : Json(nullptr);
+  pairs["same_face"] = tiled ? Json(p.same_face) : Json(nullptr);
+  pairs["different_faces_off_corners"] =
+      tiled ? Json(p.different_faces_off_corners) : Json(nullptr);
+  pairs["different_cells"] = tiled ? Json(p.different_cells) : Json(nullptr);
+  pairs["same_cell"] = tiled ? Json(p.same_cell) : Json(nullptr);
+  Json& means = json["mean_difference"];
+  means["all"] = p.mean_difference;
+  means["different_faces"] =
+      tiled && p.different_faces ? Json(p.mean_difference_different_faces) : Json(nullptr);
+  means["same_face"] = tiled && p.same_face ? Json(p.mean_difference_same_face) : Json(nullptr);
+  means["different_faces_off_corners"] = tiled && p.different_faces_off_corners
+                                             ? Json(p.mean_difference_different_faces_off_corners)
+                                             : Json(nullptr);
+  means["different_cells"] =
+      tiled && p.different_cells ? Json(p.mean_difference_different_cells) : Json(nullptr);
+  means["same_cell"] = tiled && p.same_cell ? Json(p.mean_difference_same_cell) : Json(nullptr);
+  Json& timings = json["timings_ms"];
+  for (const char* key : {"tables", "naive_tiles", "sampling", "measures", "total"}) {
+    const auto found = e.timings_ms.find(key);
+    if (found != e.timings_ms.end()) timings[key] = found->second;
+  }
+  return json.dump(2) + "\n";
+}
+
+}  // namespace polytile

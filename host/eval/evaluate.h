@@ -1,0 +1,153 @@
+#pragma once
+// The measures of DESIGN §5, computed on the CPU from the reference mapper: coverage, seam
+// ratios (tile edges, cell faces), distortion of surface -> tile texels, fallback area and
+// repetition, for our tiles, the naive-tile ablation and the triplanar baseline (§6).
+// Definitions in detail: docs/stats.md ("polytile eval").
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "asset/asset.h"
+#include "core/mesh.h"
+#include "io/image_io.h"
+
+namespace polytile {
+
+enum class EvaluationShader {
+  Polytile,   // the asset's tiles through the polycell mapping
+  Triplanar,  // three axis projections of the texture blended by |n|^4 (the renderer's twin)
+  Naive,      // the asset's polycube with naive tiles (EdgeColouringOptions::naive): seams
+};
+
+std::string_view evaluationShaderName(EvaluationShader shader);  // "polytile", "triplanar", "naive"
+// Throws polytile::Error listing the accepted names for anything else.
+EvaluationShader parseEvaluationShader(std::string_view name);
+
+inline constexpr size_t kMaxEvaluationSamples = size_t(100) * 1000 * 1000;
+
+struct EvaluationOptions {
+  EvaluationShader shader = EvaluationShader::Polytile;
+  size_t samples = 1000000;  // surface samples M, in [1, kMaxEvaluationSamples]
+  uint64_t seed = 1;         // samples and walk directions; same seed, same numbers
+  int threads = 0;           // worker threads; 0 = std::thread::hardware_concurrency. The
+                             // results do not depend on it.
+  double texture_scale = 0;  // triplanar: object units per texture repeat; 0 = 1/8 of the
+                             // bounding box diagonal (RenderOptions' default)
+};
+
+// Distortion of the map surface -> stored tile texels over the mapped samples (area-weighted:
+// the samples are uniform by area). Percentiles are nearest-rank.
+struct DistortionStats {
+  double anisotropy_mean = 0;  // over samples with sigma2 > 0
+  // nullopt when the percentile falls on samples with sigma2 = 0 (infinite anisotropy).
+  std::optional<double> anisotropy_p95, anisotropy_p99;
+  double area_scale_p05 = 0, area_scale_p95 = 0;
+  double compressed_area_fraction = 0;  // area scale < kCompressedAreaScale
+  double singular_area_fraction = 0;    // sigma2 = 0 (a fallback's squeezed axis)
+};
+inline constexpr double kCompressedAreaScale = 0.25;
+
+// Walked pairs (p, p') and their colour differences |colour(p) - colour(p')|: Euclidean
+// length of the linear-light RGB difference. "Different faces": the two mapped points lie on
+// different polycube surface faces (a tile edge was crossed; faces with the same stored tile
+// count as different). "Different cells": among pairs on the same face, the mapper read
+// different lattice-vertex records (PolycellPoint::cell) — so tile edges, which run through
+// cell centres, do not mix into the cell-face measure.
+struct PairStats {
+  uint64_t walked = 0;            // samples whose walk was tried (= samples)
+  uint64_t dropped_boundary = 0;  // left through a boundary / non-manifold edge or a degenerate
+                                  // triangle
+  uint64_t unmapped = 0;          // p or p' unmapped (not measured)
+  uint64_t measured = 0;          // pairs with both colours
+  uint64_t different_faces = 0, same_face = 0;
+  uint64_t different_faces_off_corners = 0;     // both points >= G texels from every face corner
+  uint64_t different_cells = 0, same_cell = 0;  // of the same-face pairs
+  double mean_difference = 0;                   // over all measured pairs
+  double mean_difference_different_faces = 0, mean_difference_same_face = 0;
+  double mean_difference_different_faces_off_corners = 0;
+  double mean_difference_different_cells = 0, mean_difference_same_cell = 0;
+};
+
+struct Evaluation {
+  EvaluationShader shader = EvaluationShader::Polytile;
+  uint64_t samples = 0;
+  double walk_length = 0;  // epsilon = 0.5 * s / T, object units
+  // Fraction of samples mapped (fallbacks included). Triplanar colours everything: 1.
+  double coverage = 0;
+  // Fractions of samples mapped through a rectangular cell / the nearest-cell last resort;
+  // nullopt for triplanar.
+  std::optional<double> fallback_area_fraction, rectangular_area_fraction, nearest_area_fraction;
+  PairStats pairs;
+  // mean difference over different faces (cells) / over the same face (cell); nullopt for
+  // triplanar or when a group is empty or its mean is 0.
+  std::optional<double> seam_ratio_tile_edges, seam_ratio_cell_faces;
+  // Diagnostics that split the tile-edge ratio into its causes: the same ratio without pairs
+  // near face corners (where edge-coloured Wang tiles cannot match), and the ratio of mean
+  // |colour difference| per texel of distance between the two images on the polycube
+  // (cancels the map's stretch, which the plain ratio sees where it concentrates at edges).
+  std::optional<double> seam_ratio_tile_edges_off_corners, seam_ratio_tile_edges_per_texel;
+  std::optional<DistortionStats> distortion;      // nullopt for triplanar
+  std::optional<double> distinct_tiles_per_face;  // nullopt for triplanar
+  uint32_t tiles = 0, faces = 0;                  // stored tiles (naive: its own), surface faces
+  std::map<std::string, double> timings_ms;       // tables, naive_tiles, sampling, measures, total
+};
+
+// Evaluates one shader on `mesh` with `asset`. `texture` is the sample image the asset was
+// built from; triplanar and naive need it (naive rebuilds its tiles from the asset's build
+// parameters), polytile ignores it. Throws polytile::Error when the mesh is not the asset's
+// (fingerprint), a needed texture is missing, the sample count is out of range, or the naive
+// tiles cannot be built. Deterministic for options.seed, whatever options.threads.
+Evaluation evaluate(const Mesh& mesh, const PolytileAsset& asset, const Image* texture,
+                    const EvaluationOptions& options = {});
+
+// The stats JSON of `polytile eval` (keys: docs/stats.md); inapplicable measures are null.
+std::string evaluationJson(const Evaluation& evaluation);
+
+// Straight-line walks on a triangle mesh's surface, unfolded across edges (a discrete geodesic
+// as long as no vertex is hit). Holds a pointer to `mesh`, which must outlive it.
+class SurfaceWalker {
+ public:
+  // Links each triangle edge to the one other triangle sharing its two vertices (by index);
+  // edges with one or more than two triangles are boundaries.
+  explicit SurfaceWalker(const Mesh& mesh);
+
+  struct End {
+    glm::dvec3 position{0.0};
+    uint32_t triangle = 0;
+    glm::dvec3 barycentric{0.0};  // weights of the triangle's three vertices
+    uint32_t crossings = 0;       // mesh edges crossed
+  };
+  // Walks `length` from the point with weights `barycentric` (three, summing to 1) in
+  // `triangle`, starting along `direction` (projected onto the triangle's plane; must not be
+  // normal to it). Inside a triangle the path is straight; at an edge it continues in the
+  // neighbour, keeping its angle to the edge. nullopt when it leaves through a boundary edge,
+  // meets a zero-area triangle, or crosses more than kMaxCrossings edges.
+  std::optional<End> walk(uint32_t triangle, glm::dvec3 barycentric, glm::dvec3 direction,
+                          double length) const;
+
+  static constexpr uint32_t kMaxCrossings = 256;
+
+ private:
+  static constexpr uint32_t kNoNeighbour = ~0u;
+  const Mesh* mesh_;
+  std::vector<uint32_t> neighbour_;  // per triangle * 3 + k (the edge opposite vertex k)
+};
+
+// Singular values of the map surface -> stored tile texels at a point: face_jacobian (d
+// face_uv / d object position) restricted to the orthonormal tangent basis (u, v), times the
+// tile size T (texels per face). area_scale = sigma1 * sigma2 / (T / s)^2, 1 for a face seen
+// flat at its true size.
+struct TexelDistortion {
+  double sigma1 = 0, sigma2 = 0;  // sigma1 >= sigma2 >= 0
+  double anisotropy = 0;          // sigma1 / sigma2; +infinity when sigma2 = 0
+  double area_scale = 0;
+};
+TexelDistortion texelDistortion(const glm::dmat3x2& face_jacobian, const glm::dvec3& tangent_u,
+                                const glm::dvec3& tangent_v, int tile_size, double cube_size);
+
+}  // namespace polytile
