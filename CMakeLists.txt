@@ -61,7 +61,7 @@ polytile_set_warnings(polytile)
 # ---- CLI ----
 add_executable(polytile_cli host/cli/main.cpp)
 set_target_properties(polytile_cli PROPERTIES OUTPUT_NAME polytile)
-target_link_libraries(polytile_cli PRIVATE polytile::polytile)
+target_link_libraries(polytile_cli PRIVATE polytile::polytile nlohmann_json::nlohmann_json)
 target_compile_definitions(polytile_cli PRIVATE POLYTILE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 if(CLI11_FOUND)
   target_link_libraries(polytile_cli PRIVATE CLI11::CLI11)

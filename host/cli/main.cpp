@@ -1,5 +1,7 @@
 // polytile command line: parses arguments, calls the library, maps failures to exit codes
 // (0 success, 1 a polytile::Error the user can act on, 2 bad usage, 3 an internal error).
+#include <algorithm>
+#include <chrono>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -7,6 +9,7 @@
 #include <string>
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -19,6 +22,7 @@
 #include "io/image_io.h"
 #include "pipeline/build_pipeline.h"
 #include "pipeline/polycube_pipeline.h"
+#include "pipeline/render_pipeline.h"
 #include "vk/context.h"
 
 namespace fs = std::filesystem;
@@ -83,9 +87,9 @@ void addPolycubeOptions(CLI::App& command, PolycubeCommand& options) {
                    "also voxelize with the other implementation and report gpu_cpu_mismatches");
 }
 
-void addBuildOptions(CLI::App& command, BuildCommand& options) {
-  command.add_option("--texture", options.texture_path, "sample image (PNG, JPEG, TGA, BMP)")
-      ->required();
+void addBuildOptions(CLI::App& command, BuildCommand& options, bool texture_required = true) {
+  auto* texture = command.add_option("--texture", options.texture_path, "sample image (PNG, JPEG, TGA, BMP)");
+  if (texture_required) texture->required();
   command.add_option("--tile-size", options.tile_size, "tile size T in texels (a multiple of the gutter)");
   command.add_option("--gutter", options.gutter, "gutter G in texels (a power of two, T >= 4G)");
   command.add_option("--samples", options.samples, "diamond samples in the pool");
@@ -295,6 +299,101 @@ int runEval(const EvalCommand& command) {
   return 0;
 }
 
+// ---- render ----
+struct RenderCommand {
+  std::string mesh_path;
+  std::string asset_path;
+  std::string output_path;
+  std::string shader = "polytile";
+  int width = 1280, height = 720;
+  double yaw = 30, pitch = 20, distance = 0;
+  int turntable = 1;
+  int msaa = 1;
+  bool unlit = false;
+};
+
+CLI::App* addRenderCommand(CLI::App& app, RenderCommand& render, PolycubeCommand& polycube, BuildCommand& build,
+                           CommonOptions& common) {
+  CLI::App* command = app.add_subcommand("render", "render a mesh with polytile's shaders or a baseline to PNG");
+  command->add_option("--mesh", render.mesh_path, "input mesh (.obj, .gltf, .glb)")->required();
+  command->add_option("--asset", render.asset_path, "asset from polytile build (else built from --texture)");
+  command->add_option("--shader", render.shader,
+                      "polytile, triplanar, naive, polycube, cells, distortion, borders or plain");
+  command->add_option("--width", render.width, "image width in pixels")->check(CLI::Range(1, 16384));
+  command->add_option("--height", render.height, "image height in pixels")->check(CLI::Range(1, 16384));
+  command->add_option("--yaw", render.yaw, "camera yaw in degrees about +y");
+  command->add_option("--pitch", render.pitch, "camera pitch in degrees, -89..89");
+  command->add_option("--distance", render.distance, "camera distance to the model's centre (0: frame it)");
+  command->add_option("--turntable", render.turntable, "views around the model, side by side")
+      ->check(CLI::Range(1, 64));
+  command->add_option("--msaa", render.msaa, "samples per pixel: 1, 2, 4 or 8");
+  command->add_flag("--unlit", render.unlit, "no lighting: the texture's own colours");
+  command->add_option("-o,--output", render.output_path, "PNG to write")->required();
+  addPolycubeOptions(*command, polycube);
+  addBuildOptions(*command, build, false);
+  addCommonOptions(*command, common);
+  return command;
+}
+
+double median(std::vector<double> values) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  return values[values.size() / 2];
+}
+
+int runRender(const RenderCommand& command, const PolycubeCommand& polycube, const BuildCommand& build,
+              const CommonOptions& common) {
+  const auto start = std::chrono::steady_clock::now();
+  RenderViewOptions options;
+  options.shader = parseRenderShader(command.shader);
+  options.render.width = command.width;
+  options.render.height = command.height;
+  options.render.camera.yaw_degrees = command.yaw;
+  options.render.camera.pitch_degrees = command.pitch;
+  options.render.camera.distance = command.distance;
+  options.render.msaa = command.msaa;
+  options.render.lit = !command.unlit;
+  options.turntable = command.turntable;
+  options.threads = build.threads;
+  if (command.asset_path.empty() && build.texture_path.empty())
+    throw Error("render needs --asset, or --texture to build one");
+  checkOutputDirectory(command.output_path);
+  if (!common.stats_path.empty()) checkOutputDirectory(common.stats_path);
+  const Mesh mesh = loadMesh(command.mesh_path);
+  std::optional<Image> texture;
+  if (!build.texture_path.empty()) texture = loadImage(build.texture_path);
+  auto context = makeContext(common, true);
+  PolytileAsset asset;
+  double build_ms = 0.0;
+  if (!command.asset_path.empty()) {
+    asset = loadAsset(command.asset_path);
+  } else {
+    const BuildOptions build_options = buildOptions(polycube, build, common);
+    const BuildReport report =
+        runBuildPipeline(mesh, *texture, build_options, context.get(), progressBar("synthesizing tiles"));
+    asset = makeAsset(mesh, report, build_options);
+    build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  }
+  const RenderViewResult result = renderView(*context, mesh, asset, texture ? &*texture : nullptr, options);
+  writePng(command.output_path, result.image);
+  const double total_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  nlohmann::ordered_json json;
+  json["shader"] = renderShaderName(options.shader);
+  json["width"] = command.width;
+  json["height"] = command.height;
+  json["views"] = command.turntable;
+  json["msaa"] = command.msaa;
+  json["device"] = std::string(context->deviceName());
+  json["gpu_frame_ms_median"] = median(result.gpu_frame_ms);
+  json["polycell_device_bytes"] = result.polycell_bytes;
+  json["timings_ms"] = {{"build", build_ms}, {"total", total_ms}};
+  writeStats(common.stats_path, json.dump(2) + "\n");
+  std::cout << "render " << renderShaderName(options.shader) << ": " << result.image.width << "x"
+            << result.image.height << " on " << context->deviceName() << ", " << total_ms << " ms -> "
+            << command.output_path << "\n";
+  return 0;
+}
+
 // Bundled assets: $POLYTILE_ASSETS, ./assets, next to the executable, or the source tree.
 fs::path findBundledAssets() {
   std::vector<fs::path> candidates;
@@ -313,7 +412,8 @@ fs::path findBundledAssets() {
 }
 
 // The bundled mesh and texture through the whole pipeline: the polycube (OBJ), the tiled
-// asset, a picture of tiled cubes unfolded, and the statistics.
+// asset, a picture of tiled cubes unfolded, the measures, and a contact sheet of a 4-view
+// turntable: ours, the triplanar baseline and the tiled polycube, one row each.
 int runDemo(const std::string& output_dir, const CommonOptions& common) {
   const fs::path assets = findBundledAssets();
   fs::create_directories(output_dir);
@@ -327,15 +427,40 @@ int runDemo(const std::string& output_dir, const CommonOptions& common) {
       runBuildPipeline(mesh, texture, options, context.get(), progressBar("synthesizing tiles"));
   const fs::path dir(output_dir);
   writePolycubeObj(report.polycube.polycube, (dir / "demo_polycube.obj").string());
-  saveAsset(makeAsset(mesh, report, options), dir / "demo.ptl");
+  const PolytileAsset asset = makeAsset(mesh, report, options);
+  saveAsset(asset, dir / "demo.ptl");
   dumpNet(report.tiles, report.polycube.polycube.surface, (dir / "demo_net.png").string());
-  const std::string stats = buildStatsJson(report, options);
-  writeFileAtomically(dir / "demo_stats.json", stats);
-  writeStats(common.stats_path, stats);
+
+  EvaluationOptions eval_options;
+  eval_options.samples = 200000;
+  const Evaluation evaluation = evaluate(mesh, asset, &texture, eval_options);
+
+  constexpr int kViews = 4, kWidth = 320, kHeight = 240;
+  const RenderShader rows[] = {RenderShader::Polytile, RenderShader::Triplanar, RenderShader::Polycube};
+  Image sheet{kViews * kWidth, int(std::size(rows)) * kHeight, {}};
+  sheet.rgba.resize(size_t(sheet.width) * size_t(sheet.height) * 4);
+  for (size_t row = 0; row < std::size(rows); ++row) {
+    RenderViewOptions view;
+    view.shader = rows[row];
+    view.render.width = kWidth;
+    view.render.height = kHeight;
+    view.render.msaa = 4;
+    view.turntable = kViews;
+    const Image strip = renderView(*context, mesh, asset, &texture, view).image;
+    std::copy(strip.rgba.begin(), strip.rgba.end(), sheet.rgba.begin() + std::ptrdiff_t(row * strip.rgba.size()));
+  }
+  writePng(dir / "demo_sheet.png", sheet);
+
+  nlohmann::ordered_json stats = nlohmann::ordered_json::parse(buildStatsJson(report, options));
+  stats["eval"] = nlohmann::ordered_json::parse(evaluationJson(evaluation));
+  writeFileAtomically(dir / "demo_stats.json", stats.dump(2) + "\n");
+  writeStats(common.stats_path, stats.dump(2) + "\n");
   summarize(report.polycube);
   std::cout << "tiles: " << report.tiles.tiles.size() << " distinct for "
             << report.tiles.faces.size() << " faces, synthesis " << report.tile_timings.synthesis_ms
-            << " ms\nwrote demo_polycube.obj, demo.ptl, demo_net.png and demo_stats.json in "
+            << " ms\neval: coverage " << evaluation.coverage << ", seam ratio (tile edges) "
+            << evaluation.seam_ratio_tile_edges.value_or(0) << "\nwrote demo_polycube.obj, demo.ptl, "
+            << "demo_net.png, demo_sheet.png (rows: polytile, triplanar, polycube) and demo_stats.json in "
             << output_dir << "\n";
   return 0;
 }
@@ -381,6 +506,11 @@ int main(int argc, char** argv) {
   EvalCommand eval;
   CLI::App* eval_command = addEvalCommand(app, eval);
 
+  RenderCommand render;
+  PolycubeCommand render_polycube;
+  BuildCommand render_build;
+  CLI::App* render_command = addRenderCommand(app, render, render_polycube, render_build, common);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
@@ -391,6 +521,7 @@ int main(int argc, char** argv) {
     if (*polycube_command) return runPolycube(polycube, common);
     if (*build_command) return runBuild(build_polycube, build, common);
     if (*eval_command) return runEval(eval);
+    if (*render_command) return runRender(render, render_polycube, render_build, common);
   } catch (const Error& error) {
     std::cerr << "polytile: error: " << error.what() << "\n";
     return 1;
