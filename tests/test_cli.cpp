@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include "io/image_io.h"
+
 #include "support/test_support.h"
 
 namespace polytile {
@@ -141,8 +143,58 @@ TEST(Cli, DemoRunsFromTheBundledAssets) {
   const fs::path dir = test::scratchDir("cli_demo");
   const RunResult result = runCli("demo -o '" + dir.string() + "'");
   ASSERT_EQ(result.exit_code, 0) << result.output;
-  for (const char* file : {"demo_polycube.obj", "demo.ptl", "demo_net.png", "demo_stats.json"})
+  for (const char* file : {"demo_polycube.obj", "demo.ptl", "demo_net.png", "demo_sheet.png", "demo_stats.json"})
     EXPECT_TRUE(fs::exists(dir / file)) << file;
+  const Image sheet = loadImage(dir / "demo_sheet.png");
+  EXPECT_EQ(sheet.width, 4 * 320);
+  EXPECT_EQ(sheet.height, 3 * 240);
+}
+
+// `polytile render`: an image and stats from an asset; bad requests fail cleanly without
+// writing anything.
+TEST(Cli, RenderDrawsAnAssetAndRefusesBadRequests) {
+  const fs::path dir = test::scratchDir("cli_render");
+  const std::string mesh = test::sharedAsset("meshes/sphere.obj").string();
+  const std::string texture = test::sharedAsset("textures/gimp-walnut.png").string();
+  const fs::path asset = dir / "sphere.ptl";
+  ASSERT_EQ(runCli("build --mesh '" + mesh + "' --texture '" + texture + "' --resolution 12 --tile-size 32 -o '" +
+                   asset.string() + "'")
+                .exit_code,
+            0);
+  const fs::path image = dir / "sphere.png", stats = dir / "sphere.json";
+  const RunResult result = runCli("render --mesh '" + mesh + "' --asset '" + asset.string() +
+                                  "' --width 160 --height 120 --turntable 2 -o '" + image.string() + "' --stats '" +
+                                  stats.string() + "'");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  const Image rendered = loadImage(image);
+  EXPECT_EQ(rendered.width, 320);
+  EXPECT_EQ(rendered.height, 120);
+  EXPECT_TRUE(fs::exists(stats));
+
+  const fs::path refused = dir / "refused.png";
+  const auto expectRefused = [&](const std::string& arguments, const std::string& reason) {
+    const RunResult run = runCli("render -o '" + refused.string() + "' " + arguments);
+    EXPECT_NE(run.exit_code, 0) << run.output;
+    EXPECT_NE(run.output.find(reason), std::string::npos) << run.output;
+    EXPECT_FALSE(fs::exists(refused)) << arguments;
+  };
+  const std::string with_asset = "--mesh '" + mesh + "' --asset '" + asset.string() + "'";
+  expectRefused("--mesh '" + test::sharedAsset("meshes/torus.obj").string() + "' --asset '" + asset.string() + "'",
+                "not the one the asset was built from");
+  expectRefused(with_asset + " --width 0", "--width");
+  expectRefused(with_asset + " --msaa 64", "msaa 64");
+  expectRefused(with_asset + " --shader triplanar", "needs the texture");
+  expectRefused(with_asset + " --shader fancy", "unknown shader");
+  expectRefused("--mesh '" + mesh + "'", "needs --asset");
+  // An asset of another format version.
+  std::vector<char> bytes;
+  {
+    std::ifstream in(asset, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  bytes[8] = char(99);  // the version field follows the 8-byte magic
+  const fs::path other = writeFile(dir, "other.ptl", std::string(bytes.begin(), bytes.end()));
+  expectRefused("--mesh '" + mesh + "' --asset '" + other.string() + "'", "version");
 }
 
 // `polytile build` on bad textures and tile sizes: one line naming the numbers, no asset.
