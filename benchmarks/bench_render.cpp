@@ -1,8 +1,9 @@
-// Frame time of the baseline shading modes (DESIGN §6): spot at 1280x720, MSAA off, unlit,
-// gimp-brick; GPU timestamps around the render pass, median of 50 frames after 10 warm-up
-// frames. Plain (one fetch, the cost floor) and triplanar (three fetches + blend, the engine
-// baseline) side by side, with trilinear filtering and with level 0 only; the summary lines
-// give their ratio.
+// Frame time of polytile's shader against the baselines (DESIGN §6): spot at 1280x720, MSAA
+// off, unlit, gimp-brick; GPU timestamps around the render pass, median of 50 frames after 10
+// warm-up frames. Plain (one fetch, the cost floor), triplanar (three fetches + blend, the
+// engine baseline) and polytile (the polycell include, forward; asset at resolution 32, T 64)
+// side by side, with trilinear filtering and with level 0 only; the summary lines give the
+// ratios.
 #include <algorithm>
 #include <cstdio>
 #include <string>
@@ -13,6 +14,9 @@
 #include "core/error.h"
 #include "io/image_io.h"
 #include "io/mesh_io.h"
+#include "mapping/polycell_gpu.h"
+#include "mapping/polycell_map.h"
+#include "pipeline/build_pipeline.h"
 #include "render/render.h"
 #include "vk/context.h"
 
@@ -50,21 +54,29 @@ double frameMs(Renderer& renderer, ShadingMode mode, bool mipmaps) {
 }
 
 struct Comparison {
-  double plain_ms = 0, triplanar_ms = 0, ratio = 0;  // medians over the rounds
+  double plain_ms = 0, triplanar_ms = 0, polytile_ms = 0;  // medians over the rounds
+  double ratio = 0, polytile_plain = 0, polytile_triplanar = 0;
 };
 
 // One iteration = one round; the counters are the medians over all rounds.
 void compareModes(benchmark::State& state, Renderer& renderer, bool mipmaps, Comparison& out) {
-  std::vector<double> plain, triplanar, ratio;
+  std::vector<double> plain, triplanar, polytile, ratio, polytile_plain, polytile_triplanar;
   for (auto _ : state) {
     plain.push_back(frameMs(renderer, ShadingMode::Plain, mipmaps));
     triplanar.push_back(frameMs(renderer, ShadingMode::Triplanar, mipmaps));
+    polytile.push_back(frameMs(renderer, ShadingMode::Polytile, mipmaps));
     ratio.push_back(triplanar.back() / plain.back());
+    polytile_plain.push_back(polytile.back() / plain.back());
+    polytile_triplanar.push_back(polytile.back() / triplanar.back());
   }
-  out = {median(plain), median(triplanar), median(ratio)};
+  out = {median(plain), median(triplanar), median(polytile), median(ratio), median(polytile_plain),
+         median(polytile_triplanar)};
   state.counters["plain_gpu_ms"] = out.plain_ms;
   state.counters["triplanar_gpu_ms"] = out.triplanar_ms;
+  state.counters["polytile_gpu_ms"] = out.polytile_ms;
   state.counters["triplanar/plain"] = out.ratio;
+  state.counters["polytile/plain"] = out.polytile_plain;
+  state.counters["polytile/triplanar"] = out.polytile_triplanar;
 }
 
 }  // namespace
@@ -79,7 +91,14 @@ int main(int argc, char** argv) {
     const std::string assets = POLYTILE_SHARED_ASSETS;
     const Mesh mesh = loadMesh(assets + "/meshes/spot.obj");
     const Image texture = loadImage(assets + "/textures/gimp-brick.png");
+    BuildOptions build;
+    build.polycube.grid.resolution = 32;
+    const BuildReport report = runBuildPipeline(mesh, texture, build, &context);
+    const PolytileAsset asset = makeAsset(mesh, report, build);
+    const PolycellTables tables = buildPolycellTables(asset, &mesh);
+    const PolycellResources resources(context, tables, asset);
     Renderer renderer(context, mesh, texture);
+    renderer.setPolycell(&resources);
     // Trilinear is what the baselines ship with; level 0 only isolates the fetch count from
     // mip selection (on lavapipe a magnified fetch reads one level, a minified one two).
     Comparison trilinear, level0;
@@ -99,9 +118,10 @@ int main(int argc, char** argv) {
          {std::pair{"trilinear", trilinear}, std::pair{"mip 0", level0}})
       if (result.plain_ms > 0)
         std::printf(
-            "spot 1280x720 %s on %s: plain %.2f ms, triplanar %.2f ms (GPU, median), "
-            "triplanar / plain %.2f\n",
-            name, device.c_str(), result.plain_ms, result.triplanar_ms, result.ratio);
+            "spot 1280x720 %s on %s: plain %.2f ms, triplanar %.2f ms, polytile %.2f ms (GPU, median); "
+            "triplanar / plain %.2f, polytile / plain %.2f, polytile / triplanar %.2f\n",
+            name, device.c_str(), result.plain_ms, result.triplanar_ms, result.polytile_ms, result.ratio,
+            result.polytile_plain, result.polytile_triplanar);
   } catch (const std::exception& error) {
     std::fprintf(stderr, "bench_render: %s\n", error.what());
     return 1;
