@@ -130,6 +130,40 @@ TEST(RenderPolytile, ForwardMatchesTheCpuReference) {
               total / double(covered), far, covered);
 }
 
+// The deferred path (G-buffer + compute mapping) gives the forward path's image: same
+// positions, same derivatives (both dFdxFine of the interpolated position), same textureGrad.
+TEST(RenderPolytile, DeferredMatchesForward) {
+  const Fixture& f = spot();
+  const PolycellTables tables = buildPolycellTables(f.asset, &f.mesh);
+  PolycellResources resources(test::sharedContext(), tables, f.asset);
+  GpuPolycellMapper mapper(test::sharedContext(), resources);
+  Renderer renderer(test::sharedContext(), f.mesh, Image{});
+  renderer.setPolycell(&resources);
+  for (bool lit : {false, true}) {
+    RenderOptions options;
+    options.width = 320;
+    options.height = 240;
+    options.mode = ShadingMode::Polytile;
+    options.lit = lit;
+    const Image forward = renderer.render(options).image;
+    const Image deferred = renderDeferred(renderer, mapper, f.mesh, options);
+    ASSERT_EQ(forward.rgba.size(), deferred.rgba.size());
+    size_t over = 0;
+    double total = 0.0;
+    for (size_t i = 0; i < forward.rgba.size(); ++i) {
+      const int difference = std::abs(int(forward.rgba[i]) - int(deferred.rgba[i]));
+      total += difference;
+      over += difference > 4;
+    }
+    // Rounding of the sRGB encode (hardware vs encodeSrgb8) and of the G-buffer's float32
+    // copies: a unit here and there.
+    EXPECT_LT(total / double(forward.rgba.size()), 0.1) << "lit " << lit;
+    EXPECT_LT(double(over), 1e-3 * double(forward.rgba.size())) << "lit " << lit;
+    std::printf("deferred vs forward (lit %d): mean %.4f, %zu bytes over 4\n", int(lit),
+                total / double(forward.rgba.size()), over);
+  }
+}
+
 // Screen-space seams: the mean colour gradient on pixels where a tile edge passes (the pixel
 // and its right or lower neighbour map to different faces) over the mean elsewhere, near (the
 // texture magnified), at mip level >= 2 and far. Ours stays <= 1.15; the naive ablation shows

@@ -310,6 +310,7 @@ struct RenderCommand {
   int turntable = 1;
   int msaa = 1;
   bool unlit = false;
+  bool deferred = false;
 };
 
 CLI::App* addRenderCommand(CLI::App& app, RenderCommand& render, PolycubeCommand& polycube, BuildCommand& build,
@@ -328,6 +329,8 @@ CLI::App* addRenderCommand(CLI::App& app, RenderCommand& render, PolycubeCommand
       ->check(CLI::Range(1, 64));
   command->add_option("--msaa", render.msaa, "samples per pixel: 1, 2, 4 or 8");
   command->add_flag("--unlit", render.unlit, "no lighting: the texture's own colours");
+  command->add_flag("--deferred", render.deferred,
+                    "G-buffer pass + compute mapping instead of the forward shader (same image)");
   command->add_option("-o,--output", render.output_path, "PNG to write")->required();
   addPolycubeOptions(*command, polycube);
   addBuildOptions(*command, build, false);
@@ -355,6 +358,7 @@ int runRender(const RenderCommand& command, const PolycubeCommand& polycube, con
   options.render.lit = !command.unlit;
   options.turntable = command.turntable;
   options.threads = build.threads;
+  options.deferred = command.deferred;
   if (command.asset_path.empty() && build.texture_path.empty())
     throw Error("render needs --asset, or --texture to build one");
   checkOutputDirectory(command.output_path);
@@ -383,6 +387,7 @@ int runRender(const RenderCommand& command, const PolycubeCommand& polycube, con
   json["height"] = command.height;
   json["views"] = command.turntable;
   json["msaa"] = command.msaa;
+  json["path"] = command.deferred ? "deferred" : "forward";
   json["device"] = std::string(context->deviceName());
   json["gpu_frame_ms_median"] = median(result.gpu_frame_ms);
   json["polycell_device_bytes"] = result.polycell_bytes;

@@ -189,76 +189,141 @@ struct MapBatch {
 };
 }  // namespace
 
-struct GpuPolycellMapper::Impl {
-  gpu::Context& context;
-  VkDescriptorSet polycell_set;
+// A compute pipeline whose set 0 holds `buffers` storage buffers and whose set 1 is the
+// polycell include's, with `push_bytes` of push constants.
+struct PointPipeline {
   gpu::UniqueDescriptorSetLayout set_layout;
   gpu::UniquePipelineLayout layout;
   gpu::UniquePipeline pipeline;
   gpu::UniqueDescriptorPool pool;
-  explicit Impl(gpu::Context& c) : context(c) {}
+  uint32_t buffers = 0;
+
+  PointPipeline(gpu::Context& context, VkDescriptorSetLayout polycell_layout, const char* shader_id,
+                uint32_t buffer_count, uint32_t push_bytes)
+      : buffers(buffer_count) {
+    const VkDevice device = context.device();
+    std::vector<VkDescriptorSetLayoutBinding> bindings(buffer_count);
+    for (uint32_t i = 0; i < buffer_count; ++i)
+      bindings[i] = {i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+    auto set_info = gpu::makeInfo<VkDescriptorSetLayoutCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO);
+    set_info.bindingCount = buffer_count;
+    set_info.pBindings = bindings.data();
+    VkDescriptorSetLayout raw_set_layout = VK_NULL_HANDLE;
+    VK_CHECK(vkCreateDescriptorSetLayout(device, &set_info, nullptr, &raw_set_layout));
+    set_layout = gpu::UniqueDescriptorSetLayout(device, raw_set_layout);
+
+    const VkDescriptorSetLayout set_layouts[2] = {raw_set_layout, polycell_layout};
+    const VkPushConstantRange push_range{VK_SHADER_STAGE_COMPUTE_BIT, 0, push_bytes};
+    auto layout_info = gpu::makeInfo<VkPipelineLayoutCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO);
+    layout_info.setLayoutCount = 2;
+    layout_info.pSetLayouts = set_layouts;
+    layout_info.pushConstantRangeCount = 1;
+    layout_info.pPushConstantRanges = &push_range;
+    VkPipelineLayout raw_layout = VK_NULL_HANDLE;
+    VK_CHECK(vkCreatePipelineLayout(device, &layout_info, nullptr, &raw_layout));
+    layout = gpu::UniquePipelineLayout(device, raw_layout);
+
+    const std::span<const uint32_t> code = embeddedShader(shader_id);
+    auto module_info = gpu::makeInfo<VkShaderModuleCreateInfo>(VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO);
+    module_info.codeSize = code.size_bytes();
+    module_info.pCode = code.data();
+    VkShaderModule module = VK_NULL_HANDLE;
+    VK_CHECK(vkCreateShaderModule(device, &module_info, nullptr, &module));
+    const gpu::UniqueShaderModule shader(device, module);
+    auto pipeline_info = gpu::makeInfo<VkComputePipelineCreateInfo>(VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO);
+    pipeline_info.stage =
+        gpu::makeInfo<VkPipelineShaderStageCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO);
+    pipeline_info.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
+    pipeline_info.stage.module = module;
+    pipeline_info.stage.pName = "main";
+    pipeline_info.layout = raw_layout;
+    VkPipeline raw_pipeline = VK_NULL_HANDLE;
+    VK_CHECK(vkCreateComputePipelines(device, context.pipelineCache(), 1, &pipeline_info, nullptr, &raw_pipeline));
+    pipeline = gpu::UniquePipeline(device, raw_pipeline);
+
+    const VkDescriptorPoolSize pool_size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, buffer_count};
+    auto pool_info = gpu::makeInfo<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
+    pool_info.flags = VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT;
+    pool_info.maxSets = 1;
+    pool_info.poolSizeCount = 1;
+    pool_info.pPoolSizes = &pool_size;
+    VkDescriptorPool raw_pool = VK_NULL_HANDLE;
+    VK_CHECK(vkCreateDescriptorPool(device, &pool_info, nullptr, &raw_pool));
+    pool = gpu::UniqueDescriptorPool(device, raw_pool);
+  }
+
+  // One submission: binds `storage` as set 0 and the polycell set as set 1, then dispatches
+  // `count` invocations in groups of kMapGroupSize, pushing {first, count} + `extra`.
+  void run(gpu::Context& context, VkDescriptorSet polycell_set, std::span<const gpu::Buffer* const> storage,
+           uint32_t count, std::span<const std::byte> extra) {
+    const VkDevice device = context.device();
+    auto allocate = gpu::makeInfo<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
+    allocate.descriptorPool = pool.get();
+    allocate.descriptorSetCount = 1;
+    const VkDescriptorSetLayout raw_set_layout = set_layout.get();
+    allocate.pSetLayouts = &raw_set_layout;
+    VkDescriptorSet set = VK_NULL_HANDLE;
+    VK_CHECK(vkAllocateDescriptorSets(device, &allocate, &set));
+    std::vector<VkDescriptorBufferInfo> infos(storage.size());
+    std::vector<VkWriteDescriptorSet> writes(storage.size());
+    for (size_t i = 0; i < storage.size(); ++i) {
+      infos[i] = {storage[i]->get(), 0, VK_WHOLE_SIZE};
+      writes[i] = gpu::makeInfo<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);
+      writes[i].dstSet = set;
+      writes[i].dstBinding = uint32_t(i);
+      writes[i].descriptorCount = 1;
+      writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+      writes[i].pBufferInfo = &infos[i];
+    }
+    vkUpdateDescriptorSets(device, uint32_t(writes.size()), writes.data(), 0, nullptr);
+    const uint32_t max_groups = context.limits().maxComputeWorkGroupCount[0];
+    std::vector<std::byte> push(sizeof(MapBatch) + extra.size());
+    std::memcpy(push.data() + sizeof(MapBatch), extra.data(), extra.size());
+    context.submitAndWait([&](VkCommandBuffer command_buffer) {
+      vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline.get());
+      const VkDescriptorSet sets[2] = {set, polycell_set};
+      vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE, layout.get(), 0, 2, sets, 0, nullptr);
+      const uint32_t groups = (count + kMapGroupSize - 1) / kMapGroupSize;
+      for (uint32_t group = 0; group < groups; group += max_groups) {
+        const MapBatch batch{group * kMapGroupSize, count};
+        std::memcpy(push.data(), &batch, sizeof(batch));
+        vkCmdPushConstants(command_buffer, layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, uint32_t(push.size()),
+                           push.data());
+        vkCmdDispatch(command_buffer, std::min(max_groups, groups - group), 1, 1);
+      }
+      gpu::memoryBarrier(command_buffer, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
+                         VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
+    });
+    VK_CHECK(vkFreeDescriptorSets(device, pool.get(), 1, &set));
+  }
+};
+
+// Push constants of shade_points.comp after {first, count}.
+struct ShadeConstants {
+  uint32_t lit, mip0;
+  glm::vec4 camera_position, light_direction;
+};
+static_assert(sizeof(MapBatch) + sizeof(ShadeConstants) == 48 && offsetof(ShadeConstants, camera_position) == 8);
+
+struct GpuPolycellMapper::Impl {
+  gpu::Context& context;
+  VkDescriptorSet polycell_set;
+  PointPipeline map_pipeline, shade_pipeline;
+  Impl(gpu::Context& c, const PolycellResources& resources)
+      : context(c),
+        polycell_set(resources.set()),
+        map_pipeline(c, resources.setLayout(), "map_points.comp", 3, sizeof(MapBatch)),
+        shade_pipeline(c, resources.setLayout(), "shade_points.comp", 5, sizeof(MapBatch) + sizeof(ShadeConstants)) {}
 };
 
 GpuPolycellMapper::GpuPolycellMapper(gpu::Context& context, const PolycellResources& resources)
-    : impl_(std::make_unique<Impl>(context)) {
-  const VkDevice device = context.device();
-  impl_->polycell_set = resources.set();
-  VkDescriptorSetLayoutBinding bindings[3];
-  for (uint32_t i = 0; i < 3; ++i)
-    bindings[i] = {i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
-  auto set_info = gpu::makeInfo<VkDescriptorSetLayoutCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO);
-  set_info.bindingCount = 3;
-  set_info.pBindings = bindings;
-  VkDescriptorSetLayout set_layout = VK_NULL_HANDLE;
-  VK_CHECK(vkCreateDescriptorSetLayout(device, &set_info, nullptr, &set_layout));
-  impl_->set_layout = gpu::UniqueDescriptorSetLayout(device, set_layout);
-
-  const VkDescriptorSetLayout set_layouts[2] = {set_layout, resources.setLayout()};
-  const VkPushConstantRange push_range{VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(MapBatch)};
-  auto layout_info = gpu::makeInfo<VkPipelineLayoutCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO);
-  layout_info.setLayoutCount = 2;
-  layout_info.pSetLayouts = set_layouts;
-  layout_info.pushConstantRangeCount = 1;
-  layout_info.pPushConstantRanges = &push_range;
-  VkPipelineLayout layout = VK_NULL_HANDLE;
-  VK_CHECK(vkCreatePipelineLayout(device, &layout_info, nullptr, &layout));
-  impl_->layout = gpu::UniquePipelineLayout(device, layout);
-
-  const std::span<const uint32_t> code = embeddedShader("map_points.comp");
-  auto module_info = gpu::makeInfo<VkShaderModuleCreateInfo>(VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO);
-  module_info.codeSize = code.size_bytes();
-  module_info.pCode = code.data();
-  VkShaderModule module = VK_NULL_HANDLE;
-  VK_CHECK(vkCreateShaderModule(device, &module_info, nullptr, &module));
-  const gpu::UniqueShaderModule shader(device, module);
-  auto pipeline_info = gpu::makeInfo<VkComputePipelineCreateInfo>(VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO);
-  pipeline_info.stage = gpu::makeInfo<VkPipelineShaderStageCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO);
-  pipeline_info.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
-  pipeline_info.stage.module = module;
-  pipeline_info.stage.pName = "main";
-  pipeline_info.layout = layout;
-  VkPipeline pipeline = VK_NULL_HANDLE;
-  VK_CHECK(vkCreateComputePipelines(device, context.pipelineCache(), 1, &pipeline_info, nullptr, &pipeline));
-  impl_->pipeline = gpu::UniquePipeline(device, pipeline);
-
-  const VkDescriptorPoolSize pool_size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 3};
-  auto pool_info = gpu::makeInfo<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
-  pool_info.flags = VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT;
-  pool_info.maxSets = 1;
-  pool_info.poolSizeCount = 1;
-  pool_info.pPoolSizes = &pool_size;
-  VkDescriptorPool pool = VK_NULL_HANDLE;
-  VK_CHECK(vkCreateDescriptorPool(device, &pool_info, nullptr, &pool));
-  impl_->pool = gpu::UniqueDescriptorPool(device, pool);
-}
+    : impl_(std::make_unique<Impl>(context, resources)) {}
 
 GpuPolycellMapper::~GpuPolycellMapper() = default;
 
 std::vector<GpuPolycellPoint> GpuPolycellMapper::map(std::span<const glm::vec3> positions) {
   gpu::Context& context = impl_->context;
-  const VkDevice device = context.device();
   std::vector<GpuPolycellPoint> results(positions.size());
-  const uint32_t max_groups = context.limits().maxComputeWorkGroupCount[0];
   for (size_t start = 0; start < positions.size(); start += kMapBatch) {
     const uint32_t count = uint32_t(std::min<size_t>(kMapBatch, positions.size() - start));
     const gpu::Buffer points(context, VkDeviceSize(count) * 16, gpu::MemoryDomain::Upload);
@@ -267,42 +332,8 @@ std::vector<GpuPolycellPoint> GpuPolycellMapper::map(std::span<const glm::vec3> 
     auto* packed = reinterpret_cast<glm::vec4*>(points.mapped());
     for (uint32_t i = 0; i < count; ++i) packed[i] = glm::vec4(positions[start + i], 1.0f);
 
-    auto allocate = gpu::makeInfo<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
-    allocate.descriptorPool = impl_->pool.get();
-    allocate.descriptorSetCount = 1;
-    const VkDescriptorSetLayout set_layout = impl_->set_layout.get();
-    allocate.pSetLayouts = &set_layout;
-    VkDescriptorSet set = VK_NULL_HANDLE;
-    VK_CHECK(vkAllocateDescriptorSets(device, &allocate, &set));
-    const VkDescriptorBufferInfo infos[3] = {{points.get(), 0, VK_WHOLE_SIZE},
-                                             {ids.get(), 0, VK_WHOLE_SIZE},
-                                             {values.get(), 0, VK_WHOLE_SIZE}};
-    VkWriteDescriptorSet writes[3];
-    for (uint32_t i = 0; i < 3; ++i) {
-      writes[i] = gpu::makeInfo<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);
-      writes[i].dstSet = set;
-      writes[i].dstBinding = i;
-      writes[i].descriptorCount = 1;
-      writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-      writes[i].pBufferInfo = &infos[i];
-    }
-    vkUpdateDescriptorSets(device, 3, writes, 0, nullptr);
-
-    context.submitAndWait([&](VkCommandBuffer command_buffer) {
-      vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE, impl_->pipeline.get());
-      const VkDescriptorSet sets[2] = {set, impl_->polycell_set};
-      vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE, impl_->layout.get(), 0, 2, sets, 0,
-                              nullptr);
-      const uint32_t groups = (count + kMapGroupSize - 1) / kMapGroupSize;
-      for (uint32_t group = 0; group < groups; group += max_groups) {
-        const MapBatch batch{group * kMapGroupSize, count};
-        vkCmdPushConstants(command_buffer, impl_->layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(batch), &batch);
-        vkCmdDispatch(command_buffer, std::min(max_groups, groups - group), 1, 1);
-      }
-      gpu::memoryBarrier(command_buffer, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
-                         VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
-    });
-    VK_CHECK(vkFreeDescriptorSets(device, impl_->pool.get(), 1, &set));
+    const gpu::Buffer* storage[3] = {&points, &ids, &values};
+    impl_->map_pipeline.run(context, impl_->polycell_set, storage, count, {});
 
     const auto* id_words = reinterpret_cast<const glm::uvec4*>(ids.mapped());
     const auto* value_words = reinterpret_cast<const glm::vec4*>(values.mapped());
@@ -322,6 +353,30 @@ std::vector<GpuPolycellPoint> GpuPolycellMapper::map(std::span<const glm::vec3> 
     }
   }
   return results;
+}
+
+std::vector<glm::vec4> GpuPolycellMapper::shade(const ShadeInput& input) {
+  gpu::Context& context = impl_->context;
+  const size_t pixels = input.positions.size();
+  if (input.ddx.size() != pixels || input.ddy.size() != pixels || input.normals.size() != pixels)
+    throw Error("GpuPolycellMapper::shade: the G-buffer's planes differ in size");
+  std::vector<glm::vec4> colours(pixels);
+  const ShadeConstants constants{input.lit ? 1u : 0u, input.mip0 ? 1u : 0u, glm::vec4(input.camera_position, 1.0f),
+                                 glm::vec4(input.light_direction, 0.0f)};
+  for (size_t start = 0; start < pixels; start += kMapBatch) {
+    const uint32_t count = uint32_t(std::min<size_t>(kMapBatch, pixels - start));
+    const VkDeviceSize bytes = VkDeviceSize(count) * sizeof(glm::vec4);
+    std::vector<gpu::Buffer> planes;
+    for (std::span<const glm::vec4> plane : {input.positions, input.ddx, input.ddy, input.normals}) {
+      planes.emplace_back(context, bytes, gpu::MemoryDomain::Upload);
+      std::memcpy(planes.back().mapped(), plane.data() + start, bytes);
+    }
+    const gpu::Buffer out(context, bytes, gpu::MemoryDomain::Readback);
+    const gpu::Buffer* storage[5] = {&planes[0], &planes[1], &planes[2], &planes[3], &out};
+    impl_->shade_pipeline.run(context, impl_->polycell_set, storage, count, std::as_bytes(std::span(&constants, 1)));
+    std::memcpy(colours.data() + start, out.mapped(), bytes);
+  }
+  return colours;
 }
 
 }  // namespace polytile

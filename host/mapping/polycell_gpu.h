@@ -61,6 +61,18 @@ class GpuPolycellMapper {
   // Object-space points; any count (split into dispatches within the device's limits).
   std::vector<GpuPolycellPoint> map(std::span<const glm::vec3> positions);
 
+  // The deferred path's compute pass (shaders/shade_points.comp.glsl): per pixel of a
+  // G-buffer, the include's textureGrad sample and the renderer's lighting. All spans have
+  // one entry per pixel; positions' w = 1 marks covered pixels (others come back zero).
+  struct ShadeInput {
+    std::span<const glm::vec4> positions, ddx, ddy, normals;
+    bool lit = true;
+    bool mip0 = false;  // level 0 only
+    glm::vec3 camera_position{0.0f}, light_direction{0.0f, 1.0f, 0.0f};  // object space
+  };
+  // Linear RGB, alpha 1 on covered pixels.
+  std::vector<glm::vec4> shade(const ShadeInput& input);
+
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;

@@ -1,6 +1,7 @@
 #include "pipeline/render_pipeline.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <memory>
 
@@ -8,6 +9,7 @@
 #include "mapping/polycell_gpu.h"
 #include "mapping/polycell_map.h"
 #include "pipeline/build_pipeline.h"
+#include "render/render_setup.h"
 #include "vk/context.h"
 #include "wang/tile_set.h"
 
@@ -38,6 +40,29 @@ RenderShader parseRenderShader(std::string_view name) {
 
 bool renderShaderNeedsTexture(RenderShader shader) {
   return shader == RenderShader::Triplanar || shader == RenderShader::Naive || shader == RenderShader::Plain;
+}
+
+Image renderDeferred(Renderer& renderer, GpuPolycellMapper& mapper, const Mesh& mesh, const RenderOptions& options) {
+  const GBuffer gbuffer = renderer.renderGBuffer(options);
+  const RenderView view = makeRenderView(options.frame_bounds ? *options.frame_bounds : meshBounds(mesh), options);
+  GpuPolycellMapper::ShadeInput input;
+  input.positions = gbuffer.position;
+  input.ddx = gbuffer.ddx;
+  input.ddy = gbuffer.ddy;
+  input.normals = gbuffer.normal;
+  input.lit = options.lit;
+  input.mip0 = !options.mipmaps;
+  input.camera_position = glm::vec3(view.eye);
+  input.light_direction = glm::vec3(view.light);
+  const std::vector<glm::vec4> colours = mapper.shade(input);
+  Image image{gbuffer.width, gbuffer.height, std::vector<uint8_t>(colours.size() * 4)};
+  for (size_t i = 0; i < colours.size(); ++i) {
+    const bool covered = gbuffer.coverage[i] != 0;
+    for (int c = 0; c < 3; ++c)
+      image.rgba[i * 4 + size_t(c)] = covered ? encodeSrgb8(colours[i][c]) : uint8_t(std::lround(options.background[c] * 255.0));
+    image.rgba[i * 4 + 3] = covered ? 255 : uint8_t(std::lround(options.background.a * 255.0));
+  }
+  return image;
 }
 
 Mesh polycubeMesh(const PolytileAsset& asset) {
@@ -101,13 +126,22 @@ RenderViewResult renderView(gpu::Context& context, const Mesh& mesh, const Polyt
   }
   Renderer renderer(context, drawn_mesh, needs_texture ? *texture : Image{});
   renderer.setPolycell(resources.get());
+  const bool deferred = options.deferred && render.mode == ShadingMode::Polytile;
+  if (options.deferred && !deferred)
+    throw Error("render: --deferred draws the polytile, naive and polycube shaders only");
+  if (deferred && render.msaa != 1)
+    throw Error("render: the deferred path shades one sample per pixel; use msaa 1");
+  std::unique_ptr<GpuPolycellMapper> mapper;
+  if (deferred) mapper = std::make_unique<GpuPolycellMapper>(context, *resources);
 
   const int views = options.turntable;
   result.image = {render.width * views, render.height, std::vector<uint8_t>(size_t(render.width) * size_t(views) * size_t(render.height) * 4)};
   for (int view = 0; view < views; ++view) {
     RenderOptions view_options = render;
     view_options.camera.yaw_degrees = render.camera.yaw_degrees + 360.0 * view / views;
-    const RenderResult frame = renderer.render(view_options);
+    RenderResult frame;
+    if (deferred) frame.image = renderDeferred(renderer, *mapper, drawn_mesh, view_options);
+    else frame = renderer.render(view_options);
     result.gpu_frame_ms.insert(result.gpu_frame_ms.end(), frame.gpu_frame_ms.begin(), frame.gpu_frame_ms.end());
     for (int y = 0; y < render.height; ++y)
       std::memcpy(&result.image.rgba[(size_t(y) * size_t(result.image.width) + size_t(view) * size_t(render.width)) * 4],

@@ -35,6 +35,8 @@ struct RenderViewOptions {
   RenderOptions render;  // size, msaa, camera, lighting; its mode is set from `shader`
   int turntable = 1;     // views at yaw + 360 k / turntable, side by side (1 = one view)
   int threads = 0;       // tile synthesis for the naive tiles
+  bool deferred = false;  // polycell shaders: G-buffer + compute mapping (renderDeferred);
+                          // needs msaa 1 and gives no GPU frame times
 };
 
 struct RenderViewResult {
@@ -48,6 +50,14 @@ struct RenderViewResult {
 // for a mesh that is not the asset's, a missing texture, bad sizes (turntable in [1, 64]).
 RenderViewResult renderView(gpu::Context& context, const Mesh& mesh, const PolytileAsset& asset,
                             const Image* texture, const RenderViewOptions& options);
+
+// The deferred path (DESIGN §4): the renderer's G-buffer pass, then the polycell mapping of
+// every pixel in a compute pass (GpuPolycellMapper::shade), composed over the background.
+// Same image as renderer.render(options) in ShadingMode::Polytile up to rounding; msaa must
+// be 1. `mesh` is the renderer's mesh (for the default framing).
+class Renderer;
+class GpuPolycellMapper;
+Image renderDeferred(Renderer& renderer, GpuPolycellMapper& mapper, const Mesh& mesh, const RenderOptions& options);
 
 // The polycube surface of an asset as a triangle mesh in the mesh's object space.
 Mesh polycubeMesh(const PolytileAsset& asset);

@@ -1,0 +1,45 @@
+// The deferred path's compute pass (DESIGN §4): every G-buffer pixel's object-space position
+// and screen derivatives through the polycell include, sampled with textureGrad exactly as
+// the forward shader does, then lit like render_polytile.frag.
+#version 460
+#extension GL_GOOGLE_include_directive : require
+
+#include "shared/render_layout.h"
+#define POLYTILE_SET 1
+#include "polytile.glsl"
+
+layout(local_size_x = 64) in;
+
+layout(std430, set = 0, binding = 0) readonly buffer Positions { vec4 positions[]; };  // w = 1: covered
+layout(std430, set = 0, binding = 1) readonly buffer Ddx { vec4 ddx[]; };
+layout(std430, set = 0, binding = 2) readonly buffer Ddy { vec4 ddy[]; };
+layout(std430, set = 0, binding = 3) readonly buffer Normals { vec4 normals[]; };
+layout(std430, set = 0, binding = 4) writeonly buffer Colours { vec4 colours[]; };  // linear RGB
+
+layout(push_constant) uniform Shade {
+  uint first;
+  uint count;
+  uint lit;
+  uint mip0;             // 1: level 0 only (RenderOptions::mipmaps off)
+  vec4 camera_position;  // object space
+  vec4 light_direction;  // object space, unit, towards the light
+} shade;
+
+void main() {
+  const uint i = shade.first + gl_GlobalInvocationID.x;
+  if (i >= shade.count) return;
+  if (positions[i].w < 0.5) {
+    colours[i] = vec4(0.0);
+    return;
+  }
+  const vec3 p = positions[i].xyz;
+  const PolytileMapping m = polytileMap(p, ddx[i].xyz, ddy[i].xyz);
+  vec3 albedo = vec3(1.0, 0.0, 1.0);
+  if (m.kind != kPolytileUnmapped)
+    albedo = shade.mip0 != 0u ? textureLod(polytile_tiles, polytileTexcoord(m.tile, m.tile_uv), 0.0).rgb
+                              : polytileSample(m).rgb;
+  const float length_n = length(normals[i].xyz);
+  const vec3 n = length_n > 0.0 ? normals[i].xyz / length_n : vec3(0.0, 1.0, 0.0);
+  colours[i] = vec4(renderLight(albedo, n, shade.camera_position.xyz - p, shade.light_direction.xyz, shade.lit != 0u),
+                    1.0);
+}
