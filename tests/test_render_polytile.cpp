@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 
 #include <gtest/gtest.h>
 
@@ -128,6 +130,41 @@ TEST(RenderPolytile, ForwardMatchesTheCpuReference) {
   EXPECT_LT(double(far), 0.002 * double(covered)) << far << " of " << covered << " pixels differ by more than 8/255";
   std::printf("forward vs CPU: mean max-channel difference %.3f / 255, %zu of %zu pixels over 8\n",
               total / double(covered), far, covered);
+}
+
+// Golden image: spot at resolution 32 with gimp-brick tiles (T 64, quilted, seed 1), lit,
+// 320x240, reviewed by eye. Tolerance: mean |difference| per channel < 1/255 and at most 0.5%
+// of the bytes off by 16/255 or more (silhouette and tile-border pixels move first when a
+// driver changes). Regenerate after an intended change, review, commit:
+//   POLYTILE_UPDATE_GOLDEN=1 build/tests/test_render_polytile --gtest_filter=*Golden*
+TEST(RenderPolytile, GoldenSpotPolytileLit) {
+  const Fixture& f = spot();
+  RenderViewOptions options;
+  options.render.width = 320;
+  options.render.height = 240;
+  options.render.camera.yaw_degrees = 150;
+  const Image image = renderView(test::sharedContext(), f.mesh, f.asset, nullptr, options).image;
+  const std::filesystem::path golden =
+      std::filesystem::path(POLYTILE_SOURCE_DIR) / "tests" / "data" / "golden" / "spot_polytile_lit_320x240.png";
+  const char* update = std::getenv("POLYTILE_UPDATE_GOLDEN");
+  if (update && std::string(update) == "1") {
+    writePng(golden, image);
+    GTEST_SKIP() << "wrote " << golden << "; review it before committing";
+  }
+  ASSERT_TRUE(std::filesystem::exists(golden)) << golden;
+  const Image expected = loadImage(golden);
+  ASSERT_EQ(expected.width, image.width);
+  ASSERT_EQ(expected.height, image.height);
+  double sum = 0;
+  size_t off = 0;
+  for (size_t i = 0; i < expected.rgba.size(); ++i) {
+    const int difference = std::abs(int(expected.rgba[i]) - int(image.rgba[i]));
+    sum += difference;
+    off += difference >= 16;
+  }
+  EXPECT_LT(sum / double(expected.rgba.size()), 1.0);
+  EXPECT_LE(double(off), 0.005 * double(expected.rgba.size()));
+  writePng(test::scratchDir("render_polytile_golden") / "spot_polytile_lit_320x240.png", image);
 }
 
 // The deferred path (G-buffer + compute mapping) gives the forward path's image: same
