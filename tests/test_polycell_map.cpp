@@ -84,6 +84,37 @@ void expectOnFace(const Built& b, const PolycellPoint& point) {
   EXPECT_EQ(point.rotation, b.asset.faces[point.face].rotation);
 }
 
+// At resolution 128 the tables follow the surface, not the grid volume: bricks exist only
+// around surface cells, so bytes per surface face stay bounded and far below one word per
+// lattice vertex.
+TEST(PolycellMap, TablesScaleWithTheSurface) {
+  const Mesh mesh = test::loadSharedMesh("bunny");
+  double coarse_per_face = 0.0;
+  for (int resolution : {32, 128}) {
+    PolycubePipelineOptions options;
+    options.grid.resolution = resolution;
+    options.voxelizer = Voxelizer::Cpu;
+    const PolycubeReport report = runPolycubePipeline(mesh, options, nullptr);
+    PolytileAsset asset;
+    asset.grid = report.polycube.grid;
+    asset.occupancy = report.polycube.occupancy;
+    asset.surface = report.polycube.surface;
+    asset.faces.assign(asset.surface.faces.size(), AssetFace{});
+    const PolycellTables tables = buildPolycellTables(asset, &mesh);
+    const double per_face = double(tables.stats.bytes) / double(asset.surface.faces.size());
+    std::printf("bunny %d: %zu faces, %llu table bytes (%.1f per face), dense grid %llu bytes\n", resolution,
+                asset.surface.faces.size(), (unsigned long long)tables.stats.bytes, per_face,
+                (unsigned long long)tables.stats.dense_bytes);
+    EXPECT_LT(per_face, 400.0);
+    // Volume-bound storage would grow ~4x per face from 32 to 128 (faces ~ n^2, volume ~ n^3).
+    if (resolution == 32) {
+      coarse_per_face = per_face;
+    } else {
+      EXPECT_LT(per_face, 1.2 * coarse_per_face);
+    }
+  }
+}
+
 class PolycellMapOnMesh : public ::testing::TestWithParam<std::tuple<std::string, int>> {};
 
 TEST_P(PolycellMapOnMesh, EverySampleMapsOntoItsFace) {
