@@ -1,6 +1,10 @@
 #include "support/test_support.h"
 
+#include <sys/wait.h>
+
 #include <algorithm>
+#include <array>
+#include <cstdio>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -11,6 +15,19 @@
 #include "vk/context.h"
 
 namespace polytile::test {
+
+CliResult runCli(const std::string& arguments) {
+  const std::string command = std::string(POLYTILE_CLI) + " " + arguments + " 2>&1";
+  CliResult result;
+  FILE* pipe = ::popen(command.c_str(), "r");
+  if (!pipe) return result;
+  std::array<char, 4096> buffer;
+  size_t read = 0;
+  while ((read = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) result.output.append(buffer.data(), read);
+  const int status = ::pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
 
 std::filesystem::path sharedAsset(std::string_view relative) {
   const std::filesystem::path path = std::filesystem::path(POLYTILE_SHARED_ASSETS) / relative;

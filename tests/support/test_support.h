@@ -1,6 +1,7 @@
 #pragma once
 // Helpers shared by the test executables.
 #include <filesystem>
+#include <string>
 #include <string_view>
 
 #include "core/mesh.h"
@@ -26,6 +27,14 @@ Mesh axisAlignedBox(glm::vec3 lo, glm::vec3 hi);
 
 // A fresh, empty directory for a test's outputs (removed and recreated on each call).
 std::filesystem::path scratchDir(std::string_view name);
+
+// The polytile command line run with `arguments` (shell-quoted by the caller), stdout and
+// stderr captured together.
+struct CliResult {
+  int exit_code = -1;  // -1 when it did not exit normally
+  std::string output;
+};
+CliResult runCli(const std::string& arguments);
 
 // The Vulkan context shared by the tests of one executable, created on first use with
 // validation on (always: not only when POLYTILE_VALIDATION=1) and destroyed when the test
