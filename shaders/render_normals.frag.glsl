@@ -7,6 +7,8 @@
 
 layout(location = 0) in vec3 object_position;
 layout(location = 1) in vec3 object_normal;
+// Unused here (the polytile modes map it); declared so the vertex stage's output is consumed.
+layout(location = kRenderPolytilePositionLocation) in vec3 polytile_position;
 
 layout(location = 0) out vec4 out_colour;
 

@@ -1,5 +1,7 @@
 // The polytile shading modes: the runtime include (polytile.glsl, set kRenderPolytileSet) on
-// the object-space position and its screen derivatives. texture_params.w picks the view:
+// the mapped position (_POLYTILE_POS: the optimized polycube coordinates, or the object-space
+// position) and its screen derivatives; lighting and the distortion measure use the real
+// surface (object position and normal). texture_params.w picks the view:
 // 0 the tiles, 1 cells coloured by class, 2 a distortion heat map, 3 the tiles with their
 // borders drawn; plain_u.w = 1 samples mip level 0 only (the CPU reference's filter).
 #version 460
@@ -15,6 +17,7 @@ layout(std140, set = kRenderSet, binding = kRenderUniformsBinding) uniform Unifo
 
 layout(location = 0) in vec3 object_position;
 layout(location = 1) in vec3 object_normal;
+layout(location = kRenderPolytilePositionLocation) in vec3 polytile_position;
 
 layout(location = 0) out vec4 out_colour;
 
@@ -51,8 +54,11 @@ float anisotropy(vec3 dpdx, vec3 dpdy, vec2 duv_dx, vec2 duv_dy) {
 }
 
 void main() {
-  const vec3 dpdx = dFdxFine(object_position), dpdy = dFdyFine(object_position);
-  const PolytileMapping m = polytileMap(object_position, dpdx, dpdy);
+  const PolytileMapping m =
+      polytileMap(polytile_position, dFdxFine(polytile_position), dFdyFine(polytile_position));
+  // The real surface's footprint, for the distortion view (outside the branches below, which
+  // depend on the mapping: derivatives need uniform control flow).
+  const vec3 dsdx = dFdxFine(object_position), dsdy = dFdyFine(object_position);
   const uint view = uint(u.texture_params.w + 0.5);
   vec3 albedo;
   if (m.kind == kPolytileUnmapped) {
@@ -60,7 +66,7 @@ void main() {
   } else if (view == 1u) {
     albedo = classColour(m.cell_class) * (m.kind == kPolytileKindDirect + 1u ? 1.0 : 0.45);
   } else if (view == 2u) {
-    albedo = heat(anisotropy(dpdx, dpdy, m.duv_dx, m.duv_dy));
+    albedo = heat(anisotropy(dsdx, dsdy, m.duv_dx, m.duv_dy));  // surface -> tile
   } else {
     albedo = u.plain_u.w > 0.5
                  ? textureLod(polytile_tiles, polytileTexcoord(m.tile, m.tile_uv), 0.0).rgb

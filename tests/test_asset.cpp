@@ -1,6 +1,8 @@
 // The asset file: a build round-trips through save and load unchanged, and damaged files are
 // refused with a message instead of crashing or loading garbage.
+#include <cstring>
 #include <fstream>
+#include <limits>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -29,6 +31,26 @@ const std::vector<uint8_t>& assetBytes() {
   return kBytes;
 }
 
+// The trailing checksum rewritten, so a patched asset reaches the check it is meant for.
+std::vector<uint8_t> resealed(std::vector<uint8_t> bytes) {
+  uint64_t hash = 0xcbf29ce484222325ull;
+  for (size_t i = 0; i + 8 < bytes.size(); ++i) hash = (hash ^ bytes[i]) * 0x100000001b3ull;
+  std::memcpy(bytes.data() + bytes.size() - 8, &hash, 8);
+  return bytes;
+}
+
+// The sphere asset with `count` polycube positions (vertex v moved by v * 1e-3 along x).
+PolytileAsset withPositions(size_t count) {
+  PolytileAsset asset = parseAsset(assetBytes(), "memory");
+  const Mesh mesh = test::loadSharedMesh("sphere");
+  asset.polycube_positions.clear();
+  for (size_t v = 0; v < count; ++v)
+    asset.polycube_positions.push_back(mesh.positions[v % mesh.positions.size()] +
+                                       glm::vec3(1e-3f * float(v), 0, 0));
+  asset.optimization = count ? "relax" : "none";
+  return asset;
+}
+
 std::string errorOf(const std::vector<uint8_t>& bytes) {
   try {
     parseAsset(bytes, "damaged.ptl");
@@ -51,6 +73,87 @@ TEST(Asset, RoundTripsThroughAFile) {
   EXPECT_EQ(loaded.tile_size, 32);
   EXPECT_EQ(loaded.mip_levels, 4);
   EXPECT_EQ(loaded.mip_texels[0].size(), size_t(loaded.tile_count) * 48 * 48 * 4);
+}
+
+TEST(Asset, RoundTripsPolycubePositions) {
+  const PolytileAsset original = withPositions(test::loadSharedMesh("sphere").positions.size());
+  const std::vector<uint8_t> bytes = serializeAsset(original);
+  const PolytileAsset loaded = parseAsset(bytes, "memory");
+  EXPECT_EQ(loaded.optimization, "relax");
+  EXPECT_EQ(loaded.polycube_positions, original.polycube_positions);  // float32 stored exactly
+  EXPECT_EQ(serializeAsset(loaded), bytes);
+
+  const PolytileAsset raw = parseAsset(serializeAsset(withPositions(0)), "memory");
+  EXPECT_TRUE(raw.polycube_positions.empty());
+  EXPECT_EQ(raw.optimization, "none");
+}
+
+// Version 1 (no polycube fields) still loads, as raw positions: a file the version-1 writer
+// made (tests/data/asset_v1, kept byte for byte), and the sphere asset cut back to version 1.
+TEST(Asset, VersionOneStillLoads) {
+  const fs::path fixture = fs::path(POLYTILE_SOURCE_DIR) / "tests/data/asset_v1/bar_two_mips.ptl";
+  const PolytileAsset old = loadAsset(fixture);
+  EXPECT_TRUE(old.polycube_positions.empty());
+  EXPECT_EQ(old.optimization, "none");
+  EXPECT_EQ(old.grid.dims, glm::ivec3(3, 1, 2));
+  EXPECT_EQ(old.tile_count, 2u);
+  EXPECT_EQ(old.surface.faces.size(), old.faces.size());
+  // Written again it is version 2 and loads to the same asset.
+  const std::vector<uint8_t> rewritten = serializeAsset(old);
+  uint32_t version = 0;
+  std::memcpy(&version, rewritten.data() + 8, 4);
+  EXPECT_EQ(version, kAssetVersion);
+  const PolytileAsset again = parseAsset(rewritten, "memory");
+  EXPECT_EQ(again.occupancy.solid, old.occupancy.solid);
+  EXPECT_EQ(again.mip_texels, old.mip_texels);
+
+  // Version 2 bytes less the section ("none" string: 4 + 4 bytes, count: 8), marked version 1.
+  const std::vector<uint8_t> current = serializeAsset(withPositions(0));
+  std::vector<uint8_t> v1(current.begin(), current.end() - 8 - 16);
+  v1.resize(v1.size() + 8);
+  const uint32_t one = 1;
+  std::memcpy(v1.data() + 8, &one, 4);
+  const PolytileAsset cut = parseAsset(resealed(v1), "v1.ptl");
+  EXPECT_TRUE(cut.polycube_positions.empty());
+  EXPECT_EQ(cut.optimization, "none");
+  EXPECT_EQ(serializeAsset(cut), current);
+  // Trailing bytes are still refused in version 1.
+  v1.insert(v1.end() - 8, {1, 2, 3, 4});
+  EXPECT_NE(errorOf(resealed(v1)).find("unexpected bytes after the tiles"), std::string::npos)
+      << errorOf(resealed(v1));
+}
+
+TEST(Asset, PolycubePositionsAreChecked) {
+  const size_t vertices = test::loadSharedMesh("sphere").positions.size();
+  EXPECT_THROW(serializeAsset(withPositions(vertices - 1)), Error);
+  const std::vector<uint8_t> bytes = serializeAsset(withPositions(vertices));
+  const size_t count_offset = bytes.size() - 8 - 12 * vertices - 8;
+  const auto patchedCount = [&](uint64_t count) {
+    std::vector<uint8_t> patched = bytes;
+    std::memcpy(patched.data() + count_offset, &count, 8);
+    return errorOf(resealed(patched));
+  };
+  const std::string wrong = patchedCount(vertices - 1);
+  EXPECT_NE(wrong.find(std::to_string(vertices - 1) + " polycube positions for a mesh of " +
+                       std::to_string(vertices) + " vertices"),
+            std::string::npos)
+      << wrong;
+  EXPECT_NE(patchedCount(uint64_t(1) << 60).find("polycube positions for a mesh of"),
+            std::string::npos);
+  EXPECT_EQ(patchedCount(vertices), "");
+
+  for (const float bad :
+       {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
+    std::vector<uint8_t> patched = bytes;
+    std::memcpy(patched.data() + count_offset + 8 + 12 * 5 + 4, &bad, 4);  // vertex 5, y
+    const std::string error = errorOf(resealed(patched));
+    EXPECT_NE(error.find("polycube position of vertex 5 is not finite"), std::string::npos)
+        << error;
+  }
+  // Cut inside the positions.
+  std::vector<uint8_t> cut(bytes.begin(), bytes.end() - 8 - 6);
+  cut.resize(cut.size() + 8);
+  EXPECT_NE(errorOf(resealed(cut)).find("truncated"), std::string::npos) << errorOf(resealed(cut));
 }
 
 TEST(Asset, EveryTruncationIsRefused) {

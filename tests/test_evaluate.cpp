@@ -16,6 +16,8 @@
 #include "core/error.h"
 #include "eval/evaluate.h"
 #include "io/mesh_io.h"
+#include "mapping/polycell_map.h"
+#include "mapping/polycube_coordinates.h"
 #include "pipeline/build_pipeline.h"
 #include "support/test_support.h"
 
@@ -157,6 +159,43 @@ TEST(TexelDistortion, SingularValuesOfKnownMaps) {
   EXPECT_EQ(d.area_scale, 0.0);
 }
 
+// d attribute / d surface: the images of the tangent basis under the triangle's linear map.
+TEST(TexelDistortion, AttributeDifferentialOfLinearMaps) {
+  const std::array<glm::dvec3, 3> p = {glm::dvec3(0.1, 0.2, 0.3), glm::dvec3(1.3, 0.4, -0.2),
+                                       glm::dvec3(0.4, 1.1, 0.5)};
+  const glm::dvec3 n = glm::normalize(glm::cross(p[1] - p[0], p[2] - p[0]));
+  const glm::dvec3 u = glm::normalize(p[1] - p[0]), v = glm::cross(n, u);
+  // The raw positions: the tangent basis itself.
+  glm::dmat2x3 d = attributeDifferential(p, p, u, v);
+  EXPECT_LT(glm::length(d[0] - u), 1e-12);
+  EXPECT_LT(glm::length(d[1] - v), 1e-12);
+  // An affine map a = M p + c: (M u, M v); the translation drops out.
+  const glm::dmat3 m(glm::dvec3(2.0, 0.1, -0.3), glm::dvec3(0.2, 0.5, 0.4),
+                     glm::dvec3(-1.0, 0.3, 1.5));
+  const glm::dvec3 c(5.0, -2.0, 0.25);
+  const std::array<glm::dvec3, 3> a = {m * p[0] + c, m * p[1] + c, m * p[2] + c};
+  d = attributeDifferential(p, a, u, v);
+  EXPECT_LT(glm::length(d[0] - m * u), 1e-12);
+  EXPECT_LT(glm::length(d[1] - m * v), 1e-12);
+  // Through a face Jacobian: the chain rule. The flat face map of the Jacobian test, after the
+  // attribute halves one tangent direction: anisotropy 2, area scale 1/2 in units of the face.
+  const std::array<glm::dvec3, 3> flat = {glm::dvec3(0, 0, 0), glm::dvec3(1, 0, 0),
+                                          glm::dvec3(0, 1, 0)};
+  const std::array<glm::dvec3, 3> squeezed = {glm::dvec3(0, 0, 0), glm::dvec3(1, 0, 0),
+                                              glm::dvec3(0, 0.5, 0)};
+  d = attributeDifferential(flat, squeezed, {1, 0, 0}, {0, 1, 0});
+  glm::dmat3x2 face(0.0);
+  face[0][0] = face[1][1] = 2.0;  // s = 0.5
+  const TexelDistortion t = texelDistortion(face, d[0], d[1], 32, 0.5);
+  EXPECT_NEAR(t.anisotropy, 2.0, 1e-12);
+  EXPECT_NEAR(t.area_scale, 0.5, 1e-12);
+  // A degenerate triangle maps nothing.
+  const std::array<glm::dvec3, 3> line = {p[0], p[1], 0.5 * (p[0] + p[1])};
+  d = attributeDifferential(line, a, u, v);
+  EXPECT_EQ(d[0], glm::dvec3(0.0));
+  EXPECT_EQ(d[1], glm::dvec3(0.0));
+}
+
 // A box with its faces on grid planes: every cell is flat (4b) or an edge or corner whose
 // projection centre lies on the model, so the map is the identity on every face: anisotropy
 // and area scale 1.
@@ -236,8 +275,21 @@ TEST_P(EvaluateOnMesh, SeamlessAgainstNaive) {
       naive.pairs.mean_difference, triplanar.pairs.mean_difference, ours.timings_ms.at("total"),
       naive.timings_ms.at("total"), triplanar.timings_ms.at("total"));
 
-  EXPECT_EQ(ours.coverage, 1.0);
-  EXPECT_EQ(naive.coverage, 1.0);
+  if (ours.raw)
+    std::printf(
+        "%s: raw positions: coverage %.6f, seam ratio tile edges %.4f, cell faces %.4f, "
+        "anisotropy mean %.3f p95 %.3f\n",
+        c.mesh.c_str(), ours.raw->coverage, ours.raw->seam_ratio_tile_edges.value_or(-1),
+        ours.raw->seam_ratio_cell_faces.value_or(-1), ours.raw->distortion->anisotropy_mean,
+        ours.raw->distortion->anisotropy_p95.value_or(-1));
+  // Interpolated polycube coordinates cut under the polycube surface between vertices that
+  // project onto different facets: cells the raw mesh does not touch, without records.
+  const char* coverage_note = ours.optimized ? " (optimized positions)" : "";
+  EXPECT_EQ(ours.coverage, 1.0) << coverage_note;
+  EXPECT_EQ(naive.coverage, 1.0) << coverage_note;
+  if (ours.raw) {
+    EXPECT_EQ(ours.raw->coverage, 1.0);
+  }
   EXPECT_EQ(triplanar.coverage, 1.0);
   ASSERT_TRUE(ours.seam_ratio_tile_edges && ours.seam_ratio_cell_faces);
   ASSERT_TRUE(naive.seam_ratio_tile_edges.has_value());
@@ -251,8 +303,8 @@ TEST_P(EvaluateOnMesh, SeamlessAgainstNaive) {
   EXPECT_LE(*ours.seam_ratio_tile_edges, 0.5 * *naive.seam_ratio_tile_edges);
   EXPECT_LE(*ours.seam_ratio_cell_faces, 1.2);  // 1.06-1.18 measured
   if (*ours.seam_ratio_tile_edges > c.max_seam_ratio)
-    std::printf("%s: seam ratio %.3f above the goal %.2f\n", c.mesh.c_str(), *ours.seam_ratio_tile_edges,
-                c.max_seam_ratio);
+    std::printf("%s: seam ratio %.3f above the goal %.2f\n", c.mesh.c_str(),
+                *ours.seam_ratio_tile_edges, c.max_seam_ratio);
   // Enough pairs on both sides of the ratio to mean something.
   EXPECT_GT(ours.pairs.different_faces, 500u);
   EXPECT_GT(ours.pairs.different_cells, 500u);
@@ -317,6 +369,194 @@ TEST(Evaluate, RejectsAnotherMeshAndAMissingTexture) {
   EXPECT_THROW(parseEvaluationShader("uv"), Error);
 }
 
+// ---- mapped attributes (polycube coordinates) ----
+
+// The stats JSON without what does not depend on the measures' values.
+nlohmann::json measuresOnly(const std::string& json) {
+  nlohmann::json parsed = nlohmann::json::parse(json);
+  for (const char* key : {"timings_ms", "positions", "raw", "shader", "samples", "walk_length",
+                          "distinct_tiles_per_face", "tiles", "faces"})
+    parsed.erase(key);
+  return parsed;
+}
+
+PolytileAsset withoutPositions(PolytileAsset asset) {
+  asset.polycube_positions.clear();
+  asset.optimization = "none";
+  return asset;
+}
+
+// The raw positions given as the attribute: the same numbers as raw positions, exactly, in the
+// top-level keys and the `raw` object alike.
+TEST(EvaluatePositions, RawPositionsAsTheAttributeGiveTheRawMeasures) {
+  const Built& b = sharedBuilt("spot", "gimp-walnut.png");
+  const PolytileAsset raw_asset = withoutPositions(b.asset);
+  PolytileAsset same = raw_asset;
+  same.polycube_positions = b.mesh.positions;
+  same.optimization = "relax";
+  EvaluationOptions options;
+  options.samples = 20000;
+  options.threads = 2;
+  for (const EvaluationShader shader : {EvaluationShader::Polytile, EvaluationShader::Triplanar}) {
+    options.shader = shader;
+    const Evaluation raw = evaluate(b.mesh, raw_asset, &b.texture, options);
+    EXPECT_FALSE(raw.optimized);
+    EXPECT_FALSE(raw.raw.has_value());
+    const std::string raw_json = evaluationJson(raw);
+    EXPECT_EQ(nlohmann::json::parse(raw_json).at("positions"), "raw");
+    EXPECT_TRUE(nlohmann::json::parse(raw_json).at("raw").is_null());
+    const Evaluation both = evaluate(b.mesh, same, &b.texture, options);
+    const std::string both_json = evaluationJson(both);
+    const nlohmann::json parsed = nlohmann::json::parse(both_json);
+    if (shader == EvaluationShader::Triplanar) {
+      // Triplanar projects raw positions whatever the asset holds.
+      EXPECT_FALSE(both.optimized);
+      EXPECT_EQ(parsed.at("positions"), "raw");
+      EXPECT_EQ(measuresOnly(both_json), measuresOnly(raw_json));
+      continue;
+    }
+    ASSERT_TRUE(both.optimized);
+    ASSERT_TRUE(both.raw.has_value());
+    EXPECT_EQ(parsed.at("positions"), "optimized");
+    EXPECT_EQ(measuresOnly(both_json), measuresOnly(raw_json));
+    EXPECT_EQ(parsed.at("raw"), measuresOnly(raw_json));
+    EXPECT_EQ(both.coverage, raw.coverage);
+    EXPECT_EQ(both.distortion->anisotropy_mean, raw.distortion->anisotropy_mean);
+    EXPECT_EQ(both.seam_ratio_tile_edges, raw.seam_ratio_tile_edges);
+    // Raw positions asked of the asset with positions: the same, without the `raw` object.
+    options.positions = EvaluationPositions::Raw;
+    const Evaluation forced = evaluate(b.mesh, same, &b.texture, options);
+    EXPECT_FALSE(forced.optimized);
+    EXPECT_FALSE(forced.raw.has_value());
+    EXPECT_EQ(measuresOnly(evaluationJson(forced)), measuresOnly(raw_json));
+    options.positions = EvaluationPositions::Auto;
+  }
+  // Optimized positions of an asset without them, and positions of another vertex count.
+  options.shader = EvaluationShader::Polytile;
+  options.positions = EvaluationPositions::Optimized;
+  EXPECT_THROW(evaluate(b.mesh, raw_asset, &b.texture, options), Error);
+  options.positions = EvaluationPositions::Auto;
+  PolytileAsset short_positions = same;
+  short_positions.polycube_positions.pop_back();
+  EXPECT_THROW(evaluate(b.mesh, short_positions, &b.texture, options), Error);
+  EXPECT_EQ(parseEvaluationPositions("optimized"), EvaluationPositions::Optimized);
+  EXPECT_THROW(parseEvaluationPositions("relax"), Error);
+}
+
+// The attribute translated by a constant vector: d attribute / d surface is unchanged, so
+// where the cell projection is the same map on both sides (the box's faces: flat cells project
+// orthogonally onto their grid plane) the distortion is too; the texture moves (other colours).
+TEST(EvaluatePositions, TranslatedAttributeOnABox) {
+  const Built b =
+      build(test::axisAlignedBox({0, 0, 0}, {1, 0.75f, 0.5f}), "gimp-walnut.png", 32, 32, 8);
+  const PolytileAsset raw_asset = withoutPositions(b.asset);
+  const double s = raw_asset.grid.cube_size;
+  EvaluationOptions options;
+  options.samples = 100000;
+  options.threads = 2;
+  for (const glm::dvec3 shift :
+       {glm::dvec3(0.25 * s, 0, 0), glm::dvec3(0.2 * s, 0.1 * s, -0.15 * s),
+        glm::dvec3(3.0 * s, 0, 0)}) {
+    PolytileAsset shifted = raw_asset;
+    for (const glm::vec3& position : b.mesh.positions)
+      shifted.polycube_positions.push_back(glm::vec3(glm::dvec3(position) + shift));
+    const Evaluation e = evaluate(b.mesh, shifted, &b.texture, options);
+    ASSERT_TRUE(e.raw && e.distortion && e.raw->distortion);
+    const DistortionStats& d = *e.distortion;
+    const DistortionStats& r = *e.raw->distortion;
+    std::printf(
+        "box shifted by (%.3f, %.3f, %.3f) cubes: coverage %.5f (raw %.5f), fallback %.5f, "
+        "anisotropy mean %.4f (raw %.4f) p95 %.4f (raw %.4f) p99 %.4f (raw %.4f), area scale "
+        "p05 %.4f (raw %.4f) p95 %.4f (raw %.4f), compressed %.5f, singular %.5f, seam ratio "
+        "%.4f (raw %.4f), mean difference %.4f (raw %.4f)\n",
+        shift.x / s, shift.y / s, shift.z / s, e.coverage, e.raw->coverage,
+        e.fallback_area_fraction.value_or(-1), d.anisotropy_mean, r.anisotropy_mean,
+        d.anisotropy_p95.value_or(-1), r.anisotropy_p95.value_or(-1), d.anisotropy_p99.value_or(-1),
+        r.anisotropy_p99.value_or(-1), d.area_scale_p05, r.area_scale_p05, d.area_scale_p95,
+        r.area_scale_p95, d.compressed_area_fraction, d.singular_area_fraction,
+        e.seam_ratio_tile_edges.value_or(-1), e.raw->seam_ratio_tile_edges.value_or(-1),
+        e.pairs.mean_difference, e.raw->pairs.mean_difference);
+    EXPECT_EQ(e.raw->coverage, 1.0);
+    EXPECT_EQ(r.anisotropy_mean, 1.0);
+    // The same walks, other colours: the texture moved under the samples.
+    EXPECT_EQ(e.pairs.dropped_boundary, e.raw->pairs.dropped_boundary);
+    EXPECT_NE(e.pairs.mean_difference_same_face, e.raw->pairs.mean_difference_same_face);
+    if (shift.x == 3.0 * s) {
+      // Three cubes off, the attribute leaves the grid (a 2-cube margin) at the +x end:
+      // unmapped there. (The cells it touches inside the grid have records: the tables cover
+      // the attribute mesh too.)
+      EXPECT_LT(e.coverage, 0.95);
+      continue;
+    }
+    EXPECT_EQ(e.coverage, 1.0);
+    EXPECT_EQ(d.singular_area_fraction, 0.0);
+    EXPECT_EQ(d.compressed_area_fraction, 0.0);
+    EXPECT_LT(d.anisotropy_mean, 1.05);  // 1.018 and 1.032 measured: bands beside the edges
+    if (shift.y == 0 && shift.z == 0) {
+      // Along x alone the faces' interiors (flat cells) see a tangential shift (y and z faces)
+      // or a normal one projected away (x faces): the identity map beyond 95% of the area.
+      EXPECT_NEAR(*d.anisotropy_p95, 1.0, 1e-6);
+      EXPECT_NEAR(d.area_scale_p05, 1.0, 1e-6);
+      EXPECT_NEAR(d.area_scale_p95, 1.0, 1e-6);
+    }
+  }
+}
+
+// Raw against optimized polycube coordinates on the same samples and walks.
+TEST(EvaluatePositions, OptimizedAgainstRawOnSharedMeshes) {
+  for (const auto& [name, texture] :
+       {std::pair<std::string, std::string>{"spot", "gimp-walnut.png"},
+        {"bunny", "gimp-brick.png"}}) {
+    const Built& b = sharedBuilt(name, texture);
+    PolytileAsset asset = b.asset;
+    const bool from_build = !asset.polycube_positions.empty();
+    if (!from_build) {
+      asset.polycube_positions =
+          optimizePolycubeCoordinates(b.mesh, buildPolycellTables(asset, &b.mesh));
+      asset.optimization = "relax";
+    }
+    EvaluationOptions options;
+    options.samples = 100000;
+    const Evaluation e = evaluate(b.mesh, asset, &b.texture, options);
+    ASSERT_TRUE(e.optimized);
+    ASSERT_TRUE(e.raw && e.distortion && e.raw->distortion);
+    const EvaluationMeasures& raw = *e.raw;
+    const DistortionStats& o = *e.distortion;
+    const DistortionStats& r = *raw.distortion;
+    std::printf("%s (%zu vertices, 32 cubes, positions %s), raw -> optimized:\n", name.c_str(),
+                b.mesh.positions.size(), from_build ? "from the build" : "optimized here");
+    std::printf("  coverage %.5f -> %.5f, fallback %.5f -> %.5f\n", raw.coverage, e.coverage,
+                raw.fallback_area_fraction.value_or(-1), e.fallback_area_fraction.value_or(-1));
+    std::printf("  anisotropy mean %.3f -> %.3f, p95 %.3f -> %.3f, p99 %.3f -> %.3f\n",
+                r.anisotropy_mean, o.anisotropy_mean, r.anisotropy_p95.value_or(-1),
+                o.anisotropy_p95.value_or(-1), r.anisotropy_p99.value_or(-1),
+                o.anisotropy_p99.value_or(-1));
+    std::printf(
+        "  area scale p05 %.3f -> %.3f, p95 %.3f -> %.3f, compressed %.5f -> %.5f, "
+        "singular %.5f -> %.5f\n",
+        r.area_scale_p05, o.area_scale_p05, r.area_scale_p95, o.area_scale_p95,
+        r.compressed_area_fraction, o.compressed_area_fraction, r.singular_area_fraction,
+        o.singular_area_fraction);
+    std::printf(
+        "  seam ratio tile edges %.4f -> %.4f, off corners %.4f -> %.4f, per texel %.4f "
+        "-> %.4f, cell faces %.4f -> %.4f; %.0f ms for both\n",
+        raw.seam_ratio_tile_edges.value_or(-1), e.seam_ratio_tile_edges.value_or(-1),
+        raw.seam_ratio_tile_edges_off_corners.value_or(-1),
+        e.seam_ratio_tile_edges_off_corners.value_or(-1),
+        raw.seam_ratio_tile_edges_per_texel.value_or(-1),
+        e.seam_ratio_tile_edges_per_texel.value_or(-1), raw.seam_ratio_cell_faces.value_or(-1),
+        e.seam_ratio_cell_faces.value_or(-1), e.timings_ms.at("total"));
+    // The same samples and walks: the walk's drops do not depend on the attribute.
+    EXPECT_EQ(e.pairs.walked, raw.pairs.walked);
+    EXPECT_EQ(e.pairs.dropped_boundary, raw.pairs.dropped_boundary);
+    // What the optimized coordinates are for, with a margin (spot 5.4 -> 1.9, bunny 5.8 -> 4.5
+    // measured for p95; means 2.6 -> 1.3, 4.4 -> 3.0); the other figures are reported above.
+    EXPECT_LT(*o.anisotropy_p95, 0.9 * *r.anisotropy_p95);
+    EXPECT_LT(o.anisotropy_mean, 0.9 * r.anisotropy_mean);
+    EXPECT_GE(e.coverage, 0.999);
+  }
+}
+
 // ---- the command line ----
 
 using RunResult = test::CliResult;
@@ -354,6 +594,45 @@ TEST(Cli, EvalWritesMeasuresAndRejectsMismatches) {
       else
         EXPECT_FALSE(json.at(key).is_null()) << shader << " " << key;
     }
+  }
+
+  // The positions mapped: the asset's polycube coordinates when it has them, raw ones beside.
+  {
+    const fs::path stats = dir / "positions.json";
+    const RunResult ok = runCli("eval --mesh '" + cube.string() + "'" + common + " --stats '" +
+                                stats.string() + "'");
+    ASSERT_EQ(ok.exit_code, 0) << ok.output;
+    std::ifstream in(stats);
+    const nlohmann::json json = nlohmann::json::parse(in);
+    const bool optimized = !b.asset.polycube_positions.empty();
+    EXPECT_EQ(json.at("positions"), optimized ? "optimized" : "raw");
+    EXPECT_EQ(json.at("raw").is_object(), optimized);
+    if (optimized) {
+      EXPECT_TRUE(json.at("raw").at("anisotropy_p95").is_number());
+      EXPECT_NE(ok.output.find("  optimized: coverage"), std::string::npos) << ok.output;
+      EXPECT_NE(ok.output.find("  raw: coverage"), std::string::npos) << ok.output;
+    }
+    const RunResult raw = runCli("eval --mesh '" + cube.string() + "'" + common +
+                                 " --positions raw --stats '" + stats.string() + "'");
+    ASSERT_EQ(raw.exit_code, 0) << raw.output;
+    std::ifstream raw_in(stats);
+    const nlohmann::json raw_json = nlohmann::json::parse(raw_in);
+    EXPECT_EQ(raw_json.at("positions"), "raw");
+    EXPECT_TRUE(raw_json.at("raw").is_null());
+    if (optimized) {
+      EXPECT_EQ(raw_json.at("anisotropy_p95"), json.at("raw").at("anisotropy_p95"));
+      EXPECT_EQ(raw_json.at("seam_ratio_tile_edges"), json.at("raw").at("seam_ratio_tile_edges"));
+    }
+    PolytileAsset plain = b.asset;
+    plain.polycube_positions.clear();
+    plain.optimization = "none";
+    const fs::path plain_path = dir / "plain.ptl";
+    saveAsset(plain, plain_path);
+    const RunResult missing = runCli("eval --mesh '" + cube.string() + "' --asset '" +
+                                     plain_path.string() + "' --samples 100 --positions optimized");
+    EXPECT_EQ(missing.exit_code, 1) << missing.output;
+    EXPECT_NE(missing.output.find("no optimized polycube positions"), std::string::npos)
+        << missing.output;
   }
 
   const fs::path stats = dir / "bad.json";

@@ -9,15 +9,16 @@
 
 #include <gtest/gtest.h>
 
+#include "core/error.h"
 #include "io/image_io.h"
 #include "mapping/polycell_gpu.h"
 #include "mapping/polycell_map.h"
-#include "wang/tile_set.h"
 #include "pipeline/build_pipeline.h"
 #include "pipeline/render_pipeline.h"
 #include "render/render.h"
 #include "support/test_support.h"
 #include "vk/context.h"
+#include "wang/tile_set.h"
 
 namespace polytile {
 namespace {
@@ -139,32 +140,36 @@ TEST(RenderPolytile, ForwardMatchesTheCpuReference) {
 //   POLYTILE_UPDATE_GOLDEN=1 build/tests/test_render_polytile --gtest_filter=*Golden*
 TEST(RenderPolytile, GoldenSpotPolytileLit) {
   const Fixture& f = spot();
-  RenderViewOptions options;
-  options.render.width = 320;
-  options.render.height = 240;
-  options.render.camera.yaw_degrees = 150;
-  const Image image = renderView(test::sharedContext(), f.mesh, f.asset, nullptr, options).image;
-  const std::filesystem::path golden =
-      std::filesystem::path(POLYTILE_SOURCE_DIR) / "tests" / "data" / "golden" / "spot_polytile_lit_320x240.png";
-  const char* update = std::getenv("POLYTILE_UPDATE_GOLDEN");
-  if (update && std::string(update) == "1") {
-    writePng(golden, image);
-    GTEST_SKIP() << "wrote " << golden << "; review it before committing";
+  // Raw positions (the thesis's mapping) and the asset's optimized polycube coordinates.
+  for (const bool raw : {true, false}) {
+    RenderViewOptions options;
+    options.render.width = 320;
+    options.render.height = 240;
+    options.render.camera.yaw_degrees = 150;
+    options.raw_positions = raw;
+    const Image image = renderView(test::sharedContext(), f.mesh, f.asset, nullptr, options).image;
+    const std::string name = raw ? "spot_polytile_raw_lit_320x240.png" : "spot_polytile_lit_320x240.png";
+    const std::filesystem::path golden = std::filesystem::path(POLYTILE_SOURCE_DIR) / "tests" / "data" / "golden" / name;
+    writePng(test::scratchDir(std::string("render_polytile_golden_") + (raw ? "raw" : "optimized")) / name, image);
+    const char* update = std::getenv("POLYTILE_UPDATE_GOLDEN");
+    if (update && std::string(update) == "1") {
+      writePng(golden, image);
+      continue;
+    }
+    ASSERT_TRUE(std::filesystem::exists(golden)) << golden;
+    const Image expected = loadImage(golden);
+    ASSERT_EQ(expected.width, image.width);
+    ASSERT_EQ(expected.height, image.height);
+    double sum = 0;
+    size_t off = 0;
+    for (size_t i = 0; i < expected.rgba.size(); ++i) {
+      const int difference = std::abs(int(expected.rgba[i]) - int(image.rgba[i]));
+      sum += difference;
+      off += difference >= 16;
+    }
+    EXPECT_LT(sum / double(expected.rgba.size()), 1.0) << name;
+    EXPECT_LE(double(off), 0.005 * double(expected.rgba.size())) << name;
   }
-  ASSERT_TRUE(std::filesystem::exists(golden)) << golden;
-  const Image expected = loadImage(golden);
-  ASSERT_EQ(expected.width, image.width);
-  ASSERT_EQ(expected.height, image.height);
-  double sum = 0;
-  size_t off = 0;
-  for (size_t i = 0; i < expected.rgba.size(); ++i) {
-    const int difference = std::abs(int(expected.rgba[i]) - int(image.rgba[i]));
-    sum += difference;
-    off += difference >= 16;
-  }
-  EXPECT_LT(sum / double(expected.rgba.size()), 1.0);
-  EXPECT_LE(double(off), 0.005 * double(expected.rgba.size()));
-  writePng(test::scratchDir("render_polytile_golden") / "spot_polytile_lit_320x240.png", image);
 }
 
 // The deferred path (G-buffer + compute mapping) gives the forward path's image: same
@@ -199,6 +204,111 @@ TEST(RenderPolytile, DeferredMatchesForward) {
     std::printf("deferred vs forward (lit %d): mean %.4f, %zu bytes over 4\n", int(lit),
                 total / double(forward.rgba.size()), over);
   }
+}
+
+// The polytile position attribute (_POLYTILE_POS) is what the forward and deferred paths map:
+// the raw positions given as the attribute draw the very image of no attribute, other
+// positions another one, and the deferred path follows the attribute too.
+TEST(RenderPolytile, PolytilePositionsAreMapped) {
+  const Fixture& f = spot();
+  const PolycellTables tables = buildPolycellTables(f.asset, &f.mesh);
+  PolycellResources resources(test::sharedContext(), tables, f.asset);
+  GpuPolycellMapper mapper(test::sharedContext(), resources);
+  Renderer renderer(test::sharedContext(), f.mesh, Image{});
+  renderer.setPolycell(&resources);
+  RenderOptions options;
+  options.width = 320;
+  options.height = 240;
+  options.mode = ShadingMode::Polytile;
+  const Image raw = renderer.render(options).image;
+  const GBuffer raw_gbuffer = renderer.renderGBuffer(options);
+
+  renderer.setPolytilePositions(f.mesh.positions);
+  EXPECT_TRUE(renderer.render(options).image.rgba == raw.rgba);
+  EXPECT_TRUE(renderer.renderGBuffer(options).position == raw_gbuffer.position);
+
+  std::vector<glm::vec3> shifted = f.mesh.positions;
+  for (glm::vec3& p : shifted) p.x += float(0.25 * f.asset.grid.cube_size);
+  renderer.setPolytilePositions(shifted);
+  const Image moved = renderer.render(options).image;
+  size_t covered = 0, changed = 0;
+  for (size_t i = 0; i < raw_gbuffer.coverage.size(); ++i) {
+    if (!raw_gbuffer.coverage[i]) continue;
+    ++covered;
+    for (int c = 0; c < 3; ++c)
+      if (std::abs(int(moved.rgba[i * 4 + size_t(c)]) - int(raw.rgba[i * 4 + size_t(c)])) > 8) {
+        ++changed;
+        break;
+      }
+  }
+  EXPECT_GT(double(changed), 0.2 * double(covered))
+      << changed << " of " << covered << " pixels changed";
+  // The geometry is the mesh's own: the background stays where it was.
+  for (size_t i = 0; i < raw_gbuffer.coverage.size(); ++i) {
+    if (raw_gbuffer.coverage[i]) continue;
+    ASSERT_EQ(moved.rgba[i * 4], raw.rgba[i * 4]) << "pixel " << i;
+  }
+  const GBuffer moved_gbuffer = renderer.renderGBuffer(options);
+  for (size_t i = 0; i < moved_gbuffer.coverage.size(); i += 13) {
+    if (!moved_gbuffer.coverage[i]) continue;
+    EXPECT_NEAR(moved_gbuffer.position[i].x - raw_gbuffer.position[i].x,
+                0.25 * f.asset.grid.cube_size, 1e-4)
+        << "pixel " << i;
+  }
+  // The deferred path maps the attribute too (and lights with it: only the eye-facing test of
+  // the normal sees the position, so the images agree as closely as without the attribute).
+  for (bool lit : {false, true}) {
+    options.lit = lit;
+    const Image forward = renderer.render(options).image;
+    const Image deferred = renderDeferred(renderer, mapper, f.mesh, options);
+    size_t over = 0;
+    double total = 0.0;
+    for (size_t i = 0; i < forward.rgba.size(); ++i) {
+      const int difference = std::abs(int(forward.rgba[i]) - int(deferred.rgba[i]));
+      total += difference;
+      over += difference > 4;
+    }
+    EXPECT_LT(total / double(forward.rgba.size()), 0.1) << "lit " << lit;
+    EXPECT_LT(double(over), 1e-3 * double(forward.rgba.size())) << "lit " << lit;
+    std::printf("shifted attribute, deferred vs forward (lit %d): mean %.4f, %zu bytes over 4\n",
+                int(lit), total / double(forward.rgba.size()), over);
+  }
+  options.lit = true;
+
+  renderer.setPolytilePositions({});
+  EXPECT_TRUE(renderer.render(options).image.rgba == raw.rgba);
+  shifted.pop_back();
+  try {
+    renderer.setPolytilePositions(shifted);
+    ADD_FAILURE() << "a short attribute was accepted";
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what())
+                  .find(std::to_string(shifted.size()) + " positions for a mesh of " +
+                        std::to_string(f.mesh.positions.size()) + " vertices"),
+              std::string::npos)
+        << error.what();
+  }
+
+  // renderView maps the asset's polycube coordinates unless told not to, and says which.
+  PolytileAsset with_positions = f.asset;
+  with_positions.polycube_positions = f.mesh.positions;
+  with_positions.optimization = "relax";
+  RenderViewOptions view;
+  view.render.width = 64;
+  view.render.height = 48;
+  EXPECT_TRUE(renderView(test::sharedContext(), f.mesh, with_positions, nullptr, view)
+                  .optimized_coordinates);
+  view.raw_positions = true;
+  EXPECT_FALSE(renderView(test::sharedContext(), f.mesh, with_positions, nullptr, view)
+                   .optimized_coordinates);
+  view.raw_positions = false;
+  view.shader = RenderShader::Polycube;
+  EXPECT_FALSE(renderView(test::sharedContext(), f.mesh, with_positions, nullptr, view)
+                   .optimized_coordinates);
+  with_positions.polycube_positions.clear();
+  view.shader = RenderShader::Polytile;
+  EXPECT_FALSE(renderView(test::sharedContext(), f.mesh, with_positions, nullptr, view)
+                   .optimized_coordinates);
 }
 
 // Screen-space seams: the mean colour gradient on pixels where a tile edge passes (the pixel

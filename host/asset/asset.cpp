@@ -13,6 +13,8 @@ namespace polytile {
 namespace {
 
 constexpr char kMagic[8] = {'P', 'O', 'L', 'Y', 'T', 'I', 'L', 'E'};
+// Version 1 files (no polycube coordinates) still load: raw positions, optimization "none".
+constexpr uint32_t kOldestAssetVersion = 1;
 
 uint64_t fnv1a(const void* data, size_t size, uint64_t hash = 0xcbf29ce484222325ull) {
   const auto* bytes = static_cast<const uint8_t*>(data);
@@ -124,6 +126,18 @@ std::vector<uint8_t> serializeAsset(const PolytileAsset& asset) {
   w.put(int32_t(asset.mip_levels));
   w.put(asset.tile_count);
   for (const std::vector<uint8_t>& level : asset.mip_texels) w.putBytes(level);
+  // Version 2: the polycube coordinates.
+  if (!asset.polycube_positions.empty() && asset.polycube_positions.size() != asset.mesh.vertices)
+    throw Error("saveAsset: " + std::to_string(asset.polycube_positions.size()) +
+                " polycube positions for a mesh of " + std::to_string(asset.mesh.vertices) +
+                " vertices (one per vertex, or none)");
+  w.putString(asset.optimization);
+  w.put(uint64_t(asset.polycube_positions.size()));
+  for (const glm::vec3& position : asset.polycube_positions) {
+    w.put(position.x);
+    w.put(position.y);
+    w.put(position.z);
+  }
   w.put(fnv1a(w.bytes.data(), w.bytes.size()));
   return std::move(w.bytes);
 }
@@ -134,9 +148,10 @@ PolytileAsset parseAsset(const std::vector<uint8_t>& bytes, const std::string& w
   Reader r(bytes, bytes.size() - 8, what);
   for (size_t i = 0; i < sizeof kMagic; ++i) r.get<char>();
   const uint32_t version = r.get<uint32_t>();
-  if (version != kAssetVersion)
-    r.fail("asset version " + std::to_string(version) + "; this polytile reads version " +
-           std::to_string(kAssetVersion) + " (rebuild it with polytile build)");
+  if (version < kOldestAssetVersion || version > kAssetVersion)
+    r.fail("asset version " + std::to_string(version) + "; this polytile reads versions " +
+           std::to_string(kOldestAssetVersion) + " to " + std::to_string(kAssetVersion) +
+           " (rebuild it with polytile build)");
   uint64_t stored_checksum;
   std::memcpy(&stored_checksum, bytes.data() + bytes.size() - 8, 8);
   if (stored_checksum != fnv1a(bytes.data(), bytes.size() - 8))
@@ -204,7 +219,26 @@ PolytileAsset parseAsset(const std::vector<uint8_t>& bytes, const std::string& w
     if (size > r.remaining()) r.fail("truncated (tile texels)");
     r.getBytes(asset.mip_texels[size_t(level)], size);
   }
-  if (r.remaining() != 0) r.fail("corrupt (unexpected bytes after the tiles)");
+  if (version >= 2) {
+    asset.optimization = r.getString();
+    const uint64_t count = r.get<uint64_t>();
+    if (count != 0 && count != asset.mesh.vertices)
+      r.fail("corrupt (" + std::to_string(count) + " polycube positions for a mesh of " +
+             std::to_string(asset.mesh.vertices) + " vertices; expected one per vertex, or none)");
+    if (count > r.remaining() / 12) r.fail("truncated (polycube positions)");
+    asset.polycube_positions.resize(size_t(count));
+    for (uint64_t v = 0; v < count; ++v) {
+      glm::vec3& position = asset.polycube_positions[size_t(v)];
+      position.x = r.get<float>();
+      position.y = r.get<float>();
+      position.z = r.get<float>();
+      if (!std::isfinite(position.x) || !std::isfinite(position.y) || !std::isfinite(position.z))
+        r.fail("corrupt (polycube position of vertex " + std::to_string(v) + " is not finite)");
+    }
+    if (r.remaining() != 0) r.fail("corrupt (unexpected bytes after the polycube positions)");
+  } else if (r.remaining() != 0) {
+    r.fail("corrupt (unexpected bytes after the tiles)");
+  }
 
   asset.surface = extractSurface(asset.occupancy);
   if (asset.surface.faces.size() != asset.faces.size())

@@ -14,7 +14,7 @@
 
 namespace polytile {
 
-inline constexpr uint32_t kAssetVersion = 1;
+inline constexpr uint32_t kAssetVersion = 2;
 
 struct AssetBuildParameters {
   int resolution = 0;       // 0 when built from an explicit cube size
@@ -57,10 +57,16 @@ struct PolytileAsset {
   // Per level l: tile_count tiles of ((T + 2G) >> l)^2 RGBA8 sRGB texels, rows bottom-up.
   std::vector<std::vector<uint8_t>> mip_texels;
 
+  // Optimized polycube coordinates (_POLYTILE_POS): one object-space position per mesh vertex
+  // (mesh.vertices of them), mapped instead of the raw position; empty = raw positions.
+  std::vector<glm::vec3> polycube_positions;
+  std::string optimization = "none";  // how they were made (Optimization names)
+
   int storedSize(int level) const { return (tile_size + 2 * gutter) >> level; }
 };
 
-// Writes atomically. Throws polytile::Error on I/O failure.
+// Writes atomically. Throws polytile::Error on I/O failure or when polycube_positions holds
+// neither 0 nor mesh.vertices positions.
 void saveAsset(const PolytileAsset& asset, const std::filesystem::path& path);
 
 // Reads and validates the whole file: magic, version, sizes, checksum, consistency of the

@@ -20,6 +20,7 @@
 #include <unistd.h>
 
 #include "io/image_io.h"
+#include "mapping/polycube_coordinates.h"
 #include "pipeline/build_pipeline.h"
 #include "pipeline/polycube_pipeline.h"
 #include "pipeline/render_pipeline.h"
@@ -57,6 +58,7 @@ struct BuildCommand {
   uint64_t seed = 1;
   std::string up = "y";
   bool naive = false;
+  std::string optimize = "relax";
   int threads = 0;
   std::string dump_tiles;
   std::string dump_net;
@@ -104,6 +106,11 @@ void addBuildOptions(CLI::App& command, BuildCommand& options, bool texture_requ
       ->check(CLI::IsMember({"x", "y", "z"}));
   command.add_flag("--naive", options.naive,
                    "ablation: independent random slots per face (tiles do not match; shows seams)");
+  command
+      .add_option("--optimize", options.optimize,
+                  "polycube coordinates per mesh vertex: relax (low distortion) or none (map "
+                  "the raw positions)")
+      ->check(CLI::IsMember({"none", "relax"}));
   command.add_option("--threads", options.threads, "worker threads (default: all cores)");
   command.add_option("--dump-tiles", options.dump_tiles, "write every tile as a PNG into DIR");
   command.add_option("--dump-net", options.dump_net, "write an unfolded picture of tiled cubes (PNG)");
@@ -135,6 +142,7 @@ BuildOptions buildOptions(const PolycubeCommand& polycube, const BuildCommand& c
   options.tiles.synthesis.method = parseSynthesis(command.synthesis);
   options.tiles.synthesis.gradient_normalized = command.gradient_normalized;
   options.tiles.synthesis.threads = command.threads;
+  options.optimization = parseOptimization(command.optimize);
   return options;
 }
 
@@ -226,6 +234,7 @@ struct EvalCommand {
   std::string asset_path;
   std::string texture_path;
   std::string shader = "polytile";
+  std::string positions = "auto";
   size_t samples = 1000000;
   uint64_t seed = 1;
   int threads = 0;
@@ -242,6 +251,10 @@ CLI::App* addEvalCommand(CLI::App& app, EvalCommand& options) {
                       "the sample image the asset was built from (triplanar and naive need it)");
   command->add_option("--shader", options.shader, "polytile, triplanar or naive")
       ->check(CLI::IsMember({"polytile", "triplanar", "naive"}));
+  command->add_option("--positions", options.positions,
+                      "attribute mapped: auto (the asset's polycube coordinates when it has them; "
+                      "then raw positions are measured too), raw or optimized")
+      ->check(CLI::IsMember({"auto", "raw", "optimized"}));
   command->add_option("--samples", options.samples, "surface samples")
       ->check(CLI::Range(size_t(1), kMaxEvaluationSamples));
   command->add_option("--seed", options.seed, "random seed of the samples and walks");
@@ -255,6 +268,7 @@ CLI::App* addEvalCommand(CLI::App& app, EvalCommand& options) {
 int runEval(const EvalCommand& command) {
   EvaluationOptions options;
   options.shader = parseEvaluationShader(command.shader);
+  options.positions = parseEvaluationPositions(command.positions);
   options.samples = command.samples;
   options.seed = command.seed;
   options.threads = command.threads;
@@ -279,19 +293,23 @@ int runEval(const EvalCommand& command) {
     return value ? std::to_string(*value) : std::string("n/a");
   };
   std::cout << "eval " << evaluationShaderName(result.shader) << ": " << result.samples
-            << " samples, coverage " << result.coverage;
-  if (result.fallback_area_fraction)
-    std::cout << ", fallback area " << *result.fallback_area_fraction;
-  std::cout << "\n  seam ratio: tile edges " << show(result.seam_ratio_tile_edges)
-            << " (off corners " << show(result.seam_ratio_tile_edges_off_corners)
-            << "), cell faces " << show(result.seam_ratio_cell_faces) << "; "
-            << result.pairs.measured << " pairs, mean difference " << result.pairs.mean_difference
-            << "\n";
-  if (const auto& d = result.distortion)
-    std::cout << "  anisotropy mean " << d->anisotropy_mean << ", p95 " << show(d->anisotropy_p95)
-              << ", p99 " << show(d->anisotropy_p99) << "; area scale p05 " << d->area_scale_p05
-              << ", p95 " << d->area_scale_p95 << ", compressed " << d->compressed_area_fraction
-              << "\n";
+            << " samples, positions " << (result.optimized ? "optimized" : "raw") << "\n";
+  // One line per attribute mapped: the positions used, then raw ones on the same samples.
+  auto line = [&](const char* name, const EvaluationMeasures& m) {
+    std::cout << "  " << name << ": coverage " << m.coverage;
+    if (m.fallback_area_fraction) std::cout << ", fallback area " << *m.fallback_area_fraction;
+    std::cout << "; seam ratio tile edges " << show(m.seam_ratio_tile_edges) << " (off corners "
+              << show(m.seam_ratio_tile_edges_off_corners) << "), cell faces "
+              << show(m.seam_ratio_cell_faces) << ", " << m.pairs.measured
+              << " pairs, mean difference " << m.pairs.mean_difference;
+    if (const auto& d = m.distortion)
+      std::cout << "; anisotropy mean " << d->anisotropy_mean << ", p95 " << show(d->anisotropy_p95)
+                << ", p99 " << show(d->anisotropy_p99) << "; area scale p05 " << d->area_scale_p05
+                << ", p95 " << d->area_scale_p95 << ", compressed " << d->compressed_area_fraction;
+    std::cout << "\n";
+  };
+  line(result.optimized ? "optimized" : "raw", result);
+  if (result.raw) line("raw", *result.raw);
   if (result.distinct_tiles_per_face)
     std::cout << "  " << result.tiles << " tiles for " << result.faces << " faces ("
               << *result.distinct_tiles_per_face << " per face)\n";
@@ -311,6 +329,7 @@ struct RenderCommand {
   int msaa = 1;
   bool unlit = false;
   bool deferred = false;
+  bool raw = false;
 };
 
 CLI::App* addRenderCommand(CLI::App& app, RenderCommand& render, PolycubeCommand& polycube, BuildCommand& build,
@@ -331,6 +350,8 @@ CLI::App* addRenderCommand(CLI::App& app, RenderCommand& render, PolycubeCommand
   command->add_flag("--unlit", render.unlit, "no lighting: the texture's own colours");
   command->add_flag("--deferred", render.deferred,
                     "G-buffer pass + compute mapping instead of the forward shader (same image)");
+  command->add_flag("--raw", render.raw,
+                    "map the raw positions even when the asset has polycube coordinates");
   command->add_option("-o,--output", render.output_path, "PNG to write")->required();
   addPolycubeOptions(*command, polycube);
   addBuildOptions(*command, build, false);
@@ -359,6 +380,7 @@ int runRender(const RenderCommand& command, const PolycubeCommand& polycube, con
   options.turntable = command.turntable;
   options.threads = build.threads;
   options.deferred = command.deferred;
+  options.raw_positions = command.raw;
   if (command.asset_path.empty() && build.texture_path.empty())
     throw Error("render needs --asset, or --texture to build one");
   checkOutputDirectory(command.output_path);
@@ -388,6 +410,7 @@ int runRender(const RenderCommand& command, const PolycubeCommand& polycube, con
   json["views"] = command.turntable;
   json["msaa"] = command.msaa;
   json["path"] = command.deferred ? "deferred" : "forward";
+  json["optimization"] = result.optimized_coordinates ? asset.optimization : std::string("none");
   json["device"] = std::string(context->deviceName());
   json["gpu_frame_ms_median"] = median(result.gpu_frame_ms);
   json["polycell_device_bytes"] = result.polycell_bytes;

@@ -41,6 +41,25 @@ EvaluationShader parseEvaluationShader(std::string_view name) {
   throw Error("unknown shader '" + std::string(name) + "'; use polytile, triplanar or naive");
 }
 
+std::string_view evaluationPositionsName(EvaluationPositions positions) {
+  switch (positions) {
+    case EvaluationPositions::Auto:
+      return "auto";
+    case EvaluationPositions::Raw:
+      return "raw";
+    case EvaluationPositions::Optimized:
+      return "optimized";
+  }
+  return "auto";
+}
+
+EvaluationPositions parseEvaluationPositions(std::string_view name) {
+  for (EvaluationPositions positions :
+       {EvaluationPositions::Auto, EvaluationPositions::Raw, EvaluationPositions::Optimized})
+    if (name == evaluationPositionsName(positions)) return positions;
+  throw Error("unknown positions '" + std::string(name) + "'; use auto, raw or optimized");
+}
+
 // ---- walks on the surface ----
 
 SurfaceWalker::SurfaceWalker(const Mesh& mesh) : mesh_(&mesh) {
@@ -163,6 +182,20 @@ TexelDistortion texelDistortion(const glm::dmat3x2& face_jacobian, const glm::dv
   const double nominal = double(tile_size) / cube_size;
   result.area_scale = result.sigma1 * result.sigma2 / (nominal * nominal);
   return result;
+}
+
+glm::dmat2x3 attributeDifferential(const std::array<glm::dvec3, 3>& p,
+                                   const std::array<glm::dvec3, 3>& a, const glm::dvec3& tangent_u,
+                                   const glm::dvec3& tangent_v) {
+  // L E = D with E the edges p1 - p0, p2 - p0 in (u, v) coordinates and D the attribute's
+  // differences a1 - a0, a2 - a0: L = D E^-1.
+  const glm::dvec3 e1 = p[1] - p[0], e2 = p[2] - p[0];
+  const double e1u = glm::dot(e1, tangent_u), e1v = glm::dot(e1, tangent_v);
+  const double e2u = glm::dot(e2, tangent_u), e2v = glm::dot(e2, tangent_v);
+  const double det = e1u * e2v - e2u * e1v;
+  if (!(std::fabs(det) > 1e-14 * (glm::dot(e1, e1) + glm::dot(e2, e2)))) return glm::dmat2x3(0.0);
+  const glm::dvec3 d1 = a[1] - a[0], d2 = a[2] - a[0];
+  return glm::dmat2x3((e2v * d1 - e1v * d2) / det, (e1u * d2 - e2u * d1) / det);
 }
 
 namespace {
@@ -330,11 +363,20 @@ Evaluation evaluate(const Mesh& mesh, const PolytileAsset& asset, const Image* t
   if (texture != nullptr && !texture->rgba.empty()) checkTexture(*texture, "eval");
   if (!(options.texture_scale >= 0) || !std::isfinite(options.texture_scale))
     throw Error("eval: the texture scale must be a finite number >= 0");
+  const bool has_positions = !asset.polycube_positions.empty();
+  if (options.positions == EvaluationPositions::Optimized && !has_positions)
+    throw Error("eval: the asset has no optimized polycube positions (built with optimization '" +
+                asset.optimization + "'); use raw or auto positions");
+  if (has_positions && asset.polycube_positions.size() != mesh.positions.size())
+    throw Error("eval: the asset has " + std::to_string(asset.polycube_positions.size()) +
+                " polycube positions for " + std::to_string(mesh.positions.size()) +
+                " mesh vertices");
   const unsigned threads = options.threads > 0 ? unsigned(options.threads)
                                                : std::max(1u, std::thread::hardware_concurrency());
 
   Evaluation result;
   result.shader = options.shader;
+  result.optimized = !triplanar && has_positions && options.positions != EvaluationPositions::Raw;
   result.samples = options.samples;
   result.faces = uint32_t(asset.surface.faces.size());
   const int tile_size = asset.tile_size;
@@ -404,10 +446,22 @@ Evaluation evaluate(const Mesh& mesh, const PolytileAsset& asset, const Image* t
   step = Clock::now();
   const size_t count = samples.size();
   const size_t chunks = (count + kChunk - 1) / kChunk;
-  std::vector<ChunkTotals> totals(chunks);
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  std::vector<double> anisotropy(triplanar ? 0 : count, nan),
-      area_scale(triplanar ? 0 : count, nan);
+  // The attributes mapped: [0] the positions used, [1] the raw positions alongside optimized
+  // ones. Triplanar projects raw positions (one set, attribute unused).
+  struct AttributeSet {
+    const std::vector<glm::vec3>* attribute = nullptr;
+    std::vector<ChunkTotals> totals;
+    std::vector<double> anisotropy, area_scale;
+  };
+  std::vector<AttributeSet> sets(result.optimized ? 2 : 1);
+  sets[0].attribute = result.optimized ? &asset.polycube_positions : &mesh.positions;
+  if (result.optimized) sets[1].attribute = &mesh.positions;
+  for (AttributeSet& set : sets) {
+    set.totals.resize(chunks);
+    set.anisotropy.assign(triplanar ? 0 : count, nan);
+    set.area_scale.assign(triplanar ? 0 : count, nan);
+  }
   const uint64_t direction_stream = splitMix64(options.seed ^ 0x6576616C2D77616Cull);
 
   struct Colour {
@@ -415,10 +469,17 @@ Evaluation evaluate(const Mesh& mesh, const PolytileAsset& asset, const Image* t
     glm::dvec3 rgb{0.0};
     PolycellPoint point;
   };
-  auto colourAt = [&](const glm::dvec3& position, uint32_t triangle, const glm::dvec3& lambda) {
+  auto attributeAt = [&](const AttributeSet& set, const glm::uvec3& tri, const glm::dvec3& lambda) {
+    const std::vector<glm::vec3>& a = *set.attribute;
+    return lambda.x * glm::dvec3(a[tri.x]) + lambda.y * glm::dvec3(a[tri.y]) +
+           lambda.z * glm::dvec3(a[tri.z]);
+  };
+  // `position` on the mesh surface, at weights `lambda` of `triangle`.
+  auto colourAt = [&](const AttributeSet& set, const glm::dvec3& position, uint32_t triangle,
+                      const glm::dvec3& lambda) {
     Colour c;
+    const glm::uvec3 tri = mesh.triangles[triangle];
     if (triplanar) {
-      const glm::uvec3 tri = mesh.triangles[triangle];
       glm::dvec3 n = lambda.x * glm::dvec3(vertex_normals[tri.x]) +
                      lambda.y * glm::dvec3(vertex_normals[tri.y]) +
                      lambda.z * glm::dvec3(vertex_normals[tri.z]);
@@ -433,7 +494,7 @@ Evaluation evaluate(const Mesh& mesh, const PolytileAsset& asset, const Image* t
       c.valid = true;
       return c;
     }
-    c.point = mapPoint(tables, position);
+    c.point = mapPoint(tables, attributeAt(set, tri, lambda));
     if (!c.point.mapped()) return c;
     c.rgb = tiles->bilinear(c.point.tile, storedTexcoord(tables.uniforms, c.point.tile_uv));
     c.valid = true;
@@ -448,85 +509,98 @@ Evaluation evaluate(const Mesh& mesh, const PolytileAsset& asset, const Image* t
   const double corner_margin = double(asset.gutter) / double(tile_size);
 
   auto runChunk = [&](size_t chunk) {
-    ChunkTotals& out = totals[chunk];
     const size_t end = std::min(count, (chunk + 1) * kChunk);
     for (size_t i = chunk * kChunk; i < end; ++i) {
       const SurfaceSample& sample = samples[i];
       const glm::dvec3 lambda(1.0 - sample.barycentric.x - sample.barycentric.y,
                               sample.barycentric.x, sample.barycentric.y);
-      const Colour here = colourAt(sample.position, sample.triangle, lambda);
       const glm::uvec3 tri = mesh.triangles[sample.triangle];
-      const glm::dvec3 tangent_u =
-          glm::normalize(glm::dvec3(mesh.positions[tri.y]) - glm::dvec3(mesh.positions[tri.x]));
+      const std::array<glm::dvec3, 3> corners = {glm::dvec3(mesh.positions[tri.x]),
+                                                 glm::dvec3(mesh.positions[tri.y]),
+                                                 glm::dvec3(mesh.positions[tri.z])};
+      const glm::dvec3 tangent_u = glm::normalize(corners[1] - corners[0]);
       const glm::dvec3 tangent_v = glm::cross(sample.normal, tangent_u);
-      if (!triplanar && here.valid) {
-        ++out.mapped;
-        out.rectangular += here.point.kind == PolycellKind::Rectangular;
-        out.nearest += here.point.kind == PolycellKind::Nearest;
-        const TexelDistortion d =
-            texelDistortion(here.point.face_jacobian, tangent_u, tangent_v, tile_size, cube_size);
-        anisotropy[i] = d.anisotropy;
-        area_scale[i] = d.area_scale;
-        if (d.sigma2 > 0) {
-          ++out.finite_anisotropy;
-          out.anisotropy_sum += d.anisotropy;
-        } else {
-          ++out.singular;
-        }
-        out.compressed += d.area_scale < kCompressedAreaScale;
-      }
-      if (triplanar) ++out.mapped;
-
+      // One walk per sample, shared by every attribute set.
       const uint64_t bits = splitMix64(direction_stream + uint64_t(i));
       const double angle = double(bits >> 11) * 0x1.0p-53 * 2.0 * std::numbers::pi;
       const glm::dvec3 direction = std::cos(angle) * tangent_u + std::sin(angle) * tangent_v;
       const auto walked = walker.walk(sample.triangle, lambda, direction, result.walk_length);
-      if (!walked) {
-        ++out.dropped;
-        continue;
-      }
-      if (!here.valid) {
-        ++out.unmapped_pairs;
-        continue;
-      }
-      const Colour there = colourAt(walked->position, walked->triangle, walked->barycentric);
-      if (!there.valid) {
-        ++out.unmapped_pairs;
-        continue;
-      }
-      const double difference = glm::length(here.rgb - there.rgb);
-      ++out.measured;
-      out.sum_all += difference;
-      if (triplanar) continue;
-      // Distance between the two images on the polycube, in texels (a chord across a bent edge).
-      const double texels =
-          glm::length(here.point.surface - there.point.surface) * double(tile_size);
-      if (here.point.face != there.point.face) {
-        ++out.different_faces;
-        out.sum_different_faces += difference;
-        if (cornerDistance(here.point.face_uv) >= corner_margin &&
-            cornerDistance(there.point.face_uv) >= corner_margin) {
-          ++out.off_corners;
-          out.sum_off_corners += difference;
+
+      for (AttributeSet& set : sets) {
+        ChunkTotals& out = set.totals[chunk];
+        const Colour here = colourAt(set, sample.position, sample.triangle, lambda);
+        if (!triplanar && here.valid) {
+          ++out.mapped;
+          out.rectangular += here.point.kind == PolycellKind::Rectangular;
+          out.nearest += here.point.kind == PolycellKind::Nearest;
+          // surface -> texels = face_jacobian(at the attribute) x d attribute / d surface.
+          const std::array<glm::dvec3, 3> values = {glm::dvec3((*set.attribute)[tri.x]),
+                                                    glm::dvec3((*set.attribute)[tri.y]),
+                                                    glm::dvec3((*set.attribute)[tri.z])};
+          const glm::dmat2x3 differential =
+              attributeDifferential(corners, values, tangent_u, tangent_v);
+          const TexelDistortion d = texelDistortion(here.point.face_jacobian, differential[0],
+                                                    differential[1], tile_size, cube_size);
+          set.anisotropy[i] = d.anisotropy;
+          set.area_scale[i] = d.area_scale;
+          if (d.sigma2 > 0) {
+            ++out.finite_anisotropy;
+            out.anisotropy_sum += d.anisotropy;
+          } else {
+            ++out.singular;
+          }
+          out.compressed += d.area_scale < kCompressedAreaScale;
         }
+        if (triplanar) ++out.mapped;
+
+        if (!walked) {
+          ++out.dropped;
+          continue;
+        }
+        if (!here.valid) {
+          ++out.unmapped_pairs;
+          continue;
+        }
+        const Colour there = colourAt(set, walked->position, walked->triangle, walked->barycentric);
+        if (!there.valid) {
+          ++out.unmapped_pairs;
+          continue;
+        }
+        const double difference = glm::length(here.rgb - there.rgb);
+        ++out.measured;
+        out.sum_all += difference;
+        if (triplanar) continue;
+        // Distance between the two images on the polycube, in texels (a chord across a bent
+        // edge).
+        const double texels =
+            glm::length(here.point.surface - there.point.surface) * double(tile_size);
+        if (here.point.face != there.point.face) {
+          ++out.different_faces;
+          out.sum_different_faces += difference;
+          if (cornerDistance(here.point.face_uv) >= corner_margin &&
+              cornerDistance(there.point.face_uv) >= corner_margin) {
+            ++out.off_corners;
+            out.sum_off_corners += difference;
+          }
+          if (texels > 0) {
+            ++out.per_texel_different;
+            out.sum_per_texel_different += difference / texels;
+          }
+          continue;
+        }
+        ++out.same_face;
+        out.sum_same_face += difference;
         if (texels > 0) {
-          ++out.per_texel_different;
-          out.sum_per_texel_different += difference / texels;
+          ++out.per_texel_same;
+          out.sum_per_texel_same += difference / texels;
         }
-        continue;
-      }
-      ++out.same_face;
-      out.sum_same_face += difference;
-      if (texels > 0) {
-        ++out.per_texel_same;
-        out.sum_per_texel_same += difference / texels;
-      }
-      if (here.point.cell != there.point.cell) {
-        ++out.different_cells;
-        out.sum_different_cells += difference;
-      } else {
-        ++out.same_cell;
-        out.sum_same_cell += difference;
+        if (here.point.cell != there.point.cell) {
+          ++out.different_cells;
+          out.sum_different_cells += difference;
+        } else {
+          ++out.same_cell;
+          out.sum_same_cell += difference;
+        }
       }
     }
   };
@@ -552,21 +626,23 @@ Evaluation evaluate(const Mesh& mesh, const PolytileAsset& asset, const Image* t
   }
   if (failure) std::rethrow_exception(failure);
 
-  ChunkTotals sum;
-  for (const ChunkTotals& chunk : totals) sum.add(chunk);
-  const double m = double(count);
-  result.coverage = double(sum.mapped) / m;
-  PairStats& pairs = result.pairs;
-  pairs.walked = count;
-  pairs.dropped_boundary = sum.dropped;
-  pairs.unmapped = sum.unmapped_pairs;
-  pairs.measured = sum.measured;
-  auto mean = [](double s, uint64_t n) { return n ? s / double(n) : 0.0; };
-  pairs.mean_difference = mean(sum.sum_all, sum.measured);
-  if (!triplanar) {
-    result.rectangular_area_fraction = double(sum.rectangular) / m;
-    result.nearest_area_fraction = double(sum.nearest) / m;
-    result.fallback_area_fraction = double(sum.rectangular + sum.nearest) / m;
+  auto summarize = [&](AttributeSet& set) {
+    EvaluationMeasures measures;
+    ChunkTotals sum;
+    for (const ChunkTotals& chunk : set.totals) sum.add(chunk);
+    const double m = double(count);
+    measures.coverage = double(sum.mapped) / m;
+    PairStats& pairs = measures.pairs;
+    pairs.walked = count;
+    pairs.dropped_boundary = sum.dropped;
+    pairs.unmapped = sum.unmapped_pairs;
+    pairs.measured = sum.measured;
+    auto mean = [](double s, uint64_t n) { return n ? s / double(n) : 0.0; };
+    pairs.mean_difference = mean(sum.sum_all, sum.measured);
+    if (triplanar) return measures;
+    measures.rectangular_area_fraction = double(sum.rectangular) / m;
+    measures.nearest_area_fraction = double(sum.nearest) / m;
+    measures.fallback_area_fraction = double(sum.rectangular + sum.nearest) / m;
     pairs.different_faces = sum.different_faces;
     pairs.same_face = sum.same_face;
     pairs.different_cells = sum.different_cells;
@@ -577,16 +653,15 @@ Evaluation evaluate(const Mesh& mesh, const PolytileAsset& asset, const Image* t
     pairs.mean_difference_same_cell = mean(sum.sum_same_cell, sum.same_cell);
     pairs.different_faces_off_corners = sum.off_corners;
     pairs.mean_difference_different_faces_off_corners = mean(sum.sum_off_corners, sum.off_corners);
-    result.seam_ratio_tile_edges =
+    measures.seam_ratio_tile_edges =
         ratio(sum.sum_different_faces, sum.different_faces, sum.sum_same_face, sum.same_face);
-    result.seam_ratio_cell_faces =
+    measures.seam_ratio_cell_faces =
         ratio(sum.sum_different_cells, sum.different_cells, sum.sum_same_cell, sum.same_cell);
-    result.seam_ratio_tile_edges_off_corners =
+    measures.seam_ratio_tile_edges_off_corners =
         ratio(sum.sum_off_corners, sum.off_corners, sum.sum_same_face, sum.same_face);
-    result.seam_ratio_tile_edges_per_texel =
+    measures.seam_ratio_tile_edges_per_texel =
         ratio(sum.sum_per_texel_different, sum.per_texel_different, sum.sum_per_texel_same,
               sum.per_texel_same);
-
     if (sum.mapped > 0) {
       DistortionStats d;
       d.anisotropy_mean = mean(sum.anisotropy_sum, sum.finite_anisotropy);
@@ -594,53 +669,53 @@ Evaluation evaluate(const Mesh& mesh, const PolytileAsset& asset, const Image* t
       d.singular_area_fraction = double(sum.singular) / double(sum.mapped);
       std::vector<double> values;
       values.reserve(size_t(sum.mapped));
-      for (double a : anisotropy)
+      for (double a : set.anisotropy)
         if (!std::isnan(a)) values.push_back(a);
       const double p95 = percentile(values, 0.95), p99 = percentile(values, 0.99);
       if (std::isfinite(p95)) d.anisotropy_p95 = p95;
       if (std::isfinite(p99)) d.anisotropy_p99 = p99;
       values.clear();
-      for (double a : area_scale)
+      for (double a : set.area_scale)
         if (!std::isnan(a)) values.push_back(a);
       d.area_scale_p05 = percentile(values, 0.05);
       d.area_scale_p95 = percentile(values, 0.95);
-      result.distortion = d;
+      measures.distortion = d;
     }
-  }
+    return measures;
+  };
+  static_cast<EvaluationMeasures&>(result) = summarize(sets[0]);
+  if (result.optimized) result.raw = summarize(sets[1]);
   result.timings_ms["measures"] = millisecondsSince(step);
   result.timings_ms["total"] = millisecondsSince(start);
   return result;
 }
 
-std::string evaluationJson(const Evaluation& e) {
-  using Json = nlohmann::ordered_json;
-  auto optional = [](const std::optional<double>& value) {
-    return value ? Json(*value) : Json(nullptr);
-  };
-  Json json;
-  json["shader"] = std::string(evaluationShaderName(e.shader));
-  json["samples"] = e.samples;
-  json["walk_length"] = e.walk_length;
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+Json optionalJson(const std::optional<double>& value) {
+  return value ? Json(*value) : Json(nullptr);
+}
+
+// The keys of one measure set, in `json`.
+void measuresJson(Json& json, const EvaluationMeasures& e, bool tiled) {
   json["coverage"] = e.coverage;
-  json["seam_ratio_tile_edges"] = optional(e.seam_ratio_tile_edges);
-  json["seam_ratio_cell_faces"] = optional(e.seam_ratio_cell_faces);
-  json["seam_ratio_tile_edges_off_corners"] = optional(e.seam_ratio_tile_edges_off_corners);
-  json["seam_ratio_tile_edges_per_texel"] = optional(e.seam_ratio_tile_edges_per_texel);
+  json["seam_ratio_tile_edges"] = optionalJson(e.seam_ratio_tile_edges);
+  json["seam_ratio_cell_faces"] = optionalJson(e.seam_ratio_cell_faces);
+  json["seam_ratio_tile_edges_off_corners"] = optionalJson(e.seam_ratio_tile_edges_off_corners);
+  json["seam_ratio_tile_edges_per_texel"] = optionalJson(e.seam_ratio_tile_edges_per_texel);
   const std::optional<DistortionStats>& d = e.distortion;
   json["anisotropy_mean"] = d ? Json(d->anisotropy_mean) : Json(nullptr);
-  json["anisotropy_p95"] = d ? optional(d->anisotropy_p95) : Json(nullptr);
-  json["anisotropy_p99"] = d ? optional(d->anisotropy_p99) : Json(nullptr);
+  json["anisotropy_p95"] = d ? optionalJson(d->anisotropy_p95) : Json(nullptr);
+  json["anisotropy_p99"] = d ? optionalJson(d->anisotropy_p99) : Json(nullptr);
   json["area_scale_p05"] = d ? Json(d->area_scale_p05) : Json(nullptr);
   json["area_scale_p95"] = d ? Json(d->area_scale_p95) : Json(nullptr);
   json["compressed_area_fraction"] = d ? Json(d->compressed_area_fraction) : Json(nullptr);
   json["singular_area_fraction"] = d ? Json(d->singular_area_fraction) : Json(nullptr);
-  json["fallback_area_fraction"] = optional(e.fallback_area_fraction);
-  json["rectangular_area_fraction"] = optional(e.rectangular_area_fraction);
-  json["nearest_area_fraction"] = optional(e.nearest_area_fraction);
-  json["distinct_tiles_per_face"] = optional(e.distinct_tiles_per_face);
-  const bool tiled = e.shader != EvaluationShader::Triplanar;
-  json["tiles"] = tiled ? Json(e.tiles) : Json(nullptr);
-  json["faces"] = e.faces;
+  json["fallback_area_fraction"] = optionalJson(e.fallback_area_fraction);
+  json["rectangular_area_fraction"] = optionalJson(e.rectangular_area_fraction);
+  json["nearest_area_fraction"] = optionalJson(e.nearest_area_fraction);
   const PairStats& p = e.pairs;
   Json& pairs = json["pairs"];
   pairs["walked"] = p.walked;
@@ -664,6 +739,26 @@ std::string evaluationJson(const Evaluation& e) {
   means["different_cells"] =
       tiled && p.different_cells ? Json(p.mean_difference_different_cells) : Json(nullptr);
   means["same_cell"] = tiled && p.same_cell ? Json(p.mean_difference_same_cell) : Json(nullptr);
+}
+
+}  // namespace
+
+std::string evaluationJson(const Evaluation& e) {
+  const bool tiled = e.shader != EvaluationShader::Triplanar;
+  Json json;
+  json["shader"] = std::string(evaluationShaderName(e.shader));
+  json["samples"] = e.samples;
+  json["walk_length"] = e.walk_length;
+  json["positions"] = e.optimized ? "optimized" : "raw";
+  measuresJson(json, e, tiled);
+  json["distinct_tiles_per_face"] = optionalJson(e.distinct_tiles_per_face);
+  json["tiles"] = tiled ? Json(e.tiles) : Json(nullptr);
+  json["faces"] = e.faces;
+  if (e.raw) {
+    measuresJson(json["raw"], *e.raw, tiled);
+  } else {
+    json["raw"] = nullptr;
+  }
   Json& timings = json["timings_ms"];
   for (const char* key : {"tables", "naive_tiles", "sampling", "measures", "total"}) {
     const auto found = e.timings_ms.find(key);

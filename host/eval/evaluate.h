@@ -3,6 +3,7 @@
 // ratios (tile edges, cell faces), distortion of surface -> tile texels, fallback area and
 // repetition, for our tiles, the naive-tile ablation and the triplanar baseline (§6).
 // Definitions in detail: docs/stats.md ("polytile eval").
+#include <array>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -30,6 +31,17 @@ EvaluationShader parseEvaluationShader(std::string_view name);
 
 inline constexpr size_t kMaxEvaluationSamples = size_t(100) * 1000 * 1000;
 
+// Which per-vertex attribute the tiled shaders map (the runtime's _POLYTILE_POS): the asset's
+// optimized polycube coordinates (PolytileAsset::polycube_positions) or the raw positions.
+enum class EvaluationPositions {
+  Auto,       // optimized when the asset has them, raw otherwise
+  Raw,        // raw positions
+  Optimized,  // the asset's positions; an error when it has none
+};
+std::string_view evaluationPositionsName(EvaluationPositions positions);  // "auto", "raw", ...
+// Throws polytile::Error listing the accepted names for anything else.
+EvaluationPositions parseEvaluationPositions(std::string_view name);
+
 struct EvaluationOptions {
   EvaluationShader shader = EvaluationShader::Polytile;
   size_t samples = 1000000;  // surface samples M, in [1, kMaxEvaluationSamples]
@@ -38,6 +50,8 @@ struct EvaluationOptions {
                              // results do not depend on it.
   double texture_scale = 0;  // triplanar: object units per texture repeat; 0 = 1/8 of the
                              // bounding box diagonal (RenderOptions' default)
+  // Polytile and naive: the attribute mapped. Triplanar always projects raw positions.
+  EvaluationPositions positions = EvaluationPositions::Auto;
 };
 
 // Distortion of the map surface -> stored tile texels over the mapped samples (area-weighted:
@@ -73,10 +87,8 @@ struct PairStats {
   double mean_difference_different_cells = 0, mean_difference_same_cell = 0;
 };
 
-struct Evaluation {
-  EvaluationShader shader = EvaluationShader::Polytile;
-  uint64_t samples = 0;
-  double walk_length = 0;  // epsilon = 0.5 * s / T, object units
+// The measures that depend on the mapped attribute (one set per positions used).
+struct EvaluationMeasures {
   // Fraction of samples mapped (fallbacks included). Triplanar colours everything: 1.
   double coverage = 0;
   // Fractions of samples mapped through a rectangular cell / the nearest-cell last resort;
@@ -91,7 +103,17 @@ struct Evaluation {
   // |colour difference| per texel of distance between the two images on the polycube
   // (cancels the map's stretch, which the plain ratio sees where it concentrates at edges).
   std::optional<double> seam_ratio_tile_edges_off_corners, seam_ratio_tile_edges_per_texel;
-  std::optional<DistortionStats> distortion;      // nullopt for triplanar
+  std::optional<DistortionStats> distortion;  // nullopt for triplanar
+};
+
+// The measures of the positions used (the base), and with optimized positions also those of
+// the raw positions on the same samples and the same walks (`raw`).
+struct Evaluation : EvaluationMeasures {
+  EvaluationShader shader = EvaluationShader::Polytile;
+  uint64_t samples = 0;
+  double walk_length = 0;                 // epsilon = 0.5 * s / T, object units
+  bool optimized = false;                 // the base measures mapped the asset's polycube_positions
+  std::optional<EvaluationMeasures> raw;  // when `optimized`
   std::optional<double> distinct_tiles_per_face;  // nullopt for triplanar
   uint32_t tiles = 0, faces = 0;                  // stored tiles (naive: its own), surface faces
   std::map<std::string, double> timings_ms;       // tables, naive_tiles, sampling, measures, total
@@ -100,8 +122,10 @@ struct Evaluation {
 // Evaluates one shader on `mesh` with `asset`. `texture` is the sample image the asset was
 // built from; triplanar and naive need it (naive rebuilds its tiles from the asset's build
 // parameters), polytile ignores it. Throws polytile::Error when the mesh is not the asset's
-// (fingerprint), a needed texture is missing, the sample count is out of range, or the naive
-// tiles cannot be built. Deterministic for options.seed, whatever options.threads.
+// (fingerprint), a needed texture is missing, the sample count is out of range, the naive
+// tiles cannot be built, or Optimized positions are asked of an asset without them (or with
+// another count than the mesh's vertices). Deterministic for options.seed, whatever
+// options.threads.
 Evaluation evaluate(const Mesh& mesh, const PolytileAsset& asset, const Image* texture,
                     const EvaluationOptions& options = {});
 
@@ -149,5 +173,14 @@ struct TexelDistortion {
 };
 TexelDistortion texelDistortion(const glm::dmat3x2& face_jacobian, const glm::dvec3& tangent_u,
                                 const glm::dvec3& tangent_v, int tile_size, double cube_size);
+
+// d attribute / d surface of a triangle: the images of its orthonormal tangent basis (u, v)
+// under the linear map of its plane that takes its vertices p[k] to the attribute values a[k]
+// (columns: the images of u and of v). With a = p it is (u, v) up to rounding; texelDistortion
+// of face_jacobian(at the interpolated attribute) with these columns is the distortion of the
+// map surface -> texels through the attribute. Zero for a triangle without area in (u, v).
+glm::dmat2x3 attributeDifferential(const std::array<glm::dvec3, 3>& p,
+                                   const std::array<glm::dvec3, 3>& a, const glm::dvec3& tangent_u,
+                                   const glm::dvec3& tangent_v);
 
 }  // namespace polytile

@@ -107,7 +107,15 @@ PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh)
   stats.direct_cells = records.size();
 
   if (mesh != nullptr) {
-    const VoxelBits cells = voxelizeReference(snapToLattice(*mesh, asset.grid), asset.grid, Lattice::Cells);
+    VoxelBits cells = voxelizeReference(snapToLattice(*mesh, asset.grid), asset.grid, Lattice::Cells);
+    // Interpolated polycube coordinates cut under the surface between vertices on different
+    // faces: their cells need records too.
+    if (asset.polycube_positions.size() == mesh->positions.size()) {
+      Mesh attribute = *mesh;
+      attribute.positions = asset.polycube_positions;
+      const VoxelBits more = voxelizeReference(snapToLattice(attribute, asset.grid), asset.grid, Lattice::Cells);
+      for (size_t w = 0; w < cells.words.size(); ++w) cells.words[w] |= more.words[w];
+    }
     for (int z = 0; z < lattice.z; ++z)
       for (int y = 0; y < lattice.y; ++y)
         for (int x = 0; x < lattice.x; ++x) {

@@ -41,7 +41,9 @@ struct PolycellTables {
 // trivial cell the mesh touches (dual-lattice voxelization) gets a fallback record: a
 // rectangular cell with a non-trivial face neighbour (priority 4b, 4a, 3, 5, then the others;
 // ties by direction order -x, +x, -y, +y, -z, +z) or, failing that, the nearest non-trivial
-// cell by breadth-first search over face neighbours. Without a mesh only surface cells have
+// cell by breadth-first search over face neighbours. The cells the asset's polycube coordinates
+// touch (the mesh's triangles over asset.polycube_positions) get the same. Without a mesh only
+// surface cells have
 // records. Throws polytile::Error when the tables would not fit 32-bit word offsets.
 PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh = nullptr);
 

@@ -27,6 +27,16 @@ BuildReport runBuildPipeline(const Mesh& mesh, const Image& texture, const Build
   report.polycube = runPolycubePipeline(mesh, options.polycube, context);
   report.tiles = buildTileSet(report.polycube.polycube.surface, texture, options.tiles,
                               &report.tile_timings, progress);
+  if (options.optimization == Optimization::Relax) {
+    // The mapping needs the polycube only, not the tiles.
+    PolytileAsset geometry;
+    geometry.grid = report.polycube.polycube.grid;
+    geometry.occupancy = report.polycube.polycube.occupancy;
+    geometry.surface = report.polycube.polycube.surface;
+    geometry.faces.assign(geometry.surface.faces.size(), AssetFace{});
+    const PolycellTables tables = buildPolycellTables(geometry, &mesh);
+    report.polycube_positions = optimizePolycubeCoordinates(mesh, tables, options.coordinates, &report.coordinates);
+  }
   return report;
 }
 
@@ -47,6 +57,8 @@ PolytileAsset makeAsset(const Mesh& mesh, const BuildReport& report, const Build
   p.gradient_normalized = options.tiles.synthesis.gradient_normalized;
   p.seed = options.tiles.colouring.seed;
   asset.mesh = fingerprintMesh(mesh);
+  asset.polycube_positions = report.polycube_positions;
+  asset.optimization = std::string(optimizationName(options.optimization));
   asset.grid = polycube.grid;
   asset.occupancy = polycube.occupancy;
   asset.surface = polycube.surface;
@@ -106,14 +118,17 @@ std::string buildStatsJson(const BuildReport& report, const BuildOptions& option
   json["mean_seam_cost"] = tiles.mean_seam_cost;
   json["distinct_tiles_per_face"] =
       tiles.faces.empty() ? 0.0 : double(tiles.tiles.size()) / double(tiles.faces.size());
+  json["optimization"] = std::string(optimizationName(options.optimization));
+  json["optimization_iterations"] = report.coordinates.iterations;
   nlohmann::ordered_json& timings = json["timings_ms"];
   const double total = timings["total"].get<double>();
   timings.erase("total");
   timings["samples"] = report.tile_timings.samples_ms;
   timings["edge_colouring"] = report.tile_timings.colouring_ms;
+  timings["optimization"] = report.coordinates.milliseconds;
   timings["tile_synthesis"] = report.tile_timings.synthesis_ms;
   timings["total"] = total + report.tile_timings.samples_ms + report.tile_timings.colouring_ms +
-                     report.tile_timings.synthesis_ms;
+                     report.tile_timings.synthesis_ms + report.coordinates.milliseconds;
   return json.dump(2) + "\n";
 }
 

@@ -5,6 +5,7 @@
 
 #include "asset/asset.h"
 #include "io/image_io.h"
+#include "mapping/polycube_coordinates.h"
 #include "pipeline/polycube_pipeline.h"
 #include "wang/tile_set.h"
 
@@ -13,12 +14,18 @@ namespace polytile {
 struct BuildOptions {
   PolycubePipelineOptions polycube;
   TileSetOptions tiles;
+  // Per-vertex polycube coordinates stored in the asset (_POLYTILE_POS); None keeps raw
+  // positions.
+  Optimization optimization = Optimization::Relax;
+  PolycubeCoordinatesOptions coordinates;
 };
 
 struct BuildReport {
   PolycubeReport polycube;
   TileSet tiles;
   TileSetTimings tile_timings;
+  std::vector<glm::vec3> polycube_positions;  // empty with Optimization::None
+  PolycubeCoordinatesStats coordinates;
 };
 
 // Runs the polycube pipeline, then the tile set on its surface. progress(done, total) reports

@@ -126,6 +126,12 @@ RenderViewResult renderView(gpu::Context& context, const Mesh& mesh, const Polyt
   }
   Renderer renderer(context, drawn_mesh, needs_texture ? *texture : Image{});
   renderer.setPolycell(resources.get());
+  // The polycube coordinates belong to the mesh's vertices; the polycube shader draws the
+  // polycube, whose own positions are already on it.
+  result.optimized_coordinates = isPolycellMode(render.mode) &&
+                                 options.shader != RenderShader::Polycube &&
+                                 !options.raw_positions && !asset.polycube_positions.empty();
+  if (result.optimized_coordinates) renderer.setPolytilePositions(asset.polycube_positions);
   const bool deferred = options.deferred && render.mode == ShadingMode::Polytile;
   if (options.deferred && !deferred)
     throw Error("render: --deferred draws the polytile, naive and polycube shaders only");

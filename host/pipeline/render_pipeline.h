@@ -37,24 +37,33 @@ struct RenderViewOptions {
   int threads = 0;       // tile synthesis for the naive tiles
   bool deferred = false;  // polycell shaders: G-buffer + compute mapping (renderDeferred);
                           // needs msaa 1 and gives no GPU frame times
+  bool raw_positions = false;  // true: map the raw positions even when the asset has polycube
+                               // coordinates (PolytileAsset::polycube_positions)
 };
 
 struct RenderViewResult {
   Image image;  // turntable * width x height
   std::vector<double> gpu_frame_ms;  // of every view's frames
   uint64_t polycell_bytes = 0;       // device memory of the tables and tiles
+  // Whether the mapping used the asset's polycube coordinates: a polycell shader on the mesh
+  // (not the polycube shader, which draws the polycube itself), an asset that has them, and
+  // raw_positions off.
+  bool optimized_coordinates = false;
 };
 
-// Renders `mesh` (the mesh the asset was built from) with `asset`; `texture` is needed by the
-// shaders that sample it (renderShaderNeedsTexture), else may be null. Throws polytile::Error
-// for a mesh that is not the asset's, a missing texture, bad sizes (turntable in [1, 64]).
+// Renders `mesh` (the mesh the asset was built from) with `asset`, mapping the asset's polycube
+// coordinates where it has them; `texture` is needed by the shaders that sample it
+// (renderShaderNeedsTexture), else may be null. Throws polytile::Error for a mesh that is not
+// the asset's, a missing texture, bad sizes (turntable in [1, 64]).
 RenderViewResult renderView(gpu::Context& context, const Mesh& mesh, const PolytileAsset& asset,
                             const Image* texture, const RenderViewOptions& options);
 
 // The deferred path (DESIGN §4): the renderer's G-buffer pass, then the polycell mapping of
 // every pixel in a compute pass (GpuPolycellMapper::shade), composed over the background.
-// Same image as renderer.render(options) in ShadingMode::Polytile up to rounding; msaa must
-// be 1. `mesh` is the renderer's mesh (for the default framing).
+// Same image as renderer.render(options) in ShadingMode::Polytile up to rounding, polytile
+// positions included (the G-buffer holds the mapped position; lighting sees it only in the
+// eye-facing test of the normal); msaa must be 1. `mesh` is the renderer's mesh (for the
+// default framing).
 class Renderer;
 class GpuPolycellMapper;
 Image renderDeferred(Renderer& renderer, GpuPolycellMapper& mapper, const Mesh& mesh, const RenderOptions& options);

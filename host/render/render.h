@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -74,7 +75,9 @@ struct RenderResult {
 // pass maps (DESIGN §4). Uncovered pixels hold zeros.
 struct GBuffer {
   int width = 0, height = 0;
-  std::vector<glm::vec4> position;  // xyz: object-space position at the pixel centre, w = 1
+  std::vector<glm::vec4> position;  // xyz: the mapped position at the pixel centre, w = 1: the
+                                    // polytile position attribute (setPolytilePositions)
+                                    // when set, else the object-space position
   std::vector<glm::vec4> ddx, ddy;  // xyz: its change per pixel to the right / downwards
                                     // (dFdxFine, dFdyFine), w = 0
   std::vector<glm::vec4> normal;    // xyz: unit object-space normal (16-bit float), w = 1
@@ -106,6 +109,13 @@ class Renderer {
   // The polycell include's resources for the polytile modes (bound as set 1). They must
   // outlive the Renderer's use of them; nullptr detaches.
   void setPolycell(const PolycellResources* resources);
+
+  // Optimized polycube coordinates (_POLYTILE_POS, PolytileAsset::polycube_positions): one
+  // object-space position per mesh vertex, which the polytile modes and the G-buffer map
+  // instead of the vertex's own position (lighting and the other modes keep the real one).
+  // Copied to the device (waits). An empty span returns to the raw positions. Throws
+  // polytile::Error when the count is not the mesh's vertex count or a value is not finite.
+  void setPolytilePositions(std::span<const glm::vec3> positions);
 
   // The G-buffer pass for options.width x options.height with options.camera (the mode,
   // lighting, texture and frames are ignored; msaa must be 1). Throws like render().

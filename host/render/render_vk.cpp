@@ -99,11 +99,10 @@ UniquePipeline createMeshPipeline(const Context& context, const MeshPipelineDesc
   stages[1].stage = VK_SHADER_STAGE_FRAGMENT_BIT;
   stages[1].module = fragment.get();
 
-  const VkVertexInputBindingDescription binding{0, desc.vertex_stride, VK_VERTEX_INPUT_RATE_VERTEX};
   auto vertex_input = makeInfo<VkPipelineVertexInputStateCreateInfo>(
       VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO);
-  vertex_input.vertexBindingDescriptionCount = 1;
-  vertex_input.pVertexBindingDescriptions = &binding;
+  vertex_input.vertexBindingDescriptionCount = uint32_t(desc.bindings.size());
+  vertex_input.pVertexBindingDescriptions = desc.bindings.data();
   vertex_input.vertexAttributeDescriptionCount = uint32_t(desc.attributes.size());
   vertex_input.pVertexAttributeDescriptions = desc.attributes.data();
 

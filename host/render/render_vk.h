@@ -60,7 +60,7 @@ void imageBarrier(VkCommandBuffer command_buffer, VkImage image, VkImageAspectFl
 // Whether `format` has all of `features` with optimal tiling.
 bool hasFormatFeatures(const Context& context, VkFormat format, VkFormatFeatureFlags features);
 
-// A pipeline drawing indexed triangles from one interleaved vertex binding, with depth test
+// A pipeline drawing indexed triangles from the given vertex bindings, with depth test
 // (LESS) and write, no culling, no blending, dynamic viewport and scissor.
 struct MeshPipelineDesc {
   std::string_view vertex_shader;    // embedded shader id, "name.vert"
@@ -69,7 +69,7 @@ struct MeshPipelineDesc {
   VkRenderPass render_pass = VK_NULL_HANDLE;  // subpass 0 is used
   VkSampleCountFlagBits samples = VK_SAMPLE_COUNT_1_BIT;
   uint32_t color_attachments = 1;
-  uint32_t vertex_stride = 0;
+  std::span<const VkVertexInputBindingDescription> bindings;
   std::span<const VkVertexInputAttributeDescription> attributes;
 };
 // Built through the context's pipeline cache.

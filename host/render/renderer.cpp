@@ -1,8 +1,10 @@
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstring>
 #include <map>
 #include <memory>
+#include <span>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -31,12 +33,14 @@ static_assert(offsetof(RenderUniforms, mvp) == 0 && offsetof(RenderUniforms, mod
               offsetof(RenderUniforms, texture_params) == 160 &&
               offsetof(RenderUniforms, plain_u) == 176 && offsetof(RenderUniforms, plain_v) == 192);
 
-// The one vertex binding: kRenderPositionLocation, kRenderNormalLocation.
-struct RenderVertex {
-  glm::vec3 position;
-  glm::vec3 normal;
-};
-static_assert(sizeof(RenderVertex) == 24 && offsetof(RenderVertex, normal) == 12);
+// Vertex bindings, each a tightly packed vec3 array: the positions and the normals live in
+// one buffer (positions first), the mapping positions (_POLYTILE_POS) in their own or, when
+// none are set, are the positions again: one vertex input serves both cases.
+constexpr uint32_t kPositionBinding = 0;          // kRenderPositionLocation
+constexpr uint32_t kNormalBinding = 1;            // kRenderNormalLocation
+constexpr uint32_t kPolytilePositionBinding = 2;  // kRenderPolytilePositionLocation
+constexpr uint32_t kVertexBindingCount = 3;
+static_assert(sizeof(glm::vec3) == 12);
 
 constexpr VkFormat kColourFormat = VK_FORMAT_R8G8B8A8_SRGB;
 constexpr VkFormat kDepthFormat = VK_FORMAT_D32_SFLOAT;
@@ -200,11 +204,13 @@ struct Targets {
 struct Renderer::Impl {
   gpu::Context& context;
   Bounds bounds;
+  uint32_t vertex_count = 0;
   uint32_t index_count = 0;
   bool has_texture = false;
   uint32_t timestamp_bits = 0;  // 0: the queue cannot write timestamps
 
-  gpu::Buffer vertices, indices, uniforms;
+  gpu::Buffer vertices, indices, uniforms;  // vertices: vertex_count positions, then normals
+  gpu::Buffer polytile_positions;           // empty: the positions are mapped
   gpu::DeviceImage texture;
   gpu::UniqueSampler mip_sampler, level0_sampler;
   gpu::UniqueDescriptorSetLayout set_layout;
@@ -241,6 +247,7 @@ Renderer::Impl::Impl(gpu::Context& context_in, const Mesh& mesh, const Image& te
                 std::to_string(mesh.positions.size()) +
                 " vertices exceed 32-bit indices; split the mesh");
   bounds = meshBounds(mesh);
+  vertex_count = uint32_t(mesh.positions.size());
   index_count = uint32_t(mesh.triangles.size() * 3);
   const VkDevice device = context.device();
   const VkPhysicalDeviceLimits& limits = context.limits();
@@ -283,9 +290,8 @@ Renderer::Impl::Impl(gpu::Context& context_in, const Mesh& mesh, const Image& te
 
   // One staging buffer for the vertices, the indices and every mip level.
   const std::vector<glm::vec3> normals = vertexNormals(mesh);
-  std::vector<RenderVertex> vertex_data(mesh.positions.size());
-  for (size_t v = 0; v < vertex_data.size(); ++v) vertex_data[v] = {mesh.positions[v], normals[v]};
-  const VkDeviceSize vertex_bytes = vertex_data.size() * sizeof(RenderVertex);
+  const VkDeviceSize position_bytes = VkDeviceSize(vertex_count) * sizeof(glm::vec3);
+  const VkDeviceSize vertex_bytes = 2 * position_bytes;
   const VkDeviceSize index_bytes = VkDeviceSize(index_count) * sizeof(uint32_t);
   VkDeviceSize staging_bytes = vertex_bytes + index_bytes;
   std::vector<VkBufferImageCopy> level_copies;
@@ -299,7 +305,8 @@ Renderer::Impl::Impl(gpu::Context& context_in, const Mesh& mesh, const Image& te
   }
   const gpu::Buffer staging(context, staging_bytes, gpu::MemoryDomain::Upload,
                             VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
-  std::memcpy(staging.mapped(), vertex_data.data(), vertex_bytes);
+  std::memcpy(staging.mapped(), mesh.positions.data(), position_bytes);
+  std::memcpy(staging.mapped() + position_bytes, normals.data(), position_bytes);
   std::memcpy(staging.mapped() + vertex_bytes, mesh.triangles.data(), index_bytes);
   for (uint32_t level = 0; level < levels.size(); ++level)
     std::memcpy(staging.mapped() + level_copies[level].bufferOffset, levels[level].rgba.data(),
@@ -483,20 +490,25 @@ VkPipeline Renderer::Impl::pipeline(Pass pass, ShadingMode mode, VkSampleCountFl
   if (pass == Pass::GBuffer) mode = ShadingMode::Triplanar;  // one G-buffer pipeline
   gpu::UniquePipeline& pipeline = pipelines[{pass, mode, samples}];
   if (!pipeline) {
+    const VkVertexInputBindingDescription bindings[kVertexBindingCount] = {
+        {kPositionBinding, sizeof(glm::vec3), VK_VERTEX_INPUT_RATE_VERTEX},
+        {kNormalBinding, sizeof(glm::vec3), VK_VERTEX_INPUT_RATE_VERTEX},
+        {kPolytilePositionBinding, sizeof(glm::vec3), VK_VERTEX_INPUT_RATE_VERTEX}};
     const VkVertexInputAttributeDescription attributes[] = {
-        {gpu::kRenderPositionLocation, 0, VK_FORMAT_R32G32B32_SFLOAT,
-         uint32_t(offsetof(RenderVertex, position))},
-        {gpu::kRenderNormalLocation, 0, VK_FORMAT_R32G32B32_SFLOAT,
-         uint32_t(offsetof(RenderVertex, normal))}};
+        {gpu::kRenderPositionLocation, kPositionBinding, VK_FORMAT_R32G32B32_SFLOAT, 0},
+        {gpu::kRenderNormalLocation, kNormalBinding, VK_FORMAT_R32G32B32_SFLOAT, 0},
+        {gpu::kRenderPolytilePositionLocation, kPolytilePositionBinding, VK_FORMAT_R32G32B32_SFLOAT,
+         0}};
     pipeline = gpu::createMeshPipeline(
         context,
         {.vertex_shader = "render_mesh.vert",
          .fragment_shader = pass == Pass::GBuffer ? "render_gbuffer.frag" : shaderFor(mode),
-         .layout = pass == Pass::Forward && isPolycellMode(mode) ? polycell_layout.get() : pipeline_layout.get(),
+         .layout = pass == Pass::Forward && isPolycellMode(mode) ? polycell_layout.get()
+                                                                 : pipeline_layout.get(),
          .render_pass = renderPass(pass, samples),
          .samples = samples,
          .color_attachments = pass == Pass::GBuffer ? gpu::kGBufferTargetCount : 1u,
-         .vertex_stride = uint32_t(sizeof(RenderVertex)),
+         .bindings = bindings,
          .attributes = attributes});
   }
   return pipeline.get();
@@ -629,9 +641,13 @@ std::vector<double> Renderer::Impl::draw(Pass pass, VkPipeline pipeline_handle, 
         vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_GRAPHICS,
                                 pipeline_layout.get(), gpu::kRenderSet, 1, &set, 0, nullptr);
       }
-      const VkBuffer vertex_buffer = vertices.get();
-      const VkDeviceSize vertex_offset = 0;
-      vkCmdBindVertexBuffers(command_buffer, 0, 1, &vertex_buffer, &vertex_offset);
+      const VkBuffer vertex_buffers[kVertexBindingCount] = {
+          vertices.get(), vertices.get(),
+          polytile_positions.get() != VK_NULL_HANDLE ? polytile_positions.get() : vertices.get()};
+      const VkDeviceSize vertex_offsets[kVertexBindingCount] = {
+          0, VkDeviceSize(vertex_count) * sizeof(glm::vec3), 0};
+      vkCmdBindVertexBuffers(command_buffer, 0, kVertexBindingCount, vertex_buffers,
+                             vertex_offsets);
       vkCmdBindIndexBuffer(command_buffer, indices.get(), 0, VK_INDEX_TYPE_UINT32);
       vkCmdDrawIndexed(command_buffer, index_count, 1, 0, 0, 0);
       vkCmdEndRenderPass(command_buffer);
@@ -685,6 +701,37 @@ void Renderer::setPolycell(const PolycellResources* resources) {
   VkPipelineLayout layout = VK_NULL_HANDLE;
   VK_CHECK(vkCreatePipelineLayout(impl_->context.device(), &layout_info, nullptr, &layout));
   impl_->polycell_layout = gpu::UniquePipelineLayout(impl_->context.device(), layout);
+}
+
+void Renderer::setPolytilePositions(std::span<const glm::vec3> positions) {
+  if (positions.empty()) {
+    // The previous submission has completed (submitAndWait): nothing reads the buffer now.
+    impl_->polytile_positions = gpu::Buffer();
+    return;
+  }
+  if (positions.size() != impl_->vertex_count)
+    throw Error("setPolytilePositions: " + std::to_string(positions.size()) +
+                " positions for a mesh of " + std::to_string(impl_->vertex_count) +
+                " vertices (one per vertex, or none for the raw positions)");
+  for (size_t v = 0; v < positions.size(); ++v)
+    if (!std::isfinite(positions[v].x) || !std::isfinite(positions[v].y) ||
+        !std::isfinite(positions[v].z))
+      throw Error("setPolytilePositions: the position of vertex " + std::to_string(v) +
+                  " is not finite");
+  gpu::Context& context = impl_->context;
+  const VkDeviceSize bytes = positions.size_bytes();
+  const gpu::Buffer staging(context, bytes, gpu::MemoryDomain::Upload,
+                            VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
+  std::memcpy(staging.mapped(), positions.data(), bytes);
+  gpu::Buffer uploaded(context, bytes, gpu::MemoryDomain::Device,
+                       VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+  context.submitAndWait([&](VkCommandBuffer command_buffer) {
+    const VkBufferCopy copy{0, 0, bytes};
+    vkCmdCopyBuffer(command_buffer, staging.get(), uploaded.get(), 1, &copy);
+    gpu::memoryBarrier(command_buffer, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
+                       VK_PIPELINE_STAGE_VERTEX_INPUT_BIT, VK_ACCESS_VERTEX_ATTRIBUTE_READ_BIT);
+  });
+  impl_->polytile_positions = std::move(uploaded);
 }
 
 RenderResult Renderer::render(const RenderOptions& options) {

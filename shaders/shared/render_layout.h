@@ -28,15 +28,19 @@ POLYTILE_CONSTANT uint kRenderPolytileSet = 1u;  // reserved: the polycell inclu
 POLYTILE_CONSTANT uint kRenderUniformsBinding = 0u;  // uniform RenderUniforms (all stages)
 POLYTILE_CONSTANT uint kRenderTextureBinding = 1u;   // sampler2D: the texture with its mips
 
-// Vertex attributes: one interleaved binding of RenderVertex (host/render/renderer.cpp).
+// Vertex attributes, one tightly packed vec3 binding each (host/render/renderer.cpp).
 POLYTILE_CONSTANT uint kRenderPositionLocation = 0u;  // vec3, object space
 POLYTILE_CONSTANT uint kRenderNormalLocation = 1u;    // vec3, object space, area-weighted
-// Location 2 is reserved for _POLYTILE_POS (DESIGN §4: optimized polycube-space coordinates).
+// vec3, object space: _POLYTILE_POS (DESIGN §4: optimized polycube coordinates), the position
+// the polytile modes and the G-buffer map; the renderer binds the positions here when an
+// asset has none. render_mesh.vert passes it on at the same varying location.
+POLYTILE_CONSTANT uint kRenderPolytilePositionLocation = 2u;
 
 // Colour attachments of the G-buffer pass (render_gbuffer.frag), in attachment order.
-POLYTILE_CONSTANT uint kGBufferPositionLocation = 0u;  // RGBA32F: object position, w = 1
-POLYTILE_CONSTANT uint kGBufferDdxLocation = 1u;       // RGBA32F: dFdx(position), w = 0
-POLYTILE_CONSTANT uint kGBufferDdyLocation = 2u;       // RGBA32F: dFdy(position), w = 0
+POLYTILE_CONSTANT uint kGBufferPositionLocation = 0u;  // RGBA32F: mapped position
+                                                       // (_POLYTILE_POS), w = 1
+POLYTILE_CONSTANT uint kGBufferDdxLocation = 1u;       // RGBA32F: dFdx(mapped position), w = 0
+POLYTILE_CONSTANT uint kGBufferDdyLocation = 2u;       // RGBA32F: dFdy(mapped position), w = 0
 POLYTILE_CONSTANT uint kGBufferNormalLocation = 3u;    // RGBA16F: object normal, w = 1
 POLYTILE_CONSTANT uint kGBufferTargetCount = 4u;
 

@@ -734,13 +734,36 @@ Bytes withField(Bytes bytes, size_t offset, const void* value, size_t size) {
   return resealed(bytes);
 }
 
+// The same asset in version 1: version 2 less its polycube fields (the optimization string, the
+// count and the positions), which follow the tiles; polytile writes version 2 only, reads 1 too.
+Bytes versionOne(const polytile::PolytileAsset& asset) {
+  Bytes bytes = toBytes(polytile::serializeAsset(asset));
+  const size_t section = 4 + asset.optimization.size() + 8 + 12 * asset.polycube_positions.size();
+  bytes.erase(bytes.size() - 8 - section, section);
+  const uint32_t version = 1;
+  std::memcpy(bytes.data() + 8, &version, 4);
+  return resealed(bytes);
+}
+
+std::vector<uint8_t> fromBytes(const Bytes& bytes) {
+  return {bytes.begin(), bytes.end()};
+}
+
 void assetFiles() {
   const polytile::PolytileAsset one = smallAsset({1, 1, 1}, 4, 1);
   const Bytes good = toBytes(polytile::serializeAsset(one));
   polytile::parseAsset(polytile::serializeAsset(one), "seed");  // the seed must be valid
   seed("asset", "one_cube.ptl", good);
-  const polytile::PolytileAsset bar = smallAsset({3, 1, 2}, 8, 2);
-  seed("asset", "bar_two_mips.ptl", toBytes(polytile::serializeAsset(bar)));
+  polytile::parseAsset(fromBytes(versionOne(one)), "seed");
+  seed("asset", "one_cube_v1.ptl", versionOne(one));
+  // Polycube coordinates for the 8 vertices of the fingerprint.
+  polytile::PolytileAsset bar = smallAsset({3, 1, 2}, 8, 2);
+  for (int v = 0; v < 8; ++v)
+    bar.polycube_positions.push_back(
+        glm::vec3(float(v & 1), float((v >> 1) & 1), float(v >> 2)) * 0.5f - 1.0f);
+  bar.optimization = "relax";
+  const Bytes bar_bytes = toBytes(polytile::serializeAsset(bar));
+  seed("asset", "bar_two_mips.ptl", bar_bytes);
   polytile::parseAsset(polytile::serializeAsset(bar), "seed");
 
   const AssetLayout at = layoutOf(one);
@@ -750,7 +773,7 @@ void assetFiles() {
   bad("asset_empty.ptl", "asset", "not a polytile asset", "");
   bad("asset_wrong_magic.ptl", "asset", "not a polytile asset", "POLYTILX" + good.substr(8));
   bad("asset_text.ptl", "asset", "not a polytile asset", "hello, this is not an asset at all\n");
-  bad("asset_version_2.ptl", "asset", "asset version 2", patched32(8, 2));
+  bad("asset_version_3.ptl", "asset", "asset version 3", patched32(8, 3));
   {
     Bytes flipped = good;
     flipped[good.size() / 2] ^= 0x10;
@@ -800,8 +823,25 @@ void assetFiles() {
   {
     Bytes trailing = good;
     trailing.insert(trailing.size() - 8, "junk");
-    bad("asset_trailing_bytes.ptl", "asset", "unexpected bytes after the tiles",
+    bad("asset_trailing_bytes.ptl", "asset", "unexpected bytes after the polycube positions",
         resealed(trailing));
+    Bytes trailing_v1 = versionOne(one);
+    trailing_v1.insert(trailing_v1.size() - 8, "junk");
+    bad("asset_v1_trailing_bytes.ptl", "asset", "unexpected bytes after the tiles",
+        resealed(trailing_v1));
+  }
+  {
+    // The polycube positions: a count that is neither 0 nor the 8 vertices, a NaN, a cut.
+    const size_t count_offset = bar_bytes.size() - 8 - 12 * 8 - 8;
+    const uint64_t seven = 7;
+    bad("asset_polycube_position_count.ptl", "asset",
+        "7 polycube positions for a mesh of 8 vertices",
+        withField(bar_bytes, count_offset, &seven, sizeof seven));
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    bad("asset_polycube_position_nan.ptl", "asset", "polycube position of vertex 2 is not finite",
+        withField(bar_bytes, count_offset + 8 + 12 * 2 + 8, &nan, sizeof nan));
+    bad("asset_polycube_positions_truncated.ptl", "asset", "truncated (polycube positions)",
+        resealed(bar_bytes.substr(0, bar_bytes.size() - 8 - 20) + Bytes(8, '\0')));
   }
   {
     // Two cubes in the grid but a face table for one: 6 entries for 10 faces.

@@ -1,0 +1,52 @@
+#pragma once
+// Low-distortion polycube coordinates (DESIGN §4 "Distortion"): per mesh vertex a position on
+// the polycube surface, interpolated by the rasterizer instead of the raw position and brought
+// back onto the surface by the cell projection, so the texture follows a smooth map of the
+// mesh onto the polycube rather than the raw positions' staircase projection.
+#include <cstdint>
+#include <string_view>
+#include <vector>
+
+#include <glm/glm.hpp>
+
+#include "core/mesh.h"
+#include "mapping/polycell_map.h"
+
+namespace polytile {
+
+enum class Optimization {
+  None,   // raw positions (the thesis's mapping)
+  Relax,  // cell projection of every vertex, then a bounded number of relaxation sweeps
+};
+std::string_view optimizationName(Optimization optimization);  // "none", "relax"
+// Throws polytile::Error listing the names for anything else.
+Optimization parseOptimization(std::string_view name);
+
+struct PolycubeCoordinatesOptions {
+  int iterations = 30;  // relaxation sweeps (each O(vertices + edges)); measured on spot at 32:
+                        // anisotropy mean 1.34 at 20, 1.31 at 80, 1.45 at 200 (drift)
+  double step = 0.5;    // fraction of the move towards the weighted neighbour average
+  // Vertices whose mean edge is at most fine_edge cubes take the optimized position; at
+  // coarse_edge and beyond the raw one; linear in between (see optimizePolycubeCoordinates).
+  double fine_edge = 0.5;
+  double coarse_edge = 1.5;
+};
+
+struct PolycubeCoordinatesStats {
+  uint64_t vertices = 0;
+  uint64_t unmapped_vertices = 0;  // kept at their raw position (no cell record)
+  int iterations = 0;
+  double milliseconds = 0.0;
+};
+
+// Per-vertex object-space positions on the polycube surface of `tables` for `mesh` (the mesh
+// the tables were built for): each vertex's cell projection, relaxed by sweeps of
+// cotangent-weighted averaging of its neighbours' images projected back through their cells
+// (boundary vertices stay), then blended towards the raw position where the mesh is coarse
+// against the cubes. Deterministic (sequential sweeps in vertex order). Memory
+// O(vertices + triangles). Throws polytile::Error for options out of range.
+std::vector<glm::vec3> optimizePolycubeCoordinates(const Mesh& mesh, const PolycellTables& tables,
+                                                   const PolycubeCoordinatesOptions& options = {},
+                                                   PolycubeCoordinatesStats* stats = nullptr);
+
+}  // namespace polytile

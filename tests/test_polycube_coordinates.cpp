@@ -1,0 +1,126 @@
+// Optimized polycube coordinates: every vertex ends on the polycube surface, the result is
+// deterministic, and the map's distortion drops against raw positions on real meshes.
+#include <algorithm>
+#include <cstdio>
+
+#include <gtest/gtest.h>
+
+#include "eval/surface_sampling.h"
+#include "mapping/polycube_coordinates.h"
+#include "mapping/polycell_map.h"
+#include "pipeline/build_pipeline.h"
+#include "support/test_support.h"
+
+namespace polytile {
+namespace {
+
+struct Distortion {
+  double anisotropy_mean = 0, anisotropy_p95 = 0, anisotropy_p99 = 0;
+  double scale_p05 = 0, scale_p95 = 0, compressed = 0;
+};
+
+// Surface -> face coordinates through the attribute `positions` (raw when empty), per sample:
+// face_jacobian at the interpolated attribute times the triangle's linear map.
+Distortion measure(const Mesh& mesh, const PolycellTables& tables, const std::vector<glm::vec3>& positions,
+                   double cube_size) {
+  std::vector<double> anisotropy, scale;
+  for (const SurfaceSample& sample : sampleSurface(mesh, 50000, 3)) {
+    const glm::uvec3 t = mesh.triangles[sample.triangle];
+    const glm::dvec3 p0(mesh.positions[t.x]), p1(mesh.positions[t.y]), p2(mesh.positions[t.z]);
+    const glm::dvec3 e1 = glm::normalize(p1 - p0), e2 = glm::normalize(glm::cross(sample.normal, e1));
+    // Tangent coordinates of the triangle's edges, and the attribute's edges.
+    const glm::dmat2 tangent(glm::dvec2(glm::dot(p1 - p0, e1), glm::dot(p1 - p0, e2)),
+                             glm::dvec2(glm::dot(p2 - p0, e1), glm::dot(p2 - p0, e2)));
+    glm::dvec3 a0 = p0, a1 = p1, a2 = p2;
+    if (!positions.empty()) a0 = positions[t.x], a1 = positions[t.y], a2 = positions[t.z];
+    const glm::dvec3 a = a0 + sample.barycentric.x * (a1 - a0) + sample.barycentric.y * (a2 - a0);
+    const PolycellPoint point = mapPoint(tables, a);
+    if (!point.mapped()) continue;
+    const glm::dmat3x2 attribute(glm::dvec2(0.0), glm::dvec2(0.0), glm::dvec2(0.0));
+    (void)attribute;
+    // d a / d tangent = [a1 - a0, a2 - a0] * tangent^-1 (3 x 2).
+    const glm::dmat2 inverse = glm::inverse(tangent);
+    const glm::dvec3 da_du = (a1 - a0) * inverse[0][0] + (a2 - a0) * inverse[0][1];
+    const glm::dvec3 da_dv = (a1 - a0) * inverse[1][0] + (a2 - a0) * inverse[1][1];
+    const glm::dvec2 ju = point.face_jacobian * da_du * cube_size, jv = point.face_jacobian * da_dv * cube_size;
+    const double p = glm::dot(ju, ju) + glm::dot(jv, jv), det = std::fabs(ju.x * jv.y - ju.y * jv.x);
+    const double root = std::sqrt(std::max(p * p - 4 * det * det, 0.0));
+    const double s1 = std::sqrt(0.5 * (p + root)), s2 = std::sqrt(std::max(0.5 * (p - root), 0.0));
+    anisotropy.push_back(s2 > 0 ? s1 / s2 : 1e9);
+    scale.push_back(s1 * s2);
+  }
+  Distortion d;
+  auto percentile = [](std::vector<double> v, double q) {
+    std::sort(v.begin(), v.end());
+    return v[std::min(v.size() - 1, size_t(q * double(v.size())))];
+  };
+  double sum = 0;
+  size_t finite = 0;
+  for (double x : anisotropy)
+    if (x < 1e9) sum += x, ++finite;
+  d.anisotropy_mean = sum / double(finite);
+  d.anisotropy_p95 = percentile(anisotropy, 0.95);
+  d.anisotropy_p99 = percentile(anisotropy, 0.99);
+  d.scale_p05 = percentile(scale, 0.05);
+  d.scale_p95 = percentile(scale, 0.95);
+  d.compressed = double(std::count_if(scale.begin(), scale.end(), [](double x) { return x < 0.25; })) / double(scale.size());
+  return d;
+}
+
+class PolycubeCoordinates : public ::testing::TestWithParam<std::tuple<std::string, int>> {};
+
+TEST_P(PolycubeCoordinates, OnTheSurfaceAndLessDistorted) {
+  const auto& [name, resolution] = GetParam();
+  const Mesh mesh = test::loadSharedMesh(name);
+  const Image texture = loadImage(test::sharedAsset("textures/gimp-walnut.png"));
+  BuildOptions options;
+  options.polycube.grid.resolution = resolution;
+  options.polycube.voxelizer = Voxelizer::Cpu;
+  options.tiles.tile_size = 32;
+  options.tiles.synthesis.method = Synthesis::Quilt;
+  const BuildReport report = runBuildPipeline(mesh, texture, options, nullptr);
+  const PolytileAsset asset = makeAsset(mesh, report, options);
+  const PolycellTables tables = buildPolycellTables(asset, &mesh);
+  PolycubeCoordinatesStats stats;
+  const std::vector<glm::vec3> positions = optimizePolycubeCoordinates(mesh, tables, {}, &stats);
+  ASSERT_EQ(positions.size(), mesh.positions.size());
+  EXPECT_EQ(stats.unmapped_vertices, 0u);
+  EXPECT_EQ(positions, optimizePolycubeCoordinates(mesh, tables)) << "deterministic";
+  // Without the blend towards raw positions on coarse parts, each vertex lies on the polycube
+  // surface: its own cell projection moves it by float rounding only.
+  PolycubeCoordinatesOptions unblended;
+  unblended.fine_edge = 1e9;
+  unblended.coarse_edge = 2e9;
+  for (const glm::vec3& position : optimizePolycubeCoordinates(mesh, tables, unblended)) {
+    const PolycellPoint point = mapPoint(tables, glm::dvec3(position));
+    ASSERT_TRUE(point.mapped());
+    EXPECT_LT(glm::length(asset.grid.toWorld(point.surface) - glm::dvec3(position)), 1e-4 * asset.grid.cube_size);
+  }
+  const Distortion raw = measure(mesh, tables, {}, asset.grid.cube_size);
+  const Distortion optimized = measure(mesh, tables, positions, asset.grid.cube_size);
+  std::printf("%s %d (%.1f ms, %d sweeps): anisotropy mean %.3f -> %.3f, p95 %.3f -> %.3f, p99 %.3f -> %.3f; "
+              "area scale p05 %.3f -> %.3f, p95 %.3f -> %.3f; compressed %.4f -> %.4f\n",
+              name.c_str(), resolution, stats.milliseconds, stats.iterations, raw.anisotropy_mean,
+              optimized.anisotropy_mean, raw.anisotropy_p95, optimized.anisotropy_p95, raw.anisotropy_p99,
+              optimized.anisotropy_p99, raw.scale_p05, optimized.scale_p05, raw.scale_p95, optimized.scale_p95,
+              raw.compressed, optimized.compressed);
+  // Never worse; on a mesh finer than the cubes (spot: 11.5k vertices) close to the goal of
+  // mean 1.3 / p95 1.8. Coarse meshes (sphere: 642 vertices, edges ~4 cubes at 32) keep their
+  // raw positions: interpolation across a triangle larger than a cube cuts under the surface.
+  EXPECT_LE(optimized.anisotropy_p95, raw.anisotropy_p95 * 1.0001);
+  EXPECT_LE(optimized.compressed, raw.compressed * 1.0001);
+  if (name == "spot") {
+    EXPECT_LT(optimized.anisotropy_mean, 1.45);
+    EXPECT_LT(optimized.anisotropy_p95, 2.0);
+    EXPECT_LT(optimized.compressed, 0.005);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(SharedMeshes, PolycubeCoordinates,
+                         ::testing::Combine(::testing::Values("spot", "bunny", "sphere", "teapot"), ::testing::Values(32)),
+                         [](const auto& test_info) {
+                           return std::get<0>(test_info.param) + "_" + std::to_string(std::get<1>(test_info.param));
+                         });
+
+}  // namespace
+}  // namespace polytile
