@@ -278,7 +278,7 @@ struct PointPipeline {
     vkUpdateDescriptorSets(device, uint32_t(writes.size()), writes.data(), 0, nullptr);
     const uint32_t max_groups = context.limits().maxComputeWorkGroupCount[0];
     std::vector<std::byte> push(sizeof(MapBatch) + extra.size());
-    std::memcpy(push.data() + sizeof(MapBatch), extra.data(), extra.size());
+    if (!extra.empty()) std::memcpy(push.data() + sizeof(MapBatch), extra.data(), extra.size());
     context.submitAndWait([&](VkCommandBuffer command_buffer) {
       vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline.get());
       const VkDescriptorSet sets[2] = {set, polycell_set};
