@@ -127,7 +127,7 @@ TEST(Cli, DemoRunsFromTheBundledAssets) {
   const fs::path dir = test::scratchDir("cli_demo");
   const RunResult result = runCli("demo -o '" + dir.string() + "'");
   ASSERT_EQ(result.exit_code, 0) << result.output;
-  for (const char* file : {"demo_polycube.obj", "demo.ptl", "demo_net.png", "demo_sheet.png", "demo_stats.json"})
+  for (const char* file : {"demo_polycube.obj", "demo.ptl", "demo_net.png", "demo_sheet.png", "demo_compare.png", "demo_stats.json"})
     EXPECT_TRUE(fs::exists(dir / file)) << file;
   const Image sheet = loadImage(dir / "demo_sheet.png");
   EXPECT_EQ(sheet.width, 4 * 320);

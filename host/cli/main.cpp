@@ -2,6 +2,7 @@
 // (0 success, 1 a polytile::Error the user can act on, 2 bad usage, 3 an internal error).
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -448,7 +449,9 @@ int runDemo(const std::string& output_dir, const CommonOptions& common) {
   const Mesh mesh = loadMesh(assets / "bangle.obj");
   const Image texture = loadImage(assets / "cobblestone.png");
   PolycubeCommand polycube;
-  polycube.resolution = 32;
+  // 16 cubes along the ring: each 64-texel tile then covers about what one repeat of the
+  // triplanar baseline does, so the two read at the same scale side by side.
+  polycube.resolution = 16;
   const BuildOptions options = buildOptions(polycube, BuildCommand{}, common);
   auto context = makeContext(common, true);
   const BuildReport report =
@@ -479,6 +482,29 @@ int runDemo(const std::string& output_dir, const CommonOptions& common) {
   }
   writePng(dir / "demo_sheet.png", sheet);
 
+  // One close view three ways: raw positions (the thesis's mapping), the optimized polycube
+  // coordinates, triplanar.
+  constexpr int kCompareWidth = 480, kCompareHeight = 360;
+  Image compare{3 * kCompareWidth, kCompareHeight, {}};
+  compare.rgba.resize(size_t(compare.width) * size_t(compare.height) * 4);
+  const Bounds bounds = meshBounds(mesh);
+  const double radius = 0.5 * glm::length(bounds.extent());
+  for (int panel = 0; panel < 3; ++panel) {
+    RenderViewOptions view;
+    view.shader = panel == 2 ? RenderShader::Triplanar : RenderShader::Polytile;
+    view.raw_positions = panel == 0;
+    view.render.width = kCompareWidth;
+    view.render.height = kCompareHeight;
+    view.render.msaa = 4;
+    view.render.camera.pitch_degrees = 35;
+    view.render.camera.distance = 0.55 * radius / std::sin(glm::radians(0.5 * view.render.camera.fov_degrees));
+    const Image image = renderView(*context, mesh, asset, &texture, view).image;
+    for (int y = 0; y < kCompareHeight; ++y)
+      std::copy_n(image.rgba.begin() + std::ptrdiff_t(size_t(y) * kCompareWidth * 4), kCompareWidth * 4,
+                  compare.rgba.begin() + std::ptrdiff_t((size_t(y) * size_t(compare.width) + size_t(panel) * kCompareWidth) * 4));
+  }
+  writePng(dir / "demo_compare.png", compare);
+
   nlohmann::ordered_json stats = nlohmann::ordered_json::parse(buildStatsJson(report, options));
   stats["eval"] = nlohmann::ordered_json::parse(evaluationJson(evaluation));
   writeFileAtomically(dir / "demo_stats.json", stats.dump(2) + "\n");
@@ -488,7 +514,8 @@ int runDemo(const std::string& output_dir, const CommonOptions& common) {
             << report.tiles.faces.size() << " faces, synthesis " << report.tile_timings.synthesis_ms
             << " ms\neval: coverage " << evaluation.coverage << ", seam ratio (tile edges) "
             << evaluation.seam_ratio_tile_edges.value_or(0) << "\nwrote demo_polycube.obj, demo.ptl, "
-            << "demo_net.png, demo_sheet.png (rows: polytile, triplanar, polycube) and demo_stats.json in "
+            << "demo_net.png, demo_sheet.png (rows: polytile, triplanar, polycube), demo_compare.png (raw, optimized, "
+            << "triplanar) and demo_stats.json in "
             << output_dir << "\n";
   return 0;
 }
