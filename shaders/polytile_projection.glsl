@@ -195,13 +195,17 @@ PolytileProjection polytileCrossSurface(uint pattern, vec3 q, PolytileDirection 
     result.axis = k;
     result.octant = solid_octant;
     result.point = clamp(point, vec3(-0.5), vec3(0.5));
-    // P = q + mu(q) v(q) with mu = -q_k / v_k: dP/dq = I + v (grad mu)^T + mu dv/dq.
-    vec3 grad_mu;
-    for (int j = 0; j < 3; ++j)
-      grad_mu[j] = (j == k ? -1.0 / d.v[k] : 0.0) + q[k] * d.jv[j][k] / (d.v[k] * d.v[k]);
-    result.jacobian = mat3(1.0) + outerProduct(d.v, grad_mu) + mu * d.jv;
-    for (int j = 0; j < 3; ++j) result.jacobian[j][k] = 0.0;  // P_k is 0 identically
   }
+  if (!result.valid) return result;
+  // Once, for the crossing chosen: P = q + mu(q) v(q) with mu = -q_k / v_k, so
+  // dP/dq = I + v (grad mu)^T + mu dv/dq.
+  const int k = result.axis;
+  const float vk = d.v[k];
+  const float mu = -q[k] / vk;
+  vec3 grad_mu;
+  for (int j = 0; j < 3; ++j) grad_mu[j] = (j == k ? -1.0 / vk : 0.0) + q[k] * d.jv[j][k] / (vk * vk);
+  result.jacobian = mat3(1.0) + outerProduct(d.v, grad_mu) + mu * d.jv;
+  for (int j = 0; j < 3; ++j) result.jacobian[j][k] = 0.0;  // P_k is 0 identically
   return result;
 }
 
