@@ -86,7 +86,26 @@ if(POLYTILE_BUILD_FUZZERS)
   add_subdirectory(tests/fuzz)
 endif()
 
-install(TARGETS polytile polytile_cli EXPORT polytileTargets
-  ARCHIVE DESTINATION lib LIBRARY DESTINATION lib RUNTIME DESTINATION bin)
-install(DIRECTORY host/ DESTINATION include/polytile FILES_MATCHING PATTERN "*.h" PATTERN "cli" EXCLUDE)
+# ---- install + package: find_package(polytile CONFIG) gives polytile::polytile ----
+# polytile is a static library, so its private dependencies (the embedded shaders, the file
+# readers' libraries) are exported as link-only; polytileConfig.cmake finds them again.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+set(POLYTILE_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/polytile)
+install(TARGETS polytile polytile_shaders EXPORT polytileTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS polytile_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# Headers keep the host/ layout: #include "asset/asset.h", "runtime/device_upload.h".
+install(DIRECTORY host/ DESTINATION include/polytile FILES_MATCHING PATTERN "*.h" PATTERN "*.inl" PATTERN "cli" EXCLUDE)
 install(DIRECTORY shaders/shared/ DESTINATION include/polytile FILES_MATCHING PATTERN "*.h")
+# The runtime include for the engine's own shaders: -I<prefix>/share/polytile/shaders.
+install(FILES shaders/polytile.glsl shaders/polytile_projection.glsl DESTINATION ${CMAKE_INSTALL_DATADIR}/polytile/shaders)
+install(FILES shaders/shared/polytile_layout.h DESTINATION ${CMAKE_INSTALL_DATADIR}/polytile/shaders/shared)
+install(EXPORT polytileTargets NAMESPACE polytile:: DESTINATION ${POLYTILE_INSTALL_CMAKEDIR})
+configure_package_config_file(cmake/polytileConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/polytileConfig.cmake
+  INSTALL_DESTINATION ${POLYTILE_INSTALL_CMAKEDIR}
+  PATH_VARS CMAKE_INSTALL_DATADIR)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/polytileConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/polytileConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/polytileConfigVersion.cmake
+  DESTINATION ${POLYTILE_INSTALL_CMAKEDIR})

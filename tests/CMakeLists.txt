@@ -40,3 +40,7 @@ foreach(source ${POLYTILE_TEST_SOURCES})
     PROPERTIES TIMEOUT 1200
     DISCOVERY_TIMEOUT 60)
 endforeach()
+
+# test_engine_integration installs this build and builds examples/engine_integration against it.
+target_compile_definitions(test_engine_integration PRIVATE POLYTILE_BINARY_DIR="${CMAKE_BINARY_DIR}"
+  POLYTILE_CMAKE_COMMAND="${CMAKE_COMMAND}" POLYTILE_CMAKE_GENERATOR="${CMAKE_GENERATOR}")

@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "render/render_vk.h"
+#include "runtime/tile_packing.h"
 #include "vk/buffer.h"
 #include "vk/check.h"
 #include "vk/context.h"
@@ -32,27 +33,11 @@ PolycellResources::PolycellResources(gpu::Context& context, const PolycellTables
     : impl_(std::make_unique<Impl>()) {
   const VkDevice device = context.device();
   const VkPhysicalDeviceLimits& limits = context.limits();
-  const std::string device_name(context.deviceName());
   const uint64_t table_bytes = uint64_t(tables.words.size()) * 4;
-  if (table_bytes > limits.maxStorageBufferRange)
-    throw Error("the polycell tables need " + std::to_string(table_bytes) + " bytes; " + device_name +
-                " binds at most " + std::to_string(limits.maxStorageBufferRange) +
-                " (maxStorageBufferRange): use a coarser cube size");
-  // Tiles go one per array layer; past maxImageArrayLayers, each layer holds an atlas of
-  // columns x columns tiles (their gutters keep filtering inside each slot at every level).
-  const uint32_t tile_size = uint32_t(asset.storedSize(0));
-  const uint32_t max_layers = std::max(limits.maxImageArrayLayers, 1u);
-  uint32_t columns = 1;
-  while (uint64_t(columns) * columns * max_layers < asset.tile_count) ++columns;
-  const uint64_t size = uint64_t(columns) * tile_size;
-  if (asset.tile_count == 0 || size > limits.maxImageDimension2D)
-    throw Error("the asset's " + std::to_string(asset.tile_count) + " tiles of " + std::to_string(tile_size) +
-                " texels do not fit " + device_name + "'s tile arrays (" + std::to_string(max_layers) +
-                " layers of at most " + std::to_string(limits.maxImageDimension2D) + " texels a side)");
-  const uint32_t per_layer = columns * columns;
-  const uint32_t layers = (asset.tile_count + per_layer - 1) / per_layer;
+  checkTableLimits(table_bytes, limits, context.deviceName());
+  const TileArrayPlan plan = planTileArray(asset, limits, context.deviceName());
   gpu::PolytileUniforms uniforms = tables.uniforms;
-  uniforms.offsets2.w = columns;
+  uniforms.offsets2.w = plan.columns;
 
   impl_->uniforms = gpu::Buffer(context, sizeof(gpu::PolytileUniforms), gpu::MemoryDomain::Upload,
                                 VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
@@ -60,41 +45,18 @@ PolycellResources::PolycellResources(gpu::Context& context, const PolycellTables
   impl_->tables = gpu::uploadBuffer(context, std::span<const uint32_t>(tables.words),
                                     VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
 
-  const uint32_t levels = uint32_t(asset.mip_levels);
+  const uint32_t levels = plan.levels;
   impl_->tiles = gpu::DeviceImage(context,
                                   {.format = VK_FORMAT_R8G8B8A8_SRGB,
-                                   .width = uint32_t(size),
-                                   .height = uint32_t(size),
+                                   .width = plan.size,
+                                   .height = plan.size,
                                    .mip_levels = levels,
-                                   .layers = layers,
+                                   .layers = plan.layers,
                                    .usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT},
                                   "the tile array");
-  // Level by level: one copy for all layers with one tile each, else one per tile.
-  VkDeviceSize staging_bytes = 0;
-  std::vector<VkBufferImageCopy> copies;
-  std::vector<VkDeviceSize> level_offsets;
-  for (uint32_t level = 0; level < levels; ++level) {
-    const uint32_t n = uint32_t(asset.storedSize(int(level)));
-    level_offsets.push_back(staging_bytes);
-    if (columns == 1) {
-      VkBufferImageCopy copy{};
-      copy.bufferOffset = staging_bytes;
-      copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, level, 0, asset.tile_count};
-      copy.imageExtent = {n, n, 1};
-      copies.push_back(copy);
-    } else {
-      for (uint32_t tile = 0; tile < asset.tile_count; ++tile) {
-        const uint32_t slot = tile % per_layer;
-        VkBufferImageCopy copy{};
-        copy.bufferOffset = staging_bytes + VkDeviceSize(tile) * n * n * 4;
-        copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, level, tile / per_layer, 1};
-        copy.imageOffset = {int32_t((slot % columns) * n), int32_t((slot / columns) * n), 0};
-        copy.imageExtent = {n, n, 1};
-        copies.push_back(copy);
-      }
-    }
-    staging_bytes += asset.mip_texels[level].size();
-  }
+  const VkDeviceSize staging_bytes = plan.staging_bytes;
+  const std::vector<VkBufferImageCopy>& copies = plan.copies;
+  const std::vector<VkDeviceSize>& level_offsets = plan.level_offsets;
   {
     const gpu::Buffer staging(context, staging_bytes, gpu::MemoryDomain::Upload, VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
     for (uint32_t level = 0; level < levels; ++level)
