@@ -43,6 +43,8 @@ struct PolytileMapping {
   vec2 tile_uv;      // stored tile coordinates, gutter excluded
   vec2 duv_dx;       // d tile_uv / d screen x and y (zero without derivatives)
   vec2 duv_dy;
+  int facelet_axis;  // the face's axis and outward normal
+  vec3 facelet_normal;
 };
 
 const uint kPolytileUnmapped = 0u;
@@ -54,7 +56,9 @@ vec3 polytileAxis(int axis, float sign_value) {
   return e;
 }
 
-PolytileMapping polytileMap(vec3 position, vec3 dpdx, vec3 dpdy) {
+// The mapping of grid point g (cube edge 1) through the record of lattice vertex v; with
+// `outside`, g may lie outside v's cell and is clamped into it (the nearest-cell rule).
+PolytileMapping polytileMapThroughCell(vec3 g, ivec3 v, bool outside, vec3 dpdx, vec3 dpdy) {
   PolytileMapping m;
   m.kind = kPolytileUnmapped;
   m.cell_class = 0u;
@@ -67,13 +71,11 @@ PolytileMapping polytileMap(vec3 position, vec3 dpdx, vec3 dpdy) {
   m.tile_uv = vec2(0.0);
   m.duv_dx = vec2(0.0);
   m.duv_dy = vec2(0.0);
+  m.facelet_axis = 0;
+  m.facelet_normal = vec3(0.0);
 
   const float inverse_size = polytile_uniforms.origin.w;
-  const vec3 g = (position - polytile_uniforms.origin.xyz) * inverse_size;
-  const vec3 rounded = floor(g + 0.5);
-  const ivec3 lattice = polytile_uniforms.lattice.xyz;
-  if (any(lessThan(rounded, vec3(0.0))) || any(greaterThanEqual(rounded, vec3(lattice)))) return m;
-  const ivec3 v = ivec3(rounded);
+  if (any(lessThan(v, ivec3(0))) || any(greaterThanEqual(v, polytile_uniforms.lattice.xyz))) return m;
   m.cell = v;
   const uvec3 b = uvec3(v) >> kPolytileBrickShift;
   const uvec3 bricks = uvec3(polytile_uniforms.bricks.xyz);
@@ -102,7 +104,7 @@ PolytileMapping polytileMap(vec3 position, vec3 dpdx, vec3 dpdy) {
     const float side = ((head >> kPolytileMergeSideBit) & 1u) != 0u ? 1.0 : -1.0;
     q[axis] = (q[axis] + 0.5 * side) * 0.5;
     dq_dg[axis] = 0.5;
-  } else if (kind == kPolytileKindNearest) {
+  } else if (kind == kPolytileKindNearest || outside) {
     dq_dg = vec3(lessThanEqual(abs(q), vec3(0.5)));
   }
   q = clamp(q, vec3(-0.5), vec3(0.5));
@@ -129,6 +131,8 @@ PolytileMapping polytileMap(vec3 position, vec3 dpdx, vec3 dpdy) {
   // cube; side faces have v = up, top and bottom u = the axis after up.
   const bool solid_on_plus = ((octant >> axis) & 1) != 0;
   const vec3 n = polytileAxis(axis, solid_on_plus ? -1.0 : 1.0);
+  m.facelet_axis = axis;
+  m.facelet_normal = n;
   const int up = polytile_uniforms.lattice.w;
   vec3 fu, fv;
   if (axis != up) {
@@ -161,6 +165,32 @@ PolytileMapping polytileMap(vec3 position, vec3 dpdx, vec3 dpdy) {
   m.duv_dy = dy;
   m.kind = kind + 1u;
   return m;
+}
+
+// The mapping of an object-space position (the asset's build space, or _POLYTILE_POS) with
+// its screen derivatives.
+PolytileMapping polytileMap(vec3 position, vec3 dpdx, vec3 dpdy) {
+  const vec3 g = (position - polytile_uniforms.origin.xyz) * polytile_uniforms.origin.w;
+  const vec3 rounded = floor(g + 0.5);
+  if (any(lessThan(rounded, vec3(0.0))) || any(greaterThanEqual(rounded, vec3(polytile_uniforms.lattice.xyz)))) {
+    PolytileMapping m = polytileMapThroughCell(g, ivec3(-1), false, dpdx, dpdy);
+    return m;
+  }
+  return polytileMapThroughCell(g, ivec3(rounded), false, dpdx, dpdy);
+}
+
+// The same with the surface normal (object space, any length): a side of a part thinner than
+// a cube shares its cells with the other side, so where the face found faces clearly away
+// from the normal, the cell across that face's plane maps it, if its face faces the normal's
+// way (mapPoint in host/mapping/polycell_map.cpp, kPolytileFacingAway there).
+PolytileMapping polytileMapOriented(vec3 position, vec3 normal, vec3 dpdx, vec3 dpdy) {
+  PolytileMapping m = polytileMap(position, dpdx, dpdy);
+  if (m.kind == kPolytileUnmapped || dot(m.facelet_normal, normal) >= -0.5 * length(normal)) return m;
+  const vec3 g = (position - polytile_uniforms.origin.xyz) * polytile_uniforms.origin.w;
+  ivec3 across = m.cell;
+  across[m.facelet_axis] += normal[m.facelet_axis] > 0.0 ? 1 : -1;
+  const PolytileMapping other = polytileMapThroughCell(g, across, true, dpdx, dpdy);
+  return other.kind != kPolytileUnmapped && dot(other.facelet_normal, normal) > 0.0 ? other : m;
 }
 
 // Texture coordinate inside the stored tile image (gutters included).
@@ -209,6 +239,11 @@ vec4 polytileSample(PolytileMapping m) {
 
 vec4 polytileTexture(vec3 position, vec3 dpdx, vec3 dpdy) {
   return polytileSample(polytileMap(position, dpdx, dpdy));
+}
+
+// With the surface normal: thin parts show each side its own face (polytileMapOriented).
+vec4 polytileTextureOriented(vec3 position, vec3 normal, vec3 dpdx, vec3 dpdy) {
+  return polytileSample(polytileMapOriented(position, normal, dpdx, dpdy));
 }
 #endif
 

@@ -55,7 +55,7 @@ float anisotropy(vec3 dpdx, vec3 dpdy, vec2 duv_dx, vec2 duv_dy) {
 
 void main() {
   const PolytileMapping m =
-      polytileMap(polytile_position, dFdxFine(polytile_position), dFdyFine(polytile_position));
+      polytileMapOriented(polytile_position, object_normal, dFdxFine(polytile_position), dFdyFine(polytile_position));
   // The real surface's footprint, for the distortion view (outside the branches below, which
   // depend on the mapping: derivatives need uniform control flow).
   const vec3 dsdx = dFdxFine(object_position), dsdy = dFdyFine(object_position);

@@ -33,7 +33,7 @@ void main() {
     return;
   }
   const vec3 p = positions[i].xyz;
-  const PolytileMapping m = polytileMap(p, ddx[i].xyz, ddy[i].xyz);
+  const PolytileMapping m = polytileMapOriented(p, normals[i].xyz, ddx[i].xyz, ddy[i].xyz);
   vec3 albedo = vec3(1.0, 0.0, 1.0);
   if (m.kind != kPolytileUnmapped)
     albedo = shade.mip0 != 0u ? textureLod(polytile_tiles, polytileTexcoord(m.tile, m.tile_uv), 0.0).rgb

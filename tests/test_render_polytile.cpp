@@ -114,7 +114,8 @@ TEST(RenderPolytile, ForwardMatchesTheCpuReference) {
   double total = 0.0;
   for (size_t i = 0; i < gbuffer.coverage.size(); ++i) {
     if (!gbuffer.coverage[i]) continue;
-    const PolycellPoint point = mapPoint(tables, glm::dvec3(glm::vec3(gbuffer.position[i])));
+    const PolycellPoint point =
+        mapPoint(tables, glm::dvec3(glm::vec3(gbuffer.position[i])), glm::dvec3(glm::vec3(gbuffer.normal[i])));
     ASSERT_TRUE(point.mapped());
     const glm::dvec3 expected = fetchLevel0(f.asset, point.tile, storedTexcoord(tables.uniforms, point.tile_uv));
     double difference = 0.0;
@@ -339,7 +340,8 @@ ScreenSeams screenSeams(const PolytileAsset& asset, const Mesh& mesh, double dis
   std::vector<int64_t> face(size_t(w) * size_t(h), -1);
   for (size_t i = 0; i < face.size(); ++i) {
     if (!gbuffer.coverage[i]) continue;
-    const PolycellPoint point = mapPoint(tables, glm::dvec3(glm::vec3(gbuffer.position[i])));
+    const PolycellPoint point =
+        mapPoint(tables, glm::dvec3(glm::vec3(gbuffer.position[i])), glm::dvec3(glm::vec3(gbuffer.normal[i])));
     if (point.kind == PolycellKind::Direct) face[i] = point.face;
   }
   auto colour = [&](size_t i) {

@@ -17,6 +17,7 @@
 #include "core/interrupt.h"
 #include "core/memory_budget.h"
 #include "eval/evaluate.h"
+#include "export/gltf_export.h"
 #include "io/mesh_io.h"
 #include <unistd.h>
 
@@ -226,6 +227,48 @@ int runBuild(const PolycubeCommand& polycube, const BuildCommand& command,
             << report.tiles.faces.size() << " faces (" << report.tiles.tile_size << "+2x"
             << report.tiles.gutter << " texels, " << synthesisName(options.tiles.synthesis.method)
             << "), synthesis " << report.tile_timings.synthesis_ms << " ms\n";
+  return 0;
+}
+
+// ---- export ----
+struct ExportCommand {
+  std::string mesh_path;
+  std::string asset_path;
+  std::string output_path;
+  std::string stats_path;
+};
+
+CLI::App* addExportCommand(CLI::App& app, ExportCommand& options) {
+  CLI::App* command = app.add_subcommand(
+      "export", "write the mesh with its asset as one glTF binary (EXT_polytile)");
+  command->add_option("--mesh", options.mesh_path, "the mesh the asset was built from")
+      ->required();
+  command->add_option("--asset", options.asset_path, "asset file (polytile build)")->required();
+  command->add_option("-o,--output", options.output_path, "glTF binary to write (.glb)")
+      ->required();
+  command->add_option("--stats", options.stats_path, "write the export sizes as JSON to FILE");
+  return command;
+}
+
+// docs/gltf-extension.md: the .glb layout and what an engine binds.
+int runExport(const ExportCommand& command) {
+  checkOutputDirectory(command.output_path);
+  if (!command.stats_path.empty()) checkOutputDirectory(command.stats_path);
+  const Mesh mesh = loadMesh(command.mesh_path);
+  const PolytileAsset asset = loadAsset(command.asset_path);
+  if (!(fingerprintMesh(mesh) == asset.mesh))
+    throw Error(command.asset_path + " was built from another mesh than " + command.mesh_path +
+                " (" + std::to_string(asset.mesh.vertices) + " vertices, " +
+                std::to_string(asset.mesh.triangles) + " triangles; this one has " +
+                std::to_string(mesh.positions.size()) + " and " +
+                std::to_string(mesh.triangles.size()) + ", or other positions)");
+  GltfExportStats stats;
+  writeGltfBinary(command.output_path, mesh, asset, &stats);
+  writeStats(command.stats_path, gltfExportStatsJson(stats));
+  std::cout << "export: " << command.output_path << ", " << stats.file_bytes << " bytes ("
+            << stats.vertices << " vertices, " << stats.triangles << " triangles, "
+            << asset.tile_count << " tiles, " << stats.table_words << " table words), "
+            << stats.milliseconds << " ms\n";
   return 0;
 }
 
@@ -561,6 +604,9 @@ int main(int argc, char** argv) {
   EvalCommand eval;
   CLI::App* eval_command = addEvalCommand(app, eval);
 
+  ExportCommand export_options;
+  CLI::App* export_command = addExportCommand(app, export_options);
+
   RenderCommand render;
   PolycubeCommand render_polycube;
   BuildCommand render_build;
@@ -576,6 +622,7 @@ int main(int argc, char** argv) {
     if (*polycube_command) return runPolycube(polycube, common);
     if (*build_command) return runBuild(build_polycube, build, common);
     if (*eval_command) return runEval(eval);
+    if (*export_command) return runExport(export_options);
     if (*render_command) return runRender(render, render_polycube, render_build, common);
   } catch (const Error& error) {
     std::cerr << "polytile: error: " << error.what() << "\n";

@@ -428,11 +428,12 @@ Evaluation evaluate(const Mesh& mesh, const PolytileAsset& asset, const Image* t
   }
 
   std::optional<WrappedTexture> wrapped;
-  std::vector<glm::vec3> vertex_normals;
+  // Interpolated vertex normals, as the renderer has them: triplanar's weights, and the
+  // polycell mapping's side choice on thin parts (mapPoint's normal).
+  const std::vector<glm::vec3> vertex_normals = vertexNormals(mesh);
   double frequency = 1;
   if (triplanar) {
     wrapped.emplace(*texture);
-    vertex_normals = vertexNormals(mesh);
     const double diagonal = glm::length(meshBounds(mesh).extent());
     const double scale = options.texture_scale > 0 ? options.texture_scale : diagonal / 8.0;
     frequency = 1.0 / std::max(scale, 1e-30);
@@ -494,7 +495,9 @@ Evaluation evaluate(const Mesh& mesh, const PolytileAsset& asset, const Image* t
       c.valid = true;
       return c;
     }
-    c.point = mapPoint(tables, attributeAt(set, tri, lambda));
+    const glm::dvec3 normal = lambda.x * glm::dvec3(vertex_normals[tri.x]) + lambda.y * glm::dvec3(vertex_normals[tri.y]) +
+                              lambda.z * glm::dvec3(vertex_normals[tri.z]);
+    c.point = mapPoint(tables, attributeAt(set, tri, lambda), normal);
     if (!c.point.mapped()) return c;
     c.rgb = tiles->bilinear(c.point.tile, storedTexcoord(tables.uniforms, c.point.tile_uv));
     c.valid = true;

@@ -297,7 +297,11 @@ Image loadImage(const std::filesystem::path& path, const ImageLoadOptions& optio
 }
 
 void writePng(const std::filesystem::path& path, const Image& image) {
-  const std::string what = printableName(path);
+  const std::vector<uint8_t> encoded = encodePng(image, printableName(path));
+  writeFileAtomically(path, std::string(encoded.begin(), encoded.end()));
+}
+
+std::vector<uint8_t> encodePng(const Image& image, const std::string& what) {
   if (image.width <= 0 || image.height <= 0)
     throw Error("cannot write " + what + ": the image is " + sizeText(image.width, image.height) +
                 " pixels");
@@ -310,7 +314,7 @@ void writePng(const std::filesystem::path& path, const Image& image) {
   if (!stbi_write_png_to_func(appendBytes, &encoded, image.width, image.height, 4,
                               image.rgba.data(), image.width * 4))
     throw Error("cannot write " + what + ": PNG encoding failed (out of memory?)");
-  writeFileAtomically(path, encoded);
+  return std::vector<uint8_t>(encoded.begin(), encoded.end());
 }
 
 }  // namespace polytile

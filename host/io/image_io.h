@@ -32,4 +32,8 @@ Image loadImage(const std::filesystem::path& path, const ImageLoadOptions& optio
 // or when the file cannot be written.
 void writePng(const std::filesystem::path& path, const Image& image);
 
+// The PNG file bytes of `image` (8-bit RGBA, rows as stored). Throws polytile::Error like
+// writePng; `what` names the image in the message.
+std::vector<uint8_t> encodePng(const Image& image, const std::string& what);
+
 }  // namespace polytile

@@ -255,18 +255,18 @@ PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh)
   return tables;
 }
 
-PolycellPoint mapPoint(const PolycellTables& tables, const glm::dvec3& object_position) {
+namespace {
+
+// The mapping of grid point g through the record of lattice vertex v (normally round(g)). With
+// `outside`, g may lie outside v's cell: the coordinates are clamped into it, as for the
+// nearest-cell fallback.
+PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, const glm::ivec3& v, bool outside) {
   const gpu::PolytileUniforms& u = tables.uniforms;
   const std::vector<uint32_t>& w = tables.words;
   PolycellPoint result;
   const double inverse_size = double(u.origin.w);
-  const glm::dvec3 g = (object_position - glm::dvec3(u.origin)) * inverse_size;
-  const glm::dvec3 rounded = glm::floor(g + 0.5);
   const glm::ivec3 lattice(u.lattice);
-  if (!(glm::all(glm::greaterThanEqual(rounded, glm::dvec3(0.0))) &&
-        glm::all(glm::lessThan(rounded, glm::dvec3(lattice)))))
-    return result;
-  const glm::ivec3 v(rounded);
+  if (!(glm::all(glm::greaterThanEqual(v, glm::ivec3(0))) && glm::all(glm::lessThan(v, lattice)))) return result;
   result.cell = v;
   const glm::ivec3 b = v >> int(gpu::kPolytileBrickShift);
   const uint32_t brick = w[u.offsets.y + uint32_t(b.x) + uint32_t(u.bricks.x) * (uint32_t(b.y) + uint32_t(u.bricks.y) * uint32_t(b.z))];
@@ -292,7 +292,7 @@ PolycellPoint mapPoint(const PolycellTables& tables, const glm::dvec3& object_po
     const double side = ((record[0] >> gpu::kPolytileMergeSideBit) & 1u) ? 1.0 : -1.0;
     q[axis] = (q[axis] + 0.5 * side) * 0.5;
     dq_dg[axis][axis] = 0.5;
-  } else if (kind == gpu::kPolytileKindNearest) {
+  } else if (kind == gpu::kPolytileKindNearest || outside) {
     for (int axis = 0; axis < 3; ++axis)
       if (std::fabs(q[axis]) > 0.5) dq_dg[axis][axis] = 0.0;
   }
@@ -302,6 +302,9 @@ PolycellPoint mapPoint(const PolycellTables& tables, const glm::dvec3& object_po
   if (!projection.valid) return result;
   const int axis = projection.axis, octant = projection.octant;
   result.surface = glm::dvec3(target) + projection.point;
+  result.facelet_axis = axis;
+  result.facelet_normal = glm::dvec3(0.0);
+  result.facelet_normal[axis] = ((octant >> axis) & 1) ? -1.0 : 1.0;  // out of the solid cube
 
   // The facelet's surface face.
   const int lower = axis == 0 ? 1 : 0, higher = axis == 2 ? 1 : 2;
@@ -343,6 +346,32 @@ PolycellPoint mapPoint(const PolycellTables& tables, const glm::dvec3& object_po
                 : kind == gpu::kPolytileKindRectangular ? PolycellKind::Rectangular
                                                         : PolycellKind::Nearest;
   return result;
+}
+
+}  // namespace
+
+PolycellPoint mapPoint(const PolycellTables& tables, const glm::dvec3& object_position, const glm::dvec3& normal) {
+  const gpu::PolytileUniforms& u = tables.uniforms;
+  const glm::dvec3 g = (object_position - glm::dvec3(u.origin)) * double(u.origin.w);
+  const glm::dvec3 rounded = glm::floor(g + 0.5);
+  if (!(glm::all(glm::greaterThanEqual(rounded, glm::dvec3(0.0))) &&
+        glm::all(glm::lessThan(rounded, glm::dvec3(glm::ivec3(u.lattice))))))
+    return {};
+  PolycellPoint point = mapThroughCell(tables, g, glm::ivec3(rounded), false);
+  if (!point.mapped() || normal == glm::dvec3(0.0)) return point;
+  // Thin parts: both sides of a part thinner than a cube share cells, and the side facing
+  // away from its facelet takes the cell across the facelet's plane instead, whose surface
+  // faces its way (kPolytileFacingAway: clearly opposite, never a staircase's oblique facelet).
+  const int axis = point.facelet_axis;
+  if (glm::dot(point.facelet_normal, normal) >= kPolytileFacingAway * glm::length(normal)) return point;
+  glm::ivec3 across = point.cell;
+  across[axis] += normal[axis] > 0.0 ? 1 : -1;
+  PolycellPoint other = mapThroughCell(tables, g, across, true);
+  if (other.mapped() && glm::dot(other.facelet_normal, normal) > 0.0) {
+    other.other_side = true;
+    return other;
+  }
+  return point;
 }
 
 }  // namespace polytile

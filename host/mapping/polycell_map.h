@@ -62,11 +62,21 @@ struct PolycellPoint {
   glm::dvec2 tile_uv{0.0};    // stored tile coordinates in [0, 1]^2, gutter excluded
   // d face_uv / d object position (glm: 3 columns, 2 rows), within the projection piece used.
   glm::dmat3x2 face_jacobian{0.0};
+  int facelet_axis = 0;                // the face's axis
+  glm::dvec3 facelet_normal{0.0};      // its outward unit normal
+  bool other_side = false;             // mapped through the cell across (thin parts, see mapPoint)
   bool mapped() const { return kind != PolycellKind::Unmapped; }
 };
 
-// Maps an object-space point through the tables (the reference for polytile.glsl).
-PolycellPoint mapPoint(const PolycellTables& tables, const glm::dvec3& object_position);
+// A face "faces away" from a surface normal n when dot(face normal, n) < this * |n|.
+inline constexpr double kPolytileFacingAway = -0.5;
+
+// Maps an object-space point through the tables (the reference for polytile.glsl). With a
+// surface normal (non-zero; any length), a point whose face faces away from it (a side of a
+// part thinner than a cube, sharing its cells with the other side) is mapped through the cell
+// across that face's plane, where the surface faces its way, when that cell has one.
+PolycellPoint mapPoint(const PolycellTables& tables, const glm::dvec3& object_position,
+                       const glm::dvec3& normal = glm::dvec3(0.0));
 
 // Texture coordinate in the stored tile image (gutters included) of stored tile coordinates.
 inline glm::dvec2 storedTexcoord(const gpu::PolytileUniforms& uniforms, const glm::dvec2& tile_uv) {
