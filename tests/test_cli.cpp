@@ -164,7 +164,7 @@ TEST(Cli, RenderDrawsAnAssetAndRefusesBadRequests) {
   };
   const std::string with_asset = "--mesh '" + mesh + "' --asset '" + asset.string() + "'";
   expectRefused("--mesh '" + test::sharedAsset("meshes/torus.obj").string() + "' --asset '" + asset.string() + "'",
-                "not the one the asset was built from");
+                "built from another mesh");
   expectRefused(with_asset + " --width 0", "--width");
   expectRefused(with_asset + " --msaa 64", "msaa 64");
   expectRefused(with_asset + " --shader triplanar", "needs the texture");

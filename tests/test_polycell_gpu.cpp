@@ -39,13 +39,7 @@ TEST_P(PolycellGpu, AgreesWithTheCpuReference) {
   const auto& [name, resolution] = GetParam();
   const Mesh mesh = test::loadSharedMesh(name);
   const Image texture = loadImage(test::sharedAsset("textures/gimp-brick.png"));
-  BuildOptions options;
-  options.polycube.grid.resolution = resolution;
-  options.polycube.voxelizer = Voxelizer::Cpu;
-  options.tiles.tile_size = 32;
-  options.tiles.synthesis.method = Synthesis::Quilt;
-  const BuildReport report = runBuildPipeline(mesh, texture, options, nullptr);
-  const PolytileAsset asset = makeAsset(mesh, report, options);
+  const PolytileAsset asset = test::buildTestAsset(mesh, texture, resolution);
   const PolycellTables tables = buildPolycellTables(asset, &mesh);
 
   // Points on the mesh, and points off it (a cube's worth around), where fallbacks and the

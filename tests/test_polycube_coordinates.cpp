@@ -73,13 +73,7 @@ TEST_P(PolycubeCoordinates, OnTheSurfaceAndLessDistorted) {
   const auto& [name, resolution] = GetParam();
   const Mesh mesh = test::loadSharedMesh(name);
   const Image texture = loadImage(test::sharedAsset("textures/gimp-walnut.png"));
-  BuildOptions options;
-  options.polycube.grid.resolution = resolution;
-  options.polycube.voxelizer = Voxelizer::Cpu;
-  options.tiles.tile_size = 32;
-  options.tiles.synthesis.method = Synthesis::Quilt;
-  const BuildReport report = runBuildPipeline(mesh, texture, options, nullptr);
-  const PolytileAsset asset = makeAsset(mesh, report, options);
+  const PolytileAsset asset = test::buildTestAsset(mesh, texture, resolution);
   const PolycellTables tables = buildPolycellTables(asset, &mesh);
   PolycubeCoordinatesStats stats;
   const std::vector<glm::vec3> positions = optimizePolycubeCoordinates(mesh, tables, {}, &stats);

@@ -263,4 +263,14 @@ PolytileAsset loadAsset(const std::filesystem::path& path) {
   return parseAsset(bytes, path.string());
 }
 
+void checkAssetMesh(const PolytileAsset& asset, const Mesh& mesh, const std::string& what) {
+  const MeshFingerprint fingerprint = fingerprintMesh(mesh);
+  if (fingerprint == asset.mesh) return;
+  const bool same_counts = fingerprint.vertices == asset.mesh.vertices && fingerprint.triangles == asset.mesh.triangles;
+  throw Error(what + ": the asset was built from another mesh (" + std::to_string(asset.mesh.vertices) +
+              " vertices, " + std::to_string(asset.mesh.triangles) + " triangles; this one has " +
+              std::to_string(fingerprint.vertices) + " and " + std::to_string(fingerprint.triangles) +
+              (same_counts ? ", other positions)" : ")"));
+}
+
 }  // namespace polytile

@@ -38,6 +38,12 @@ struct MeshFingerprint {
 };
 MeshFingerprint fingerprintMesh(const Mesh& mesh);
 
+struct PolytileAsset;
+// Throws polytile::Error ("<what>: the asset was built from another mesh (...)") unless `mesh`
+// is the one `asset` was built from (fingerprint). `what` names the context ("render",
+// "bunny.ptl", ...).
+void checkAssetMesh(const PolytileAsset& asset, const Mesh& mesh, const std::string& what);
+
 struct AssetFace {
   uint32_t tile = 0;
   uint8_t rotation = 0;  // face texel x = stored texel at x turned counter-clockwise this often

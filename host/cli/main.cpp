@@ -256,12 +256,7 @@ int runExport(const ExportCommand& command) {
   if (!command.stats_path.empty()) checkOutputDirectory(command.stats_path);
   const Mesh mesh = loadMesh(command.mesh_path);
   const PolytileAsset asset = loadAsset(command.asset_path);
-  if (!(fingerprintMesh(mesh) == asset.mesh))
-    throw Error(command.asset_path + " was built from another mesh than " + command.mesh_path +
-                " (" + std::to_string(asset.mesh.vertices) + " vertices, " +
-                std::to_string(asset.mesh.triangles) + " triangles; this one has " +
-                std::to_string(mesh.positions.size()) + " and " +
-                std::to_string(mesh.triangles.size()) + ", or other positions)");
+  checkAssetMesh(asset, mesh, command.asset_path + " with " + command.mesh_path);
   GltfExportStats stats;
   writeGltfBinary(command.output_path, mesh, asset, &stats);
   writeStats(command.stats_path, gltfExportStatsJson(stats));
@@ -322,12 +317,7 @@ int runEval(const EvalCommand& command) {
   if (!command.stats_path.empty()) checkOutputDirectory(command.stats_path);
   const Mesh mesh = loadMesh(command.mesh_path);
   const PolytileAsset asset = loadAsset(command.asset_path);
-  if (!(fingerprintMesh(mesh) == asset.mesh))
-    throw Error(command.asset_path + " was built from another mesh than " + command.mesh_path +
-                " (" + std::to_string(asset.mesh.vertices) + " vertices, " +
-                std::to_string(asset.mesh.triangles) + " triangles; this one has " +
-                std::to_string(mesh.positions.size()) + " and " +
-                std::to_string(mesh.triangles.size()) + ", or other positions)");
+  checkAssetMesh(asset, mesh, command.asset_path + " with " + command.mesh_path);
   std::optional<Image> texture;
   if (!command.texture_path.empty()) texture = loadImage(command.texture_path);
   const Evaluation result = evaluate(mesh, asset, texture ? &*texture : nullptr, options);

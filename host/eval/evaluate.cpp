@@ -16,6 +16,7 @@
 #include "core/error.h"
 #include "eval/surface_sampling.h"
 #include "mapping/polycell_map.h"
+#include "pipeline/build_pipeline.h"
 #include "render/render_setup.h"
 #include "render_layout.h"
 #include "wang/tile_set.h"
@@ -340,18 +341,7 @@ constexpr size_t kChunk = 4096;
 Evaluation evaluate(const Mesh& mesh, const PolytileAsset& asset, const Image* texture,
                     const EvaluationOptions& options) {
   const Clock::time_point start = Clock::now();
-  const MeshFingerprint fingerprint = fingerprintMesh(mesh);
-  if (!(fingerprint == asset.mesh))
-    throw Error("the mesh (" + std::to_string(fingerprint.vertices) + " vertices, " +
-                std::to_string(fingerprint.triangles) +
-                " triangles) is not the one the asset was built from (" +
-                std::to_string(asset.mesh.vertices) + " vertices, " +
-                std::to_string(asset.mesh.triangles) + " triangles" +
-                (fingerprint.vertices == asset.mesh.vertices &&
-                         fingerprint.triangles == asset.mesh.triangles
-                     ? ", other positions or indices"
-                     : "") +
-                ")");
+  checkAssetMesh(asset, mesh, "eval");
   if (options.samples < 1 || options.samples > kMaxEvaluationSamples)
     throw Error("samples must be in [1, " + std::to_string(kMaxEvaluationSamples) + "], not " +
                 std::to_string(options.samples));
@@ -393,18 +383,8 @@ Evaluation evaluate(const Mesh& mesh, const PolytileAsset& asset, const Image* t
     const int stored = asset.storedSize(0);
     if (naive) {
       step = Clock::now();
-      const AssetBuildParameters& p = asset.parameters;
-      TileSetOptions tile_options;
-      tile_options.tile_size = asset.tile_size;
-      tile_options.gutter = asset.gutter;
-      tile_options.colouring.pool_size = p.samples;
-      tile_options.colouring.samples_per_axis = p.samples_per_axis;
-      tile_options.colouring.up_axis = p.up_axis;
-      tile_options.colouring.seed = p.seed;
+      TileSetOptions tile_options = tileSetOptionsOf(asset, int(threads));
       tile_options.colouring.naive = true;
-      tile_options.synthesis.method = parseSynthesis(p.synthesis);
-      tile_options.synthesis.gradient_normalized = p.gradient_normalized;
-      tile_options.synthesis.threads = int(threads);
       const TileSet set = buildTileSet(asset.surface, *texture, tile_options);
       for (size_t f = 0; f < set.faces.size(); ++f)
         tables.words[tables.uniforms.offsets2.y + f] =

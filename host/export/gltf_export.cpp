@@ -85,12 +85,7 @@ json floats(const glm::vec3& v) {
 std::vector<uint8_t> exportGltfBinary(const Mesh& mesh, const PolytileAsset& asset,
                                       GltfExportStats* stats) {
   const auto start = std::chrono::steady_clock::now();
-  const MeshFingerprint fingerprint = fingerprintMesh(mesh);
-  if (!(fingerprint == asset.mesh))
-    throw Error("the asset was built from another mesh (" + std::to_string(asset.mesh.vertices) +
-                " vertices, " + std::to_string(asset.mesh.triangles) + " triangles; this one has " +
-                std::to_string(mesh.positions.size()) + " and " +
-                std::to_string(mesh.triangles.size()) + ", or other positions)");
+  checkAssetMesh(asset, mesh, "export");
   if (asset.tile_count == 0 || asset.mip_levels <= 0 ||
       asset.mip_texels.size() != size_t(asset.mip_levels))
     throw Error("cannot export: the asset has no tiles");

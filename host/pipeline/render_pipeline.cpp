@@ -81,11 +81,7 @@ Mesh polycubeMesh(const PolytileAsset& asset) {
 
 RenderViewResult renderView(gpu::Context& context, const Mesh& mesh, const PolytileAsset& asset,
                             const Image* texture, const RenderViewOptions& options) {
-  if (!(fingerprintMesh(mesh) == asset.mesh))
-    throw Error("render: the mesh (" + std::to_string(mesh.positions.size()) + " vertices, " +
-                std::to_string(mesh.triangles.size()) + " triangles) is not the one the asset was built from (" +
-                std::to_string(asset.mesh.vertices) + " vertices, " + std::to_string(asset.mesh.triangles) +
-                " triangles)");
+  checkAssetMesh(asset, mesh, "render");
   const bool needs_texture = renderShaderNeedsTexture(options.shader);
   if (needs_texture && (texture == nullptr || texture->rgba.empty()))
     throw Error("render: the " + std::string(renderShaderName(options.shader)) +

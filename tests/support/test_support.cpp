@@ -12,9 +12,19 @@
 #include <gtest/gtest.h>
 
 #include "io/mesh_io.h"
+#include "pipeline/build_pipeline.h"
 #include "vk/context.h"
 
 namespace polytile::test {
+
+PolytileAsset buildTestAsset(const Mesh& mesh, const Image& texture, int resolution, int tile_size) {
+  BuildOptions options;
+  options.polycube.grid.resolution = resolution;
+  options.polycube.voxelizer = Voxelizer::Cpu;
+  options.tiles.tile_size = tile_size;
+  options.tiles.synthesis.method = Synthesis::Quilt;
+  return makeAsset(mesh, runBuildPipeline(mesh, texture, options, nullptr), options);
+}
 
 CliResult runCli(const std::string& arguments) {
   const std::string command = std::string(POLYTILE_CLI) + " " + arguments + " 2>&1";

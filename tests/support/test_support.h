@@ -4,7 +4,9 @@
 #include <string>
 #include <string_view>
 
+#include "asset/asset.h"
 #include "core/mesh.h"
+#include "io/image_io.h"
 
 namespace polytile::gpu {
 class Context;
@@ -35,6 +37,10 @@ struct CliResult {
   std::string output;
 };
 CliResult runCli(const std::string& arguments);
+
+// A quick asset for tests: `mesh` at `resolution` with the CPU voxelizer, quilted tiles of
+// `tile_size` texels (gutter 8) from `texture`, the default optimization.
+PolytileAsset buildTestAsset(const Mesh& mesh, const Image& texture, int resolution, int tile_size = 32);
 
 // The Vulkan context shared by the tests of one executable, created on first use with
 // validation on (always: not only when POLYTILE_VALIDATION=1) and destroyed when the test
