@@ -23,6 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "io/file_bytes.h"
 
 namespace polytile {
 namespace {
@@ -85,27 +86,6 @@ bool mulAdd(uint64_t a, uint64_t b, uint64_t c, uint64_t* out) {
   return true;
 }
 
-std::string readWholeFile(const fs::path& path, const std::string& what, uint64_t max_bytes) {
-  std::error_code ec;
-  const fs::file_status status = fs::status(path, ec);
-  if (status.type() == fs::file_type::not_found)
-    throw Error(what + ": cannot open: the file does not exist");
-  if (ec) throw Error(what + ": cannot open: " + ec.message());
-  if (!fs::is_regular_file(status)) throw Error(what + ": cannot open: not a regular file");
-  const uint64_t size = fs::file_size(path, ec);
-  if (ec) throw Error(what + ": cannot read: " + ec.message());
-  if (size > max_bytes)
-    throw Error(what + ": the file is " + std::to_string(size) + " bytes, more than the limit of " +
-                std::to_string(max_bytes) + " bytes");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(what + ": cannot open: " + std::strerror(errno));
-  std::string bytes(static_cast<size_t>(size), '\0');
-  in.read(bytes.data(), static_cast<std::streamsize>(size));
-  if (static_cast<uint64_t>(in.gcount()) != size)
-    throw Error(what + ": cannot read the whole file (" + std::to_string(in.gcount()) + " of " +
-                std::to_string(size) + " bytes)");
-  return bytes;
-}
 
 uint32_t readLe32(const unsigned char* p) {
   return uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24;
@@ -910,7 +890,7 @@ Mesh loadMesh(const std::filesystem::path& path, const MeshLoadOptions& options)
   if (ext != ".obj" && ext != ".gltf" && ext != ".glb")
     throw Error(what + ": unsupported file type " + inQuotes(ext.empty() ? "(none)" : ext) +
                 " (polytile reads .obj, .gltf and .glb)");
-  const std::string bytes = readWholeFile(path, what, options.max_file_bytes);
+  const std::string bytes = readFileBytes(path, what, options.max_file_bytes);
   if (bytes.empty()) throw Error(what + ": the file is empty, so it has no triangles");
   Mesh mesh =
       ext == ".obj" ? loadObj(bytes, what) : loadGltf(bytes, path, ext == ".glb", what, options);
