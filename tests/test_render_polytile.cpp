@@ -46,6 +46,43 @@ const Fixture& spot() {
   return fixture;
 }
 
+// An asset on the device, a renderer drawing its mesh with it, and the compute mapper.
+struct PolycellScene {
+  PolycellTables tables;
+  PolycellResources resources;
+  GpuPolycellMapper mapper;
+  Renderer renderer;
+  PolycellScene(const PolytileAsset& asset, const Mesh& mesh)
+      : tables(buildPolycellTables(asset, &mesh)),
+        resources(test::sharedContext(), tables, asset),
+        mapper(test::sharedContext(), resources),
+        renderer(test::sharedContext(), mesh, Image{}) {
+    renderer.setPolycell(&resources);
+  }
+};
+
+// The deferred path's image against the forward one, lit and unlit: rounding of the sRGB
+// encode (hardware vs encodeSrgb8) and of the G-buffer's float32 copies, a unit here and there.
+void expectDeferredMatchesForward(PolycellScene& scene, const Mesh& mesh, RenderOptions options, const char* what) {
+  for (bool lit : {false, true}) {
+    options.lit = lit;
+    const Image forward = scene.renderer.render(options).image;
+    const Image deferred = renderDeferred(scene.renderer, scene.mapper, mesh, options);
+    ASSERT_EQ(forward.rgba.size(), deferred.rgba.size());
+    size_t over = 0;
+    double total = 0.0;
+    for (size_t i = 0; i < forward.rgba.size(); ++i) {
+      const int difference = std::abs(int(forward.rgba[i]) - int(deferred.rgba[i]));
+      total += difference;
+      over += difference > 4;
+    }
+    EXPECT_LT(total / double(forward.rgba.size()), 0.1) << what << ", lit " << lit;
+    EXPECT_LT(double(over), 1e-3 * double(forward.rgba.size())) << what << ", lit " << lit;
+    std::printf("%s, deferred vs forward (lit %d): mean %.4f, %zu bytes over 4\n", what, int(lit),
+                total / double(forward.rgba.size()), over);
+  }
+}
+
 TEST(RenderPolytile, EveryShaderRenders) {
   const Fixture& f = spot();
   const auto dir = test::scratchDir("render_polytile");
@@ -98,10 +135,9 @@ glm::dvec3 fetchLevel0(const PolytileAsset& asset, uint32_t tile, glm::dvec2 tex
 // and a bilinear level-0 fetch (the GPU samples level 0 only here: RenderOptions::mipmaps off).
 TEST(RenderPolytile, ForwardMatchesTheCpuReference) {
   const Fixture& f = spot();
-  const PolycellTables tables = buildPolycellTables(f.asset, &f.mesh);
-  PolycellResources resources(test::sharedContext(), tables, f.asset);
-  Renderer renderer(test::sharedContext(), f.mesh, Image{});
-  renderer.setPolycell(&resources);
+  PolycellScene scene(f.asset, f.mesh);
+  const PolycellTables& tables = scene.tables;
+  Renderer& renderer = scene.renderer;
   RenderOptions options;
   options.width = 320;
   options.height = 240;
@@ -177,34 +213,12 @@ TEST(RenderPolytile, GoldenSpotPolytileLit) {
 // positions, same derivatives (both dFdxFine of the interpolated position), same textureGrad.
 TEST(RenderPolytile, DeferredMatchesForward) {
   const Fixture& f = spot();
-  const PolycellTables tables = buildPolycellTables(f.asset, &f.mesh);
-  PolycellResources resources(test::sharedContext(), tables, f.asset);
-  GpuPolycellMapper mapper(test::sharedContext(), resources);
-  Renderer renderer(test::sharedContext(), f.mesh, Image{});
-  renderer.setPolycell(&resources);
-  for (bool lit : {false, true}) {
-    RenderOptions options;
-    options.width = 320;
-    options.height = 240;
-    options.mode = ShadingMode::Polytile;
-    options.lit = lit;
-    const Image forward = renderer.render(options).image;
-    const Image deferred = renderDeferred(renderer, mapper, f.mesh, options);
-    ASSERT_EQ(forward.rgba.size(), deferred.rgba.size());
-    size_t over = 0;
-    double total = 0.0;
-    for (size_t i = 0; i < forward.rgba.size(); ++i) {
-      const int difference = std::abs(int(forward.rgba[i]) - int(deferred.rgba[i]));
-      total += difference;
-      over += difference > 4;
-    }
-    // Rounding of the sRGB encode (hardware vs encodeSrgb8) and of the G-buffer's float32
-    // copies: a unit here and there.
-    EXPECT_LT(total / double(forward.rgba.size()), 0.1) << "lit " << lit;
-    EXPECT_LT(double(over), 1e-3 * double(forward.rgba.size())) << "lit " << lit;
-    std::printf("deferred vs forward (lit %d): mean %.4f, %zu bytes over 4\n", int(lit),
-                total / double(forward.rgba.size()), over);
-  }
+  PolycellScene scene(f.asset, f.mesh);
+  RenderOptions options;
+  options.width = 320;
+  options.height = 240;
+  options.mode = ShadingMode::Polytile;
+  expectDeferredMatchesForward(scene, f.mesh, options, "spot");
 }
 
 // The polytile position attribute (_POLYTILE_POS) is what the forward and deferred paths map:
@@ -212,11 +226,8 @@ TEST(RenderPolytile, DeferredMatchesForward) {
 // positions another one, and the deferred path follows the attribute too.
 TEST(RenderPolytile, PolytilePositionsAreMapped) {
   const Fixture& f = spot();
-  const PolycellTables tables = buildPolycellTables(f.asset, &f.mesh);
-  PolycellResources resources(test::sharedContext(), tables, f.asset);
-  GpuPolycellMapper mapper(test::sharedContext(), resources);
-  Renderer renderer(test::sharedContext(), f.mesh, Image{});
-  renderer.setPolycell(&resources);
+  PolycellScene scene(f.asset, f.mesh);
+  Renderer& renderer = scene.renderer;
   RenderOptions options;
   options.width = 320;
   options.height = 240;
@@ -258,22 +269,7 @@ TEST(RenderPolytile, PolytilePositionsAreMapped) {
   }
   // The deferred path maps the attribute too (and lights with it: only the eye-facing test of
   // the normal sees the position, so the images agree as closely as without the attribute).
-  for (bool lit : {false, true}) {
-    options.lit = lit;
-    const Image forward = renderer.render(options).image;
-    const Image deferred = renderDeferred(renderer, mapper, f.mesh, options);
-    size_t over = 0;
-    double total = 0.0;
-    for (size_t i = 0; i < forward.rgba.size(); ++i) {
-      const int difference = std::abs(int(forward.rgba[i]) - int(deferred.rgba[i]));
-      total += difference;
-      over += difference > 4;
-    }
-    EXPECT_LT(total / double(forward.rgba.size()), 0.1) << "lit " << lit;
-    EXPECT_LT(double(over), 1e-3 * double(forward.rgba.size())) << "lit " << lit;
-    std::printf("shifted attribute, deferred vs forward (lit %d): mean %.4f, %zu bytes over 4\n",
-                int(lit), total / double(forward.rgba.size()), over);
-  }
+  expectDeferredMatchesForward(scene, f.mesh, options, "shifted attribute");
   options.lit = true;
 
   renderer.setPolytilePositions({});
@@ -322,10 +318,9 @@ struct ScreenSeams {
 };
 
 ScreenSeams screenSeams(const PolytileAsset& asset, const Mesh& mesh, double distance_factor) {
-  const PolycellTables tables = buildPolycellTables(asset, &mesh);
-  PolycellResources resources(test::sharedContext(), tables, asset);
-  Renderer renderer(test::sharedContext(), mesh, Image{});
-  renderer.setPolycell(&resources);
+  PolycellScene scene(asset, mesh);
+  const PolycellTables& tables = scene.tables;
+  Renderer& renderer = scene.renderer;
   RenderOptions options;
   options.width = 480;
   options.height = 360;

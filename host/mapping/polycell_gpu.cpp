@@ -2,11 +2,9 @@
 
 #include <algorithm>
 #include <cstring>
-#include <string>
 
 #include "core/error.h"
-#include "render/render_vk.h"
-#include "runtime/tile_packing.h"
+#include "runtime/device_upload.h"
 #include "vk/buffer.h"
 #include "vk/check.h"
 #include "vk/context.h"
@@ -18,129 +16,32 @@ static_assert(offsetof(gpu::PolytileUniforms, lattice) == 16 && offsetof(gpu::Po
               offsetof(gpu::PolytileUniforms, tiles) == 48 && offsetof(gpu::PolytileUniforms, offsets) == 64 &&
               offsetof(gpu::PolytileUniforms, offsets2) == 80);
 
+// The runtime upload (host/runtime/device_upload.h) into the context's device, owned here.
 struct PolycellResources::Impl {
-  gpu::Buffer uniforms, tables;
-  gpu::DeviceImage tiles;
-  gpu::UniqueSampler sampler;
-  gpu::UniqueDescriptorSetLayout set_layout;
-  gpu::UniqueDescriptorPool pool;
-  VkDescriptorSet set = VK_NULL_HANDLE;
-  uint64_t bytes = 0;
+  VkDevice device = VK_NULL_HANDLE;
+  PolytileDeviceObjects objects;
+  ~Impl() { destroyPolytileDeviceObjects(device, objects); }
 };
 
 PolycellResources::PolycellResources(gpu::Context& context, const PolycellTables& tables,
                                      const PolytileAsset& asset, VkShaderStageFlags stages)
     : impl_(std::make_unique<Impl>()) {
-  const VkDevice device = context.device();
-  const VkPhysicalDeviceLimits& limits = context.limits();
-  const uint64_t table_bytes = uint64_t(tables.words.size()) * 4;
-  checkTableLimits(table_bytes, limits, context.deviceName());
-  const TileArrayPlan plan = planTileArray(asset, limits, context.deviceName());
-  gpu::PolytileUniforms uniforms = tables.uniforms;
-  uniforms.offsets2.w = plan.columns;
-
-  impl_->uniforms = gpu::Buffer(context, sizeof(gpu::PolytileUniforms), gpu::MemoryDomain::Upload,
-                                VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
-  std::memcpy(impl_->uniforms.mapped(), &uniforms, sizeof(gpu::PolytileUniforms));
-  impl_->tables = gpu::uploadBuffer(context, std::span<const uint32_t>(tables.words),
-                                    VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
-
-  const uint32_t levels = plan.levels;
-  impl_->tiles = gpu::DeviceImage(context,
-                                  {.format = VK_FORMAT_R8G8B8A8_SRGB,
-                                   .width = plan.size,
-                                   .height = plan.size,
-                                   .mip_levels = levels,
-                                   .layers = plan.layers,
-                                   .usage = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT},
-                                  "the tile array");
-  const VkDeviceSize staging_bytes = plan.staging_bytes;
-  const std::vector<VkBufferImageCopy>& copies = plan.copies;
-  const std::vector<VkDeviceSize>& level_offsets = plan.level_offsets;
-  {
-    const gpu::Buffer staging(context, staging_bytes, gpu::MemoryDomain::Upload, VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
-    for (uint32_t level = 0; level < levels; ++level)
-      std::memcpy(staging.mapped() + level_offsets[level], asset.mip_texels[level].data(),
-                  asset.mip_texels[level].size());
-    context.submitAndWait([&](VkCommandBuffer command_buffer) {
-      gpu::imageBarrier(command_buffer, impl_->tiles.image(), VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
-                        VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, 0,
-                        VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT);
-      vkCmdCopyBufferToImage(command_buffer, staging.get(), impl_->tiles.image(), VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
-                             uint32_t(copies.size()), copies.data());
-      gpu::imageBarrier(command_buffer, impl_->tiles.image(), VK_IMAGE_ASPECT_COLOR_BIT,
-                        VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL,
-                        VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
-                        VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
-                        VK_ACCESS_SHADER_READ_BIT);
-      gpu::memoryBarrier(command_buffer, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
-                         VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
-                         VK_ACCESS_SHADER_READ_BIT);
-    });
-  }
-  impl_->bytes = table_bytes + sizeof(gpu::PolytileUniforms) + staging_bytes;
-
-  // Trilinear within a tile; the gutters make clamping at the stored image's edge harmless.
-  auto sampler_info = gpu::makeInfo<VkSamplerCreateInfo>(VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO);
-  sampler_info.magFilter = VK_FILTER_LINEAR;
-  sampler_info.minFilter = VK_FILTER_LINEAR;
-  sampler_info.mipmapMode = VK_SAMPLER_MIPMAP_MODE_LINEAR;
-  sampler_info.addressModeU = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
-  sampler_info.addressModeV = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
-  sampler_info.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
-  sampler_info.maxLod = float(levels - 1);
-  VkSampler sampler = VK_NULL_HANDLE;
-  VK_CHECK(vkCreateSampler(device, &sampler_info, nullptr, &sampler));
-  impl_->sampler = gpu::UniqueSampler(device, sampler);
-
-  const VkDescriptorSetLayoutBinding bindings[] = {
-      {gpu::kPolytileUniformsBinding, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, stages, nullptr},
-      {gpu::kPolytileTablesBinding, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, stages, nullptr},
-      {gpu::kPolytileTilesBinding, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, stages, nullptr}};
-  auto set_info = gpu::makeInfo<VkDescriptorSetLayoutCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO);
-  set_info.bindingCount = 3;
-  set_info.pBindings = bindings;
-  VkDescriptorSetLayout set_layout = VK_NULL_HANDLE;
-  VK_CHECK(vkCreateDescriptorSetLayout(device, &set_info, nullptr, &set_layout));
-  impl_->set_layout = gpu::UniqueDescriptorSetLayout(device, set_layout);
-
-  const VkDescriptorPoolSize pool_sizes[] = {{VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1},
-                                             {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1},
-                                             {VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1}};
-  auto pool_info = gpu::makeInfo<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
-  pool_info.maxSets = 1;
-  pool_info.poolSizeCount = 3;
-  pool_info.pPoolSizes = pool_sizes;
-  VkDescriptorPool pool = VK_NULL_HANDLE;
-  VK_CHECK(vkCreateDescriptorPool(device, &pool_info, nullptr, &pool));
-  impl_->pool = gpu::UniqueDescriptorPool(device, pool);
-  auto allocate = gpu::makeInfo<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
-  allocate.descriptorPool = pool;
-  allocate.descriptorSetCount = 1;
-  allocate.pSetLayouts = &set_layout;
-  VK_CHECK(vkAllocateDescriptorSets(device, &allocate, &impl_->set));
-
-  const VkDescriptorBufferInfo uniform_info{impl_->uniforms.get(), 0, sizeof(gpu::PolytileUniforms)};
-  const VkDescriptorBufferInfo table_info{impl_->tables.get(), 0, VK_WHOLE_SIZE};
-  const VkDescriptorImageInfo image_info{sampler, impl_->tiles.view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
-  VkWriteDescriptorSet writes[3];
-  for (int i = 0; i < 3; ++i) {
-    writes[i] = gpu::makeInfo<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);
-    writes[i].dstSet = impl_->set;
-    writes[i].dstBinding = bindings[i].binding;
-    writes[i].descriptorCount = 1;
-    writes[i].descriptorType = bindings[i].descriptorType;
-  }
-  writes[0].pBufferInfo = &uniform_info;
-  writes[1].pBufferInfo = &table_info;
-  writes[2].pImageInfo = &image_info;
-  vkUpdateDescriptorSets(device, 3, writes, 0, nullptr);
+  impl_->device = context.device();
+  // A transient pool on the context's queue family, for the one upload submission.
+  auto pool_info = gpu::makeInfo<VkCommandPoolCreateInfo>(VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO);
+  pool_info.flags = VK_COMMAND_POOL_CREATE_TRANSIENT_BIT;
+  pool_info.queueFamilyIndex = context.queueFamily();
+  VkCommandPool raw_pool = VK_NULL_HANDLE;
+  VK_CHECK(vkCreateCommandPool(context.device(), &pool_info, nullptr, &raw_pool));
+  const gpu::UniqueCommandPool pool(context.device(), raw_pool);
+  impl_->objects = uploadPolytileTables(tables, asset, {context.physicalDevice(), context.device(), context.queue(), raw_pool},
+                                        stages);
 }
 
 PolycellResources::~PolycellResources() = default;
-VkDescriptorSetLayout PolycellResources::setLayout() const { return impl_->set_layout.get(); }
-VkDescriptorSet PolycellResources::set() const { return impl_->set; }
-uint64_t PolycellResources::deviceBytes() const { return impl_->bytes; }
+VkDescriptorSetLayout PolycellResources::setLayout() const { return impl_->objects.set_layout; }
+VkDescriptorSet PolycellResources::set() const { return impl_->objects.set; }
+uint64_t PolycellResources::deviceBytes() const { return impl_->objects.device_bytes; }
 
 namespace {
 constexpr uint32_t kMapGroupSize = 64;

@@ -241,7 +241,11 @@ void upload(const PolytileAsset& asset, const PolycellTables& tables,
 PolytileDeviceObjects uploadPolytileAsset(const PolytileAsset& asset, const Mesh& mesh,
                                           const PolytileUploadTarget& target,
                                           VkShaderStageFlags stages) {
-  const PolycellTables tables = buildPolycellTables(asset, &mesh);
+  return uploadPolytileTables(buildPolycellTables(asset, &mesh), asset, target, stages);
+}
+
+PolytileDeviceObjects uploadPolytileTables(const PolycellTables& tables, const PolytileAsset& asset,
+                                           const PolytileUploadTarget& target, VkShaderStageFlags stages) {
   PolytileDeviceObjects objects;
   try {
     upload(asset, tables, target, stages, objects);

@@ -14,6 +14,7 @@
 
 #include "asset/asset.h"
 #include "core/mesh.h"
+#include "mapping/polycell_map.h"
 #include "polytile_layout.h"
 
 namespace polytile {
@@ -55,6 +56,11 @@ struct PolytileDeviceObjects {
 PolytileDeviceObjects uploadPolytileAsset(const PolytileAsset& asset, const Mesh& mesh,
                                           const PolytileUploadTarget& target,
                                           VkShaderStageFlags stages);
+
+// The same with lookup tables already built (buildPolycellTables of `asset`, possibly with
+// another face table, as the naive ablation's).
+PolytileDeviceObjects uploadPolytileTables(const PolycellTables& tables, const PolytileAsset& asset,
+                                           const PolytileUploadTarget& target, VkShaderStageFlags stages);
 
 // Destroys every non-null handle in `objects` and resets it. The caller makes sure the GPU
 // no longer uses them (a fence, vkDeviceWaitIdle).
