@@ -43,7 +43,7 @@ polytile_embed_shaders(polytile_shaders
 # ---- library ----
 file(GLOB_RECURSE POLYTILE_LIB_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/host/*.cpp)
-list(FILTER POLYTILE_LIB_SOURCES EXCLUDE REGEX "/host/cli/")
+list(FILTER POLYTILE_LIB_SOURCES EXCLUDE REGEX "/host/(cli|viewer)/")
 add_library(polytile ${POLYTILE_LIB_SOURCES})
 add_library(polytile::polytile ALIAS polytile)
 target_include_directories(polytile
@@ -58,6 +58,29 @@ target_link_libraries(polytile
 target_compile_definitions(polytile PRIVATE POLYTILE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 polytile_set_warnings(polytile)
 
+# ---- viewer: the window system stays out of the library engines link ----
+option(POLYTILE_BUILD_VIEWER "Build 'polytile view' (needs libglfw3-dev; Dear ImGui optional)" ON)
+if(POLYTILE_BUILD_VIEWER)
+  find_package(glfw3 3.3 REQUIRED)
+  find_package(PkgConfig QUIET)
+  if(PkgConfig_FOUND)
+    pkg_check_modules(IMGUI QUIET IMPORTED_TARGET imgui)
+  endif()
+  file(GLOB POLYTILE_VIEWER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/host/viewer/*.cpp)
+  add_library(polytile_viewer STATIC ${POLYTILE_VIEWER_SOURCES})
+  target_link_libraries(polytile_viewer PUBLIC polytile::polytile PRIVATE glfw nlohmann_json::nlohmann_json)
+  # Debian's libimgui.a carries the GLFW and Vulkan backends (their headers in backends/).
+  if(IMGUI_FOUND AND EXISTS "${IMGUI_INCLUDEDIR}/backends/imgui_impl_vulkan.h")
+    target_link_libraries(polytile_viewer PRIVATE PkgConfig::IMGUI)
+    target_include_directories(polytile_viewer SYSTEM PRIVATE ${IMGUI_INCLUDEDIR}/backends)
+    target_compile_definitions(polytile_viewer PRIVATE POLYTILE_HAS_IMGUI=1)
+  else()
+    message(STATUS "polytile view: Dear ImGui (libimgui-dev) not found; the stats go to the window title")
+    target_compile_definitions(polytile_viewer PRIVATE POLYTILE_HAS_IMGUI=0)
+  endif()
+  polytile_set_warnings(polytile_viewer)
+endif()
+
 # ---- CLI ----
 add_executable(polytile_cli host/cli/main.cpp)
 set_target_properties(polytile_cli PROPERTIES OUTPUT_NAME polytile)
@@ -65,6 +88,10 @@ target_link_libraries(polytile_cli PRIVATE polytile::polytile nlohmann_json::nlo
 target_compile_definitions(polytile_cli PRIVATE POLYTILE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 if(CLI11_FOUND)
   target_link_libraries(polytile_cli PRIVATE CLI11::CLI11)
+endif()
+if(TARGET polytile_viewer)
+  target_link_libraries(polytile_cli PRIVATE polytile_viewer)
+  target_compile_definitions(polytile_cli PRIVATE POLYTILE_HAS_VIEWER=1)
 endif()
 polytile_set_warnings(polytile_cli)
 

@@ -6,6 +6,7 @@ POLYTILE_PACKAGES=(
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-validationlayers-dev
   glslang-tools libglm-dev libtinygltf-dev libstb-dev libtinyobjloader-dev
   nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev libboost-graph-dev
+  libglfw3-dev libimgui-dev xvfb
 )
 
 polytile_install_deps() {

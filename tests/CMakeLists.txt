@@ -29,6 +29,9 @@ file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/test_environment.cmake "${env_script}")
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/test_environment.cmake)
 
 file(GLOB POLYTILE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+if(NOT TARGET polytile_viewer)  # configured with -DPOLYTILE_BUILD_VIEWER=OFF
+  list(FILTER POLYTILE_TEST_SOURCES EXCLUDE REGEX "/test_viewer\\.cpp$")
+endif()
 foreach(source ${POLYTILE_TEST_SOURCES})
   get_filename_component(name ${source} NAME_WE)
   add_executable(${name} ${source})

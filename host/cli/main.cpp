@@ -27,6 +27,9 @@
 #include "pipeline/polycube_pipeline.h"
 #include "pipeline/render_pipeline.h"
 #include "vk/context.h"
+#if POLYTILE_HAS_VIEWER
+#include "viewer/viewer.h"
+#endif
 
 namespace fs = std::filesystem;
 using namespace polytile;
@@ -456,6 +459,106 @@ int runRender(const RenderCommand& command, const PolycubeCommand& polycube, con
   return 0;
 }
 
+// ---- view ----
+struct ViewCommand {
+  std::string mesh_path;
+  std::string asset_path;
+  std::string shader = "polytile";
+  int width = 1280, height = 720;
+  double yaw = 30, pitch = 20, distance = 0;
+  int msaa = 1;
+  bool unlit = false;
+  bool no_panel = false;
+  bool no_vsync = false;
+  int frames = 0;
+  std::string screenshot_path;
+  std::string script;
+};
+
+CLI::App* addViewCommand(CLI::App& app, ViewCommand& view, PolycubeCommand& polycube, BuildCommand& build,
+                         CommonOptions& common) {
+  CLI::App* command = app.add_subcommand("view", "real-time preview in a window (orbit, shader modes, rebuilds)");
+  command->add_option("--mesh", view.mesh_path, "input mesh (.obj, .gltf, .glb)")->required();
+  command->add_option("--asset", view.asset_path, "asset from polytile build (else built from --texture)");
+  command->add_option("--shader", view.shader,
+                      "first shader: polytile, triplanar, naive, polycube, cells, distortion or borders");
+  command->add_option("--width", view.width, "window width in pixels")->check(CLI::Range(1, 16384));
+  command->add_option("--height", view.height, "window height in pixels")->check(CLI::Range(1, 16384));
+  command->add_option("--yaw", view.yaw, "camera yaw in degrees about +y");
+  command->add_option("--pitch", view.pitch, "camera pitch in degrees, -89..89");
+  command->add_option("--distance", view.distance, "camera distance to the model's centre (0: frame it)");
+  command->add_option("--msaa", view.msaa, "samples per pixel: 1, 2, 4 or 8");
+  command->add_flag("--unlit", view.unlit, "start without lighting (L toggles)");
+  command->add_flag("--no-panel", view.no_panel, "start with the stats panel hidden (H toggles)");
+  command->add_flag("--no-vsync", view.no_vsync, "present without waiting for vertical blank where possible");
+  command->add_option("--frames", view.frames, "present this many frames, then exit (for scripts)")
+      ->check(CLI::Range(1, 1000000));
+  command->add_option("--screenshot", view.screenshot_path,
+                      "PNG of the last frame with --frames; else where the P key writes");
+  command->add_option("--script", view.script,
+                      "scripted input, one token a frame: keys (R,],3,...) or resize:WxH, comma-separated");
+  addPolycubeOptions(*command, polycube);
+  addBuildOptions(*command, build, false);
+  addCommonOptions(*command, common);
+  command->footer(std::string("Controls:\n") +
+#if POLYTILE_HAS_VIEWER
+                  viewerControls()
+#else
+                  "(not built: this polytile has no viewer)"
+#endif
+  );
+  return command;
+}
+
+int runView(const ViewCommand& command, const PolycubeCommand& polycube, const BuildCommand& build,
+            const CommonOptions& common) {
+#if POLYTILE_HAS_VIEWER
+  if (command.asset_path.empty() && build.texture_path.empty())
+    throw Error("view needs --asset, or --texture to build one");
+  if (!command.screenshot_path.empty()) checkOutputDirectory(command.screenshot_path);
+  if (!common.stats_path.empty()) {
+    if (command.frames == 0) throw Error("view: --stats needs --frames (it reports their times)");
+    checkOutputDirectory(common.stats_path);
+  }
+  ViewerOptions options;
+  options.width = command.width;
+  options.height = command.height;
+  options.shader = parseRenderShader(command.shader);
+  if (options.shader == RenderShader::Plain) throw Error("view: the plain shader is for benchmarks; use render");
+  options.camera.yaw_degrees = command.yaw;
+  options.camera.pitch_degrees = command.pitch;
+  options.camera.distance = command.distance;
+  options.msaa = command.msaa;
+  options.lit = !command.unlit;
+  options.panel = !command.no_panel;
+  options.vsync = !command.no_vsync;
+  options.frames = command.frames;
+  options.screenshot_path = command.screenshot_path;
+  options.stats_path = common.stats_path;
+  options.device = common.device;
+  options.title = fs::path(command.mesh_path).filename().string();
+  for (size_t start = 0; start < command.script.size();) {
+    const size_t comma = std::min(command.script.find(',', start), command.script.size());
+    if (comma > start) options.script.push_back(command.script.substr(start, comma - start));
+    start = comma + 1;
+  }
+  checkViewerScript(options.script);
+  ViewerInput input;
+  input.mesh = loadMesh(command.mesh_path);
+  if (!build.texture_path.empty()) {
+    input.texture = loadImage(build.texture_path);
+    input.texture_path = build.texture_path;
+  }
+  if (!command.asset_path.empty()) input.asset = loadAsset(command.asset_path);
+  input.build = buildOptions(polycube, build, common);
+  runViewer(std::move(input), options);
+  return 0;
+#else
+  (void)command, (void)polycube, (void)build, (void)common;
+  throw Error("this polytile was built without the viewer (cmake -DPOLYTILE_BUILD_VIEWER=ON, libglfw3-dev)");
+#endif
+}
+
 // Bundled assets: $POLYTILE_ASSETS, ./assets, next to the executable, or the source tree.
 fs::path findBundledAssets() {
   std::vector<fs::path> candidates;
@@ -602,6 +705,11 @@ int main(int argc, char** argv) {
   BuildCommand render_build;
   CLI::App* render_command = addRenderCommand(app, render, render_polycube, render_build, common);
 
+  ViewCommand view;
+  PolycubeCommand view_polycube;
+  BuildCommand view_build;
+  CLI::App* view_command = addViewCommand(app, view, view_polycube, view_build, common);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
@@ -614,6 +722,7 @@ int main(int argc, char** argv) {
     if (*eval_command) return runEval(eval);
     if (*export_command) return runExport(export_options);
     if (*render_command) return runRender(render, render_polycube, render_build, common);
+    if (*view_command) return runView(view, view_polycube, view_build, common);
   } catch (const Error& error) {
     std::cerr << "polytile: error: " << error.what() << "\n";
     return 1;

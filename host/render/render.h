@@ -10,6 +10,7 @@
 #include <vector>
 
 #include <glm/glm.hpp>
+#include <vulkan/vulkan.h>
 
 #include "core/mesh.h"
 #include "io/image_io.h"
@@ -105,6 +106,18 @@ class Renderer {
   // too large size, a sample count the device lacks, non-finite or out-of-range camera,
   // scale, background or frame count; VulkanError when the device fails.
   RenderResult render(const RenderOptions& options);
+
+  // For a caller that presents the image itself (the viewer): records the render of
+  // `options` (options.frames ignored) into `command_buffer`, which the caller submits, and
+  // returns the colour image it draws (options.width x height, R8G8B8A8_SRGB, one sample),
+  // which is in VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL with its writes made available to the
+  // transfer stage once the commands have run. The image stays valid until a call with
+  // another size or sample count. The previously recorded frame must have completed (the
+  // uniforms are rewritten now). Throws like render().
+  VkImage recordRender(VkCommandBuffer command_buffer, const RenderOptions& options);
+  // GPU time of the last rendered or recorded frame's render pass, in milliseconds (waits
+  // for it); nullopt when the queue has no timestamps.
+  std::optional<double> lastGpuFrameMs();
 
   // The polycell include's resources for the polytile modes (bound as set 1). They must
   // outlive the Renderer's use of them; nullptr detaches.

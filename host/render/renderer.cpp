@@ -237,6 +237,20 @@ struct Renderer::Impl {
   // GPU time of each (empty without timestamps).
   std::vector<double> draw(Pass pass, VkPipeline pipeline, VkDescriptorSet set,
                            std::span<const VkClearValue> clear_values, int frames, bool polycell_set = false);
+  // One frame's render pass (between two timestamps when the queue has them).
+  void recordPass(VkCommandBuffer command_buffer, Pass pass, VkPipeline pipeline, VkDescriptorSet set,
+                  std::span<const VkClearValue> clear_values, bool polycell_set);
+  // GPU time of the last recorded pass (waits for it); nullopt without timestamps.
+  std::optional<double> readFrameMs();
+  // The checks, pipeline, targets, uniforms and clear values of a forward render.
+  struct ForwardFrame {
+    VkPipeline pipeline = VK_NULL_HANDLE;
+    VkDescriptorSet set = VK_NULL_HANDLE;
+    VkClearValue clear_values[3]{};
+    uint32_t clear_count = 2;
+    bool polycell_set = false;
+  };
+  ForwardFrame prepareForward(const RenderOptions& options, const char* what);
 };
 
 Renderer::Impl::Impl(gpu::Context& context_in, const Mesh& mesh, const Image& texture_image)
@@ -610,6 +624,56 @@ void Renderer::Impl::writeUniforms(const RenderOptions& options) {
   std::memcpy(uniforms.mapped(), &values, sizeof(values));
 }
 
+void Renderer::Impl::recordPass(VkCommandBuffer command_buffer, Pass pass, VkPipeline pipeline_handle,
+                                VkDescriptorSet set, std::span<const VkClearValue> clear_values,
+                                bool polycell_set) {
+  const Targets& target = *targets;
+  if (query_pool) {
+    vkCmdResetQueryPool(command_buffer, query_pool.get(), 0, 2);
+    vkCmdWriteTimestamp(command_buffer, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, query_pool.get(), 0);
+  }
+  auto begin = gpu::makeInfo<VkRenderPassBeginInfo>(VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO);
+  begin.renderPass = renderPass(pass, target.samples);
+  begin.framebuffer = target.framebuffer.get();
+  begin.renderArea = {{0, 0}, {target.width, target.height}};
+  begin.clearValueCount = uint32_t(clear_values.size());
+  begin.pClearValues = clear_values.data();
+  vkCmdBeginRenderPass(command_buffer, &begin, VK_SUBPASS_CONTENTS_INLINE);
+  vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_handle);
+  const VkViewport viewport{0, 0, float(target.width), float(target.height), 0, 1};
+  vkCmdSetViewport(command_buffer, 0, 1, &viewport);
+  vkCmdSetScissor(command_buffer, 0, 1, &begin.renderArea);
+  if (polycell_set) {
+    const VkDescriptorSet sets[2] = {set, polycell->set()};
+    vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_GRAPHICS, polycell_layout.get(),
+                            gpu::kRenderSet, 2, sets, 0, nullptr);
+  } else {
+    vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_layout.get(),
+                            gpu::kRenderSet, 1, &set, 0, nullptr);
+  }
+  const VkBuffer vertex_buffers[kVertexBindingCount] = {
+      vertices.get(), vertices.get(),
+      polytile_positions.get() != VK_NULL_HANDLE ? polytile_positions.get() : vertices.get()};
+  const VkDeviceSize vertex_offsets[kVertexBindingCount] = {
+      0, VkDeviceSize(vertex_count) * sizeof(glm::vec3), 0};
+  vkCmdBindVertexBuffers(command_buffer, 0, kVertexBindingCount, vertex_buffers, vertex_offsets);
+  vkCmdBindIndexBuffer(command_buffer, indices.get(), 0, VK_INDEX_TYPE_UINT32);
+  vkCmdDrawIndexed(command_buffer, index_count, 1, 0, 0, 0);
+  vkCmdEndRenderPass(command_buffer);
+  if (query_pool)
+    vkCmdWriteTimestamp(command_buffer, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, query_pool.get(), 1);
+}
+
+std::optional<double> Renderer::Impl::readFrameMs() {
+  if (!query_pool) return std::nullopt;
+  uint64_t stamps[2] = {0, 0};
+  VK_CHECK(vkGetQueryPoolResults(context.device(), query_pool.get(), 0, 2, sizeof(stamps), stamps,
+                                 sizeof(uint64_t), VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
+  const uint64_t mask = timestamp_bits >= 64 ? ~0ull : (1ull << timestamp_bits) - 1;
+  const uint64_t ticks = (stamps[1] - stamps[0]) & mask;  // wraps within the valid bits
+  return double(ticks) * double(context.limits().timestampPeriod) * 1e-6;
+}
+
 std::vector<double> Renderer::Impl::draw(Pass pass, VkPipeline pipeline_handle, VkDescriptorSet set,
                                          std::span<const VkClearValue> clear_values, int frames,
                                          bool polycell_set) {
@@ -618,42 +682,7 @@ std::vector<double> Renderer::Impl::draw(Pass pass, VkPipeline pipeline_handle, 
   for (int frame = 0; frame < frames; ++frame) {
     const bool read_back = frame == frames - 1;
     context.submitAndWait([&](VkCommandBuffer command_buffer) {
-      if (query_pool) {
-        vkCmdResetQueryPool(command_buffer, query_pool.get(), 0, 2);
-        vkCmdWriteTimestamp(command_buffer, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, query_pool.get(), 0);
-      }
-      auto begin = gpu::makeInfo<VkRenderPassBeginInfo>(VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO);
-      begin.renderPass = renderPass(pass, target.samples);
-      begin.framebuffer = target.framebuffer.get();
-      begin.renderArea = {{0, 0}, {target.width, target.height}};
-      begin.clearValueCount = uint32_t(clear_values.size());
-      begin.pClearValues = clear_values.data();
-      vkCmdBeginRenderPass(command_buffer, &begin, VK_SUBPASS_CONTENTS_INLINE);
-      vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_handle);
-      const VkViewport viewport{0, 0, float(target.width), float(target.height), 0, 1};
-      vkCmdSetViewport(command_buffer, 0, 1, &viewport);
-      vkCmdSetScissor(command_buffer, 0, 1, &begin.renderArea);
-      if (polycell_set) {
-        const VkDescriptorSet sets[2] = {set, polycell->set()};
-        vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_GRAPHICS, polycell_layout.get(),
-                                gpu::kRenderSet, 2, sets, 0, nullptr);
-      } else {
-        vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_GRAPHICS,
-                                pipeline_layout.get(), gpu::kRenderSet, 1, &set, 0, nullptr);
-      }
-      const VkBuffer vertex_buffers[kVertexBindingCount] = {
-          vertices.get(), vertices.get(),
-          polytile_positions.get() != VK_NULL_HANDLE ? polytile_positions.get() : vertices.get()};
-      const VkDeviceSize vertex_offsets[kVertexBindingCount] = {
-          0, VkDeviceSize(vertex_count) * sizeof(glm::vec3), 0};
-      vkCmdBindVertexBuffers(command_buffer, 0, kVertexBindingCount, vertex_buffers,
-                             vertex_offsets);
-      vkCmdBindIndexBuffer(command_buffer, indices.get(), 0, VK_INDEX_TYPE_UINT32);
-      vkCmdDrawIndexed(command_buffer, index_count, 1, 0, 0, 0);
-      vkCmdEndRenderPass(command_buffer);
-      if (query_pool)
-        vkCmdWriteTimestamp(command_buffer, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, query_pool.get(),
-                            1);
+      recordPass(command_buffer, pass, pipeline_handle, set, clear_values, polycell_set);
       if (!read_back) return;
       for (size_t i = 0; i < target.read_images.size(); ++i) {
         VkBufferImageCopy copy{};
@@ -668,15 +697,7 @@ std::vector<double> Renderer::Impl::draw(Pass pass, VkPipeline pipeline_handle, 
                          VK_ACCESS_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_HOST_BIT,
                          VK_ACCESS_HOST_READ_BIT);
     });
-    if (query_pool) {
-      uint64_t stamps[2] = {0, 0};
-      VK_CHECK(vkGetQueryPoolResults(context.device(), query_pool.get(), 0, 2, sizeof(stamps),
-                                     stamps, sizeof(uint64_t),
-                                     VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
-      const uint64_t mask = timestamp_bits >= 64 ? ~0ull : (1ull << timestamp_bits) - 1;
-      const uint64_t ticks = (stamps[1] - stamps[0]) & mask;  // wraps within the valid bits
-      frame_ms.push_back(double(ticks) * double(context.limits().timestampPeriod) * 1e-6);
-    }
+    if (const std::optional<double> ms = readFrameMs()) frame_ms.push_back(*ms);
   }
   return frame_ms;
 }
@@ -734,36 +755,52 @@ void Renderer::setPolytilePositions(std::span<const glm::vec3> positions) {
   impl_->polytile_positions = std::move(uploaded);
 }
 
-RenderResult Renderer::render(const RenderOptions& options) {
-  checkRenderOptions(options, "render");
-  impl_->checkDevice(Pass::Forward, options, "render");
-  const bool polycell_mode = isPolycellMode(options.mode);
-  if (polycell_mode && impl_->polycell == nullptr)
-    throw Error(std::string("render: ShadingMode::") + modeName(options.mode) +
+Renderer::Impl::ForwardFrame Renderer::Impl::prepareForward(const RenderOptions& options,
+                                                            const char* what) {
+  checkRenderOptions(options, what);
+  checkDevice(Pass::Forward, options, what);
+  ForwardFrame frame;
+  frame.polycell_set = isPolycellMode(options.mode);
+  if (frame.polycell_set && polycell == nullptr)
+    throw Error(std::string(what) + ": ShadingMode::" + modeName(options.mode) +
                 " needs the polycell resources of an asset (Renderer::setPolycell)");
-  if (options.mode != ShadingMode::Normals && !polycell_mode && !impl_->has_texture)
-    throw Error(std::string("render: ShadingMode::") + modeName(options.mode) +
+  if (options.mode != ShadingMode::Normals && !frame.polycell_set && !has_texture)
+    throw Error(std::string(what) + ": ShadingMode::" + modeName(options.mode) +
                 " samples a texture, and this Renderer was made without one");
   const auto samples = VkSampleCountFlagBits(options.msaa);
-  const uint32_t width = uint32_t(options.width), height = uint32_t(options.height);
-  const VkPipeline pipeline = impl_->pipeline(Pass::Forward, options.mode, samples);
-  const Targets& target = impl_->ensureTargets(Pass::Forward, width, height, samples);
-  impl_->writeUniforms(options);
-
+  frame.pipeline = pipeline(Pass::Forward, options.mode, samples);
+  ensureTargets(Pass::Forward, uint32_t(options.width), uint32_t(options.height), samples);
+  writeUniforms(options);
+  frame.set = options.mipmaps ? mip_set : level0_set;
   // The clear colour is linear: the sRGB attachment encodes it back to options.background.
-  VkClearValue clear_values[3]{};
   for (int c = 0; c < 3; ++c)
-    clear_values[0].color.float32[c] = float(srgbToLinear(options.background[c]));
-  clear_values[0].color.float32[3] = options.background.a;
-  clear_values[1].depthStencil = {1.0f, 0};
+    frame.clear_values[0].color.float32[c] = float(srgbToLinear(options.background[c]));
+  frame.clear_values[0].color.float32[3] = options.background.a;
+  frame.clear_values[1].depthStencil = {1.0f, 0};
+  frame.clear_count = samples == VK_SAMPLE_COUNT_1_BIT ? 2 : 3;
+  return frame;
+}
+
+RenderResult Renderer::render(const RenderOptions& options) {
+  const Impl::ForwardFrame frame = impl_->prepareForward(options, "render");
   RenderResult result;
-  result.gpu_frame_ms = impl_->draw(
-      Pass::Forward, pipeline, options.mipmaps ? impl_->mip_set : impl_->level0_set,
-      std::span(clear_values, samples == VK_SAMPLE_COUNT_1_BIT ? 2 : 3), options.frames, polycell_mode);
-  result.image = {options.width, options.height, std::vector<uint8_t>(size_t(width) * height * 4)};
-  std::memcpy(result.image.rgba.data(), target.readback.mapped(), result.image.rgba.size());
+  result.gpu_frame_ms =
+      impl_->draw(Pass::Forward, frame.pipeline, frame.set,
+                  std::span(frame.clear_values, frame.clear_count), options.frames, frame.polycell_set);
+  result.image = {options.width, options.height,
+                  std::vector<uint8_t>(size_t(options.width) * size_t(options.height) * 4)};
+  std::memcpy(result.image.rgba.data(), impl_->targets->readback.mapped(), result.image.rgba.size());
   return result;
 }
+
+VkImage Renderer::recordRender(VkCommandBuffer command_buffer, const RenderOptions& options) {
+  const Impl::ForwardFrame frame = impl_->prepareForward(options, "recordRender");
+  impl_->recordPass(command_buffer, Pass::Forward, frame.pipeline, frame.set,
+                    std::span(frame.clear_values, frame.clear_count), frame.polycell_set);
+  return impl_->targets->colour.back().image();
+}
+
+std::optional<double> Renderer::lastGpuFrameMs() { return impl_->readFrameMs(); }
 
 GBuffer Renderer::renderGBuffer(const RenderOptions& options) {
   checkRenderOptions(options, "renderGBuffer");

@@ -82,7 +82,16 @@ struct Candidate {
   std::string problem;  // empty: usable
 };
 
-Candidate inspect(VkPhysicalDevice device) {
+bool hasDeviceExtension(VkPhysicalDevice device, const std::string& name) {
+  uint32_t count = 0;
+  VK_CHECK(vkEnumerateDeviceExtensionProperties(device, nullptr, &count, nullptr));
+  std::vector<VkExtensionProperties> extensions(count);
+  VK_CHECK(vkEnumerateDeviceExtensionProperties(device, nullptr, &count, extensions.data()));
+  return std::any_of(extensions.begin(), extensions.end(),
+                     [&](const VkExtensionProperties& e) { return name == e.extensionName; });
+}
+
+Candidate inspect(VkInstance instance, VkPhysicalDevice device, const ContextOptions& options) {
   Candidate candidate;
   candidate.device = device;
   vkGetPhysicalDeviceProperties(device, &candidate.properties);
@@ -92,13 +101,20 @@ Candidate inspect(VkPhysicalDevice device) {
   vkGetPhysicalDeviceQueueFamilyProperties(device, &family_count, nullptr);
   std::vector<VkQueueFamilyProperties> families(family_count);
   vkGetPhysicalDeviceQueueFamilyProperties(device, &family_count, families.data());
+  const auto accepted = [&](uint32_t family) {
+    return !options.queue_filter || options.queue_filter(instance, device, family);
+  };
   // Prefer a universal queue so later graphics work can share it; else any compute queue.
   for (uint32_t i = 0; i < family_count && !candidate.queue_family; ++i)
     if ((families[i].queueFlags & (VK_QUEUE_GRAPHICS_BIT | VK_QUEUE_COMPUTE_BIT)) ==
-        (VK_QUEUE_GRAPHICS_BIT | VK_QUEUE_COMPUTE_BIT))
+            (VK_QUEUE_GRAPHICS_BIT | VK_QUEUE_COMPUTE_BIT) &&
+        accepted(i))
       candidate.queue_family = i;
   for (uint32_t i = 0; i < family_count && !candidate.queue_family; ++i)
-    if (families[i].queueFlags & VK_QUEUE_COMPUTE_BIT) candidate.queue_family = i;
+    if ((families[i].queueFlags & VK_QUEUE_COMPUTE_BIT) && accepted(i)) candidate.queue_family = i;
+  std::string missing_extension;
+  for (const std::string& name : options.device_extensions)
+    if (missing_extension.empty() && !hasDeviceExtension(device, name)) missing_extension = name;
 
   if (candidate.properties.apiVersion < VK_API_VERSION_1_2)
     candidate.problem = "supports Vulkan " + versionString(candidate.properties.apiVersion) +
@@ -107,8 +123,11 @@ Candidate inspect(VkPhysicalDevice device) {
     candidate.problem =
         "lacks shaderInt64 (64-bit integers in shaders, needed by the exact "
         "voxelizer)";
+  else if (!missing_extension.empty())
+    candidate.problem = "lacks " + missing_extension;
   else if (!candidate.queue_family)
-    candidate.problem = "has no compute queue";
+    candidate.problem = options.queue_filter ? "has no compute queue that can present to the window"
+                                             : "has no compute queue";
   return candidate;
 }
 
@@ -146,13 +165,13 @@ const Candidate& chooseDevice(const std::vector<Candidate>& candidates, const st
   throw Error("no usable Vulkan device: " + reasons);
 }
 
-std::vector<Candidate> enumerateCandidates(VkInstance instance) {
+std::vector<Candidate> enumerateCandidates(VkInstance instance, const ContextOptions& options) {
   uint32_t count = 0;
   VK_CHECK(vkEnumeratePhysicalDevices(instance, &count, nullptr));
   std::vector<VkPhysicalDevice> devices(count);
   if (count > 0) VK_CHECK(vkEnumeratePhysicalDevices(instance, &count, devices.data()));
   std::vector<Candidate> candidates;
-  for (VkPhysicalDevice device : devices) candidates.push_back(inspect(device));
+  for (VkPhysicalDevice device : devices) candidates.push_back(inspect(instance, device, options));
   return candidates;
 }
 
@@ -200,7 +219,7 @@ std::vector<std::string> listDeviceNames() {
   if (vkCreateInstance(&info, nullptr, &raw) != VK_SUCCESS) return {};
   const UniqueInstance instance(raw);
   std::vector<std::string> names;
-  for (const Candidate& candidate : enumerateCandidates(instance.get()))
+  for (const Candidate& candidate : enumerateCandidates(instance.get(), {}))
     names.emplace_back(candidate.properties.deviceName);
   return names;
 }
@@ -296,6 +315,13 @@ Context::Context(const ContextOptions& options)
     }
   }
 
+  for (const std::string& name : options.instance_extensions) {
+    if (!hasInstanceExtension(nullptr, name.c_str()))
+      throw Error("the Vulkan loader lacks the instance extension " + name +
+                  " (needed to present to a window)");
+    extensions.push_back(name.c_str());
+  }
+
   auto app = makeInfo<VkApplicationInfo>(VK_STRUCTURE_TYPE_APPLICATION_INFO);
   app.pApplicationName = "polytile";
   app.pEngineName = "polytile";
@@ -315,7 +341,7 @@ Context::Context(const ContextOptions& options)
     messenger_ = DebugMessenger(instance, messenger_info);
   }
 
-  const std::vector<Candidate> candidates = enumerateCandidates(instance);
+  const std::vector<Candidate> candidates = enumerateCandidates(instance, options);
   const Candidate& chosen = chooseDevice(candidates, options.device);
   physical_device_ = chosen.device;
   properties_ = chosen.properties;
@@ -340,6 +366,10 @@ Context::Context(const ContextOptions& options)
   device_info.queueCreateInfoCount = 1;
   device_info.pQueueCreateInfos = &queue_info;
   device_info.pEnabledFeatures = &features;
+  std::vector<const char*> device_extensions;
+  for (const std::string& name : options.device_extensions) device_extensions.push_back(name.c_str());
+  device_info.enabledExtensionCount = uint32_t(device_extensions.size());
+  device_info.ppEnabledExtensionNames = device_extensions.data();
   VkDevice device = VK_NULL_HANDLE;
   VK_CHECK(vkCreateDevice(physical_device_, &device_info, nullptr, &device));
   device_ = UniqueDevice(device);

@@ -27,6 +27,12 @@ struct ContextOptions {
   bool validation = false;  // Khronos validation layer; also forced on by POLYTILE_VALIDATION=1
   // A submitAndWait that takes longer throws instead of hanging on a lost or stuck device.
   std::chrono::seconds submit_timeout{300};
+  // For presenting to a window (the viewer): more instance and device extensions, and a test
+  // the queue family must pass as well (e.g. glfwGetPhysicalDevicePresentationSupport). A
+  // device without the extensions or such a queue is not usable.
+  std::vector<std::string> instance_extensions{};
+  std::vector<std::string> device_extensions{};
+  std::function<bool(VkInstance, VkPhysicalDevice, uint32_t queue_family)> queue_filter{};
 };
 
 // Names of the Vulkan devices the loader reports (empty when there is no Vulkan at all).

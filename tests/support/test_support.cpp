@@ -26,8 +26,9 @@ PolytileAsset buildTestAsset(const Mesh& mesh, const Image& texture, int resolut
   return makeAsset(mesh, runBuildPipeline(mesh, texture, options, nullptr), options);
 }
 
-CliResult runCli(const std::string& arguments) {
-  const std::string command = std::string(POLYTILE_CLI) + " " + arguments + " 2>&1";
+CliResult runCli(const std::string& arguments, const std::string& environment) {
+  const std::string command = (environment.empty() ? "" : "env " + environment + " ") +
+                              std::string(POLYTILE_CLI) + " " + arguments + " 2>&1";
   CliResult result;
   FILE* pipe = ::popen(command.c_str(), "r");
   if (!pipe) return result;

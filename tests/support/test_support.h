@@ -31,12 +31,12 @@ Mesh axisAlignedBox(glm::vec3 lo, glm::vec3 hi);
 std::filesystem::path scratchDir(std::string_view name);
 
 // The polytile command line run with `arguments` (shell-quoted by the caller), stdout and
-// stderr captured together.
+// stderr captured together; `environment` ("DISPLAY=:3", "-u DISPLAY") goes to env(1) first.
 struct CliResult {
   int exit_code = -1;  // -1 when it did not exit normally
   std::string output;
 };
-CliResult runCli(const std::string& arguments);
+CliResult runCli(const std::string& arguments, const std::string& environment = "");
 
 // A quick asset for tests: `mesh` at `resolution` with the CPU voxelizer, quilted tiles of
 // `tile_size` texels (gutter 8) from `texture`, the default optimization.

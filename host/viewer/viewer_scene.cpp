@@ -1,0 +1,122 @@
+#include "viewer/viewer_scene.h"
+
+#include "core/error.h"
+#include "mapping/polycell_gpu.h"
+#include "mapping/polycell_map.h"
+#include "render/render.h"
+#include "vk/check.h"
+#include "vk/context.h"
+
+namespace polytile {
+
+ViewerScene::ViewerScene(gpu::Context& context, const Mesh& mesh, const Image& texture,
+                         PolytileAsset asset)
+    : context_(context), mesh_(mesh), bounds_(meshBounds(mesh)) {
+  setAsset(std::move(asset), texture);
+}
+
+ViewerScene::~ViewerScene() = default;
+
+void ViewerScene::setAsset(PolytileAsset asset, const Image& texture) {
+  checkAssetMesh(asset, mesh_, "view");
+  VK_CHECK(vkDeviceWaitIdle(context_.device()));
+  last_renderer_ = nullptr;
+  naive_renderer_.reset();
+  naive_resources_.reset();
+  polycube_renderer_.reset();
+  const bool new_texture = texture.rgba != texture_.rgba || texture.width != texture_.width;
+  asset_ = std::move(asset);
+  texture_ = texture;
+  cubes_ = 0;
+  for (uint8_t solid : asset_.occupancy.solid) cubes_ += solid != 0;
+  // Resources before the renderer that binds them; the old ones go after it.
+  auto resources =
+      std::make_unique<PolycellResources>(context_, buildPolycellTables(asset_, &mesh_), asset_);
+  if (!mesh_renderer_ || new_texture)
+    mesh_renderer_ = std::make_unique<Renderer>(context_, mesh_, texture_);
+  mesh_renderer_->setPolycell(resources.get());
+  mesh_renderer_->setPolytilePositions(asset_.polycube_positions);
+  resources_ = std::move(resources);
+  polycube_mesh_ = polycubeMesh(asset_);
+}
+
+void ViewerScene::setNaiveAsset(PolytileAsset asset) {
+  checkAssetMesh(asset, mesh_, "view");
+  VK_CHECK(vkDeviceWaitIdle(context_.device()));
+  if (last_renderer_ == naive_renderer_.get()) last_renderer_ = nullptr;
+  naive_renderer_.reset();
+  naive_resources_ =
+      std::make_unique<PolycellResources>(context_, buildPolycellTables(asset, &mesh_), asset);
+  naive_renderer_ = std::make_unique<Renderer>(context_, mesh_, texture_);
+  naive_renderer_->setPolycell(naive_resources_.get());
+  naive_renderer_->setPolytilePositions(asset.polycube_positions);
+}
+
+bool ViewerScene::canDraw(RenderShader shader) const {
+  if (renderShaderNeedsTexture(shader) && texture_.rgba.empty()) return false;
+  if (shader == RenderShader::Naive) return naive_resources_ != nullptr;
+  return true;
+}
+
+Renderer& ViewerScene::rendererFor(RenderShader shader) {
+  if (!canDraw(shader))
+    throw Error(std::string("view: the ") + std::string(renderShaderName(shader)) +
+                (shader == RenderShader::Naive && !texture_.rgba.empty()
+                     ? " shader's tiles are not built yet"
+                     : " shader needs the texture (--texture)"));
+  if (shader == RenderShader::Naive) return *naive_renderer_;
+  if (shader == RenderShader::Polycube) {
+    if (!polycube_renderer_) {
+      polycube_renderer_ = std::make_unique<Renderer>(context_, polycube_mesh_, Image{});
+      polycube_renderer_->setPolycell(resources_.get());
+    }
+    return *polycube_renderer_;
+  }
+  return *mesh_renderer_;
+}
+
+RenderOptions ViewerScene::modeOptions(RenderShader shader, const RenderOptions& options) const {
+  RenderOptions render = options;
+  switch (shader) {
+    case RenderShader::Triplanar:
+      render.mode = ShadingMode::Triplanar;
+      break;
+    case RenderShader::Plain:
+      render.mode = ShadingMode::Plain;
+      break;
+    case RenderShader::Cells:
+      render.mode = ShadingMode::Cells;
+      break;
+    case RenderShader::Distortion:
+      render.mode = ShadingMode::Distortion;
+      break;
+    case RenderShader::Borders:
+      render.mode = ShadingMode::TileBorders;
+      break;
+    default:
+      render.mode = ShadingMode::Polytile;
+      break;
+  }
+  // As renderView: every shader frames the mesh's box, so the polycube shares the view.
+  if (!render.frame_bounds) render.frame_bounds = bounds_;
+  return render;
+}
+
+VkImage ViewerScene::record(VkCommandBuffer command_buffer, RenderShader shader,
+                            const RenderOptions& options) {
+  Renderer& renderer = rendererFor(shader);
+  last_renderer_ = &renderer;
+  return renderer.recordRender(command_buffer, modeOptions(shader, options));
+}
+
+std::optional<double> ViewerScene::lastGpuFrameMs() {
+  return last_renderer_ ? last_renderer_->lastGpuFrameMs() : std::nullopt;
+}
+
+RenderResult ViewerScene::renderHeadless(RenderShader shader, const RenderOptions& options) {
+  Renderer& renderer = rendererFor(shader);
+  last_renderer_ = &renderer;
+  return renderer.render(modeOptions(shader, options));
+}
+
+}  // namespace polytile

@@ -1,0 +1,75 @@
+#pragma once
+// What the viewer draws: one mesh with an asset, in every shader of 'polytile render', recorded
+// into the viewer's frame instead of read back. The naive tiles and the polycube mesh are made
+// on first use and dropped when the asset changes.
+#include <memory>
+#include <optional>
+
+#include <vulkan/vulkan.h>
+
+#include "asset/asset.h"
+#include "core/mesh.h"
+#include "io/image_io.h"
+#include "pipeline/render_pipeline.h"
+
+namespace polytile {
+
+namespace gpu {
+class Context;
+}
+class PolycellResources;
+class Renderer;
+
+class ViewerScene {
+ public:
+  // `mesh` is the asset's mesh (checked); `texture` may be empty (then the triplanar and
+  // naive shaders are unavailable).
+  ViewerScene(gpu::Context& context, const Mesh& mesh, const Image& texture, PolytileAsset asset);
+  ~ViewerScene();
+  ViewerScene(const ViewerScene&) = delete;
+  ViewerScene& operator=(const ViewerScene&) = delete;
+
+  // A new asset for the same mesh (a rebuild), with the texture it was built from. Waits for
+  // the device.
+  void setAsset(PolytileAsset asset, const Image& texture);
+  // The naive ablation's asset (the same polycube with unmatched tiles), from a rebuild.
+  void setNaiveAsset(PolytileAsset asset);
+  bool hasNaiveAsset() const { return naive_resources_ != nullptr; }
+
+  const PolytileAsset& asset() const { return asset_; }
+  const Mesh& mesh() const { return mesh_; }
+  const Image& texture() const { return texture_; }
+  // Whether `shader` can be drawn now (a texture for triplanar and plain, naive tiles for
+  // naive).
+  bool canDraw(RenderShader shader) const;
+
+  // Records `shader`'s render of `options` (its mode is set from the shader; the mesh's own
+  // box is framed unless options.frame_bounds says otherwise) into `command_buffer` and
+  // returns the colour image (see Renderer::recordRender). Throws polytile::Error when the
+  // shader cannot be drawn now.
+  VkImage record(VkCommandBuffer command_buffer, RenderShader shader, const RenderOptions& options);
+  // GPU time of the last recorded frame (waits); nullopt without timestamps.
+  std::optional<double> lastGpuFrameMs();
+  // The same frame rendered headless (Renderer::render): the reference the viewer's image
+  // and frame times are compared with.
+  RenderResult renderHeadless(RenderShader shader, const RenderOptions& options);
+
+  uint64_t cubes() const { return cubes_; }
+
+ private:
+  Renderer& rendererFor(RenderShader shader);
+  RenderOptions modeOptions(RenderShader shader, const RenderOptions& options) const;
+
+  gpu::Context& context_;
+  Mesh mesh_;
+  Image texture_;
+  PolytileAsset asset_;
+  Bounds bounds_;
+  uint64_t cubes_ = 0;
+  std::unique_ptr<PolycellResources> resources_, naive_resources_;
+  std::unique_ptr<Renderer> mesh_renderer_, naive_renderer_, polycube_renderer_;
+  Mesh polycube_mesh_;
+  Renderer* last_renderer_ = nullptr;
+};
+
+}  // namespace polytile
