@@ -116,11 +116,12 @@ class ViewerTest : public ::testing::Test {
   }
 
   // `polytile build` of spot with the options every test shares, plus `extra`.
-  static std::string build(const std::string& name, const std::string& extra) {
+  static std::string build(const std::string& name, const std::string& extra,
+                           const std::string& texture = texture_) {
     const std::string path = (*dir_ / (name + ".ptl")).string();
     if (!std::filesystem::exists(path)) {
       const test::CliResult result =
-          test::runCli("build --mesh " + mesh_ + " --texture " + texture_ +
+          test::runCli("build --mesh " + mesh_ + " --texture " + texture +
                        " --tile-size 32 --synthesis quilt --cpu " + extra + " -o " + path);
       EXPECT_EQ(result.exit_code, 0) << result.output;
     }
@@ -219,6 +220,13 @@ TEST_F(ViewerTest, FinerCubesRebuildEverything) {
 TEST_F(ViewerTest, NaiveTilesAreBuiltOffTheRenderThread) {
   expectScriptLandsOn(build("seed1", "--resolution 20 --seed 1"), "3",
                       build("seed1", "--resolution 20 --seed 1"), "--shader naive");
+}
+
+TEST_F(ViewerTest, NextTextureKeyRetilesFromTheNextImageInItsFolder) {
+  // The shared textures sorted: ..., gimp-stone33.png, gimp-walnut.png, ...
+  const std::string walnut = test::sharedAsset("textures/gimp-walnut.png").string();
+  expectScriptLandsOn(build("seed1", "--resolution 20 --seed 1"), "N",
+                      build("walnut", "--resolution 20 --seed 1", walnut));
 }
 
 TEST_F(ViewerTest, FollowsAResizedWindowAndShaderKeys) {
