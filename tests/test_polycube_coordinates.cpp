@@ -98,15 +98,21 @@ TEST_P(PolycubeCoordinates, OnTheSurfaceAndLessDistorted) {
               optimized.anisotropy_mean, raw.anisotropy_p95, optimized.anisotropy_p95, raw.anisotropy_p99,
               optimized.anisotropy_p99, raw.scale_p05, optimized.scale_p05, raw.scale_p95, optimized.scale_p95,
               raw.compressed, optimized.compressed);
-  // Never worse; on a mesh finer than the cubes (spot: 11.5k vertices) close to the goal of
-  // mean 1.3 / p95 1.8. Coarse meshes (sphere: 642 vertices, edges ~4 cubes at 32) keep their
+  // Never worse; on a mesh finer than the cubes (spot: 11.5k vertices) at the goal of mean
+  // 1.3 / p95 1.8 within a few percent. Coarse meshes (sphere: 642 vertices, edges ~4 cubes at 32) keep their
   // raw positions: interpolation across a triangle larger than a cube cuts under the surface.
   EXPECT_LE(optimized.anisotropy_p95, raw.anisotropy_p95 * 1.0001);
   EXPECT_LE(optimized.compressed, raw.compressed * 1.0001);
   if (name == "spot") {
-    EXPECT_LT(optimized.anisotropy_mean, 1.45);
-    EXPECT_LT(optimized.anisotropy_p95, 2.0);
-    EXPECT_LT(optimized.compressed, 0.005);
+    EXPECT_LT(optimized.anisotropy_mean, 1.35);
+    EXPECT_LT(optimized.anisotropy_p95, 1.95);
+    EXPECT_LT(optimized.compressed, 0.002);
+  }
+  // Cubes about as large as the triangles (bunny: edges ~0.9 cubes at 32): most triangles
+  // bend across polycube edges, yet the as-similar-as-possible map keeps p95 well under raw.
+  if (name == "bunny") {
+    EXPECT_LT(optimized.anisotropy_p95, 3.6);
+    EXPECT_LT(optimized.compressed, 0.006);
   }
 }
 

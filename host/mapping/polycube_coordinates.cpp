@@ -22,41 +22,79 @@ Optimization parseOptimization(std::string_view name) {
 
 namespace {
 
-// One weighted neighbour of a vertex.
-struct Neighbour {
-  uint32_t vertex;
-  double weight;
+// A mesh triangle in an orthonormal frame of its own plane: its area and the gradients of its
+// three hat functions, so that the Jacobian of the piecewise-linear map to images x_i is
+// sum_i x_i gradient_i^T (3 x 2). Degenerate triangles have area 0 and take no part.
+struct TriangleFrame {
+  glm::dvec2 gradient[3]{};
+  double area = 0.0;
 };
 
-// Clamped cotangent weights of the mesh's edges (the Dirichlet energy's; negative ones, from
-// obtuse angles, clamped to a small positive value so the average stays convex), as adjacency
-// lists in vertex order. Duplicate edges from the two triangles beside an edge are summed.
-std::vector<std::vector<Neighbour>> cotangentNeighbours(const Mesh& mesh) {
-  std::vector<std::vector<Neighbour>> neighbours(mesh.positions.size());
-  auto add = [&](uint32_t a, uint32_t b, double weight) {
-    for (Neighbour& n : neighbours[a])
-      if (n.vertex == b) {
-        n.weight += weight;
-        return;
-      }
-    neighbours[a].push_back({b, weight});
-  };
-  for (const glm::uvec3& triangle : mesh.triangles) {
-    const uint32_t v[3] = {triangle.x, triangle.y, triangle.z};
-    for (int corner = 0; corner < 3; ++corner) {
-      const uint32_t i = v[corner], j = v[(corner + 1) % 3], k = v[(corner + 2) % 3];
-      if (i == j || j == k || i == k) continue;
-      // The angle at i faces edge (j, k).
-      const glm::dvec3 a = glm::dvec3(mesh.positions[j]) - glm::dvec3(mesh.positions[i]);
-      const glm::dvec3 b = glm::dvec3(mesh.positions[k]) - glm::dvec3(mesh.positions[i]);
-      const double sine = glm::length(glm::cross(a, b));
-      if (!(sine > 0.0)) continue;
-      const double cotangent = std::max(glm::dot(a, b) / sine, 0.01);
-      add(j, k, 0.5 * cotangent);
-      add(k, j, 0.5 * cotangent);
-    }
+TriangleFrame triangleFrame(const glm::dvec3& p0, const glm::dvec3& p1, const glm::dvec3& p2) {
+  TriangleFrame frame;
+  const glm::dvec3 d1 = p1 - p0, d2 = p2 - p0;
+  const glm::dvec3 normal = glm::cross(d1, d2);
+  const double twice_area = glm::length(normal);
+  const double length = glm::length(d1);
+  if (!(twice_area > 1e-14 * glm::dot(d1, d1) + 1e-300) || !(length > 0.0)) return frame;
+  const glm::dvec3 e1 = d1 / length, e2 = glm::cross(normal / twice_area, e1);
+  // Edge matrix E = [u1 - u0, u2 - u0] = [[a, c], [b, d]]; J = [x1 - x0, x2 - x0] E^-1.
+  const double a = length, b = 0.0, c = glm::dot(d2, e1), d = glm::dot(d2, e2);
+  const double det = a * d - b * c;
+  frame.gradient[1] = glm::dvec2(d, -c) / det;
+  frame.gradient[2] = glm::dvec2(-b, a) / det;
+  frame.gradient[0] = -frame.gradient[1] - frame.gradient[2];
+  frame.area = 0.5 * twice_area;
+  return frame;
+}
+
+// The similarity closest to the 3 x 2 Jacobian `j` (Frobenius) in the plane of the image
+// triangle, oriented by `reference` (outward), its scale clamped to [low, high]: the local
+// step of an as-similar-as-possible energy with bounded area change. A flipped image triangle
+// gets an unflipped target, which pulls it back.
+glm::dmat2x3 closestSimilarity(const glm::dmat2x3& j, const glm::dvec3& reference, double low,
+                               double high) {
+  glm::dvec3 normal = glm::cross(j[0], j[1]);
+  const double length = glm::length(normal);
+  if (length > 1e-12 * (glm::dot(j[0], j[0]) + glm::dot(j[1], j[1]))) {
+    normal /= glm::dot(normal, reference) < 0.0 ? -length : length;
+  } else {
+    const double r = glm::length(reference);
+    if (!(r > 0.0)) return j;
+    normal = reference / r;
   }
-  return neighbours;
+  // An orthonormal frame (a, b) of the plane with a x b = normal.
+  glm::dvec3 a = j[0] - glm::dot(j[0], normal) * normal;
+  if (!(glm::dot(a, a) > 1e-24 * glm::dot(j[0], j[0]) + 1e-300)) {
+    a = std::fabs(normal.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
+    a -= glm::dot(a, normal) * normal;
+  }
+  a = glm::normalize(a);
+  const glm::dvec3 b = glm::cross(normal, a);
+  // In that frame J is [[m00, m01], [m10, m11]]; its conformal part is |q| times a rotation.
+  const double m00 = glm::dot(a, j[0]), m01 = glm::dot(a, j[1]);
+  const double m10 = glm::dot(b, j[0]), m11 = glm::dot(b, j[1]);
+  const double qx = 0.5 * (m00 + m11), qy = 0.5 * (m10 - m01);
+  const double q = std::hypot(qx, qy);
+  const double cosine = q > 0.0 ? qx / q : 1.0, sine = q > 0.0 ? qy / q : 0.0;
+  const double scale = std::clamp(q, low, high);
+  return glm::dmat2x3(scale * (cosine * a + sine * b), scale * (-sine * a + cosine * b));
+}
+
+// Area-weighted vertex normals (as the renderer interpolates them): mapPoint's side choice on
+// parts thinner than a cube.
+std::vector<glm::dvec3> vertexNormals(const Mesh& mesh) {
+  std::vector<glm::dvec3> sums(mesh.positions.size(), glm::dvec3(0.0));
+  for (const glm::uvec3& t : mesh.triangles) {
+    const glm::dvec3 a(mesh.positions[t.x]), b(mesh.positions[t.y]), c(mesh.positions[t.z]);
+    const glm::dvec3 weighted = glm::cross(b - a, c - a);
+    for (int corner = 0; corner < 3; ++corner) sums[t[corner]] += weighted;
+  }
+  for (glm::dvec3& n : sums) {
+    const double length = glm::length(n);
+    n = length > 0 ? glm::dvec3(glm::vec3(n / length)) : glm::dvec3(0, 1, 0);
+  }
+  return sums;
 }
 
 }  // namespace
@@ -66,57 +104,116 @@ std::vector<glm::vec3> optimizePolycubeCoordinates(const Mesh& mesh, const Polyc
                                                    PolycubeCoordinatesStats* stats) {
   const auto start = std::chrono::steady_clock::now();
   if (options.iterations < 0 || options.iterations > 10000)
-    throw Error("relaxation iterations must be in [0, 10000], not " + std::to_string(options.iterations));
+    throw Error("relaxation iterations must be in [0, 10000], not " +
+                std::to_string(options.iterations));
   if (!(options.step > 0.0 && options.step <= 1.0))
     throw Error("relaxation step must be in (0, 1], not " + std::to_string(options.step));
+  if (!(options.min_scale > 0.0 && options.min_scale <= 1.0 && options.max_scale >= 1.0))
+    throw Error("relaxation scale bounds must satisfy 0 < min_scale <= 1 <= max_scale");
   const glm::dvec3 origin(tables.uniforms.origin);
   const double cube_size = 1.0 / double(tables.uniforms.origin.w);
   auto toObject = [&](const glm::dvec3& g) { return origin + g * cube_size; };
 
-  // Start: every vertex's cell projection onto the polycube surface.
+  // Start: every vertex's cell projection onto the polycube surface, on the side its normal
+  // faces (as the renderer maps it).
   const size_t count = mesh.positions.size();
-  std::vector<glm::dvec3> image(count);
+  const std::vector<glm::dvec3> normals = vertexNormals(mesh);
+  std::vector<glm::dvec3> image(count), facelet(count);
   std::vector<uint8_t> mapped(count, 0);
   uint64_t unmapped = 0;
   for (size_t v = 0; v < count; ++v) {
-    const PolycellPoint point = mapPoint(tables, glm::dvec3(mesh.positions[v]));
+    const PolycellPoint point = mapPoint(tables, glm::dvec3(mesh.positions[v]), normals[v]);
     mapped[v] = point.mapped();
     image[v] = point.mapped() ? toObject(point.surface) : glm::dvec3(mesh.positions[v]);
+    facelet[v] = point.mapped() ? point.facelet_normal : normals[v];
     unmapped += !point.mapped();
   }
 
-  // Relaxation: each sweep moves every vertex part of the way to the cotangent-weighted
-  // average of its neighbours' images and projects it back onto the surface through its cell,
-  // lowering the map's Dirichlet energy (a discrete harmonic map onto the polycube, started at
-  // the raw projection, so it stays near it). Gauss-Seidel in vertex order: deterministic.
-  const std::vector<std::vector<Neighbour>> neighbours = cotangentNeighbours(mesh);
+  // Triangles in their own frames, and the triangles around each vertex (corner = 3t + c).
+  const size_t triangles = mesh.triangles.size();
+  std::vector<TriangleFrame> frames(triangles);
+  std::vector<uint32_t> first(count + 1, 0), corners(3 * triangles);
+  for (size_t t = 0; t < triangles; ++t) {
+    const glm::uvec3 tri = mesh.triangles[t];
+    if (tri.x != tri.y && tri.y != tri.z && tri.x != tri.z)
+      frames[t] = triangleFrame(glm::dvec3(mesh.positions[tri.x]),
+                                glm::dvec3(mesh.positions[tri.y]),
+                                glm::dvec3(mesh.positions[tri.z]));
+    for (int c = 0; c < 3; ++c) ++first[tri[c] + 1];
+  }
+  for (size_t v = 0; v < count; ++v) first[v + 1] += first[v];
+  {
+    std::vector<uint32_t> fill(first.begin(), first.end() - 1);
+    for (size_t t = 0; t < triangles; ++t)
+      for (int c = 0; c < 3; ++c) corners[fill[mesh.triangles[t][c]]++] = uint32_t(3 * t + c);
+  }
+  auto jacobian = [&](size_t t) {
+    const glm::uvec3 tri = mesh.triangles[t];
+    const TriangleFrame& f = frames[t];
+    glm::dmat2x3 j(0.0);
+    for (int c = 0; c < 3; ++c) {
+      j[0] += image[tri[c]] * f.gradient[c].x;
+      j[1] += image[tri[c]] * f.gradient[c].y;
+    }
+    return j;
+  };
+
   // Boundary vertices (on an edge with one triangle) stay at their projection: free ones
   // would slide inwards.
   std::vector<uint8_t> fixed(count, 0);
   {
     std::map<std::pair<uint32_t, uint32_t>, int> edge_count;
-    for (const glm::uvec3& t : mesh.triangles) {
-      const uint32_t v3[3] = {t.x, t.y, t.z};
-      for (int c = 0; c < 3; ++c) ++edge_count[{std::min(v3[c], v3[(c + 1) % 3]), std::max(v3[c], v3[(c + 1) % 3])}];
-    }
+    for (const glm::uvec3& t : mesh.triangles)
+      for (int c = 0; c < 3; ++c)
+        ++edge_count[{std::min(t[c], t[(c + 1) % 3]), std::max(t[c], t[(c + 1) % 3])}];
     for (const auto& [edge, n] : edge_count)
       if (n != 2) fixed[edge.first] = fixed[edge.second] = 1;
   }
+
+  // The polycube's area against the mesh's sets the scale of an ideal map; each triangle's
+  // target similarity keeps its scale within [min_scale, max_scale] of it.
+  const double polycube_area = double(tables.uniforms.bricks.w) * cube_size * cube_size;
+  const double mesh_area = meshArea(mesh);
+  const double scale = mesh_area > 0.0 ? std::sqrt(polycube_area / mesh_area) : 1.0;
+  const double low = options.min_scale * scale, high = options.max_scale * scale;
+
+  // Local/global iterations of an as-similar-as-possible energy: the sum over triangles of
+  // area * |J - T|^2, J the Jacobian of mesh triangle -> image triangle (3 x 2) and T the
+  // similarity closest to it with bounded scale (local step). For images on one face that is
+  // the map the renderer applies; across a polycube edge the image chord stands in for the
+  // unfolded triangle, which the cell projection of a small triangle near the edge is close
+  // to. The global step is one Gauss-Seidel sweep in vertex order: each vertex moves to the
+  // minimizer of its triangles' energy (a 3D point; the Hessian is a multiple of the identity,
+  // so within a flat face its projection is the constrained minimizer) and back onto the
+  // surface through its cell. Sequential: deterministic.
+  std::vector<glm::dmat2x3> targets(triangles, glm::dmat2x3(0.0));
   int sweeps = 0;
   for (; sweeps < options.iterations; ++sweeps) {
+    for (size_t t = 0; t < triangles; ++t) {
+      if (!(frames[t].area > 0.0)) continue;
+      const glm::uvec3 tri = mesh.triangles[t];
+      const glm::dvec3 reference = facelet[tri.x] + facelet[tri.y] + facelet[tri.z];
+      targets[t] = closestSimilarity(jacobian(t), reference, low, high);
+    }
     for (size_t v = 0; v < count; ++v) {
-      if (!mapped[v] || neighbours[v].empty() || fixed[v]) continue;
-      glm::dvec3 sum(0.0);
-      double total = 0.0;
-      for (const Neighbour& n : neighbours[v]) {
-        if (!mapped[n.vertex]) continue;
-        sum += n.weight * image[n.vertex];
-        total += n.weight;
+      if (!mapped[v] || fixed[v]) continue;
+      glm::dvec3 gradient(0.0);
+      double hessian = 0.0;
+      for (uint32_t k = first[v]; k < first[v + 1]; ++k) {
+        const uint32_t t = corners[k] / 3, c = corners[k] % 3;
+        const TriangleFrame& f = frames[t];
+        if (!(f.area > 0.0)) continue;
+        const glm::dmat2x3 residual = jacobian(t) - targets[t];
+        const glm::dvec2 g = f.gradient[c];
+        gradient += f.area * (residual[0] * g.x + residual[1] * g.y);
+        hessian += f.area * glm::dot(g, g);
       }
-      if (!(total > 0.0)) continue;
-      const glm::dvec3 moved = image[v] + options.step * (sum / total - image[v]);
-      const PolycellPoint point = mapPoint(tables, moved);
-      if (point.kind == PolycellKind::Direct) image[v] = toObject(point.surface);
+      if (!(hessian > 0.0)) continue;
+      const glm::dvec3 moved = image[v] - options.step * gradient / hessian;
+      const PolycellPoint point = mapPoint(tables, moved, normals[v]);
+      if (point.kind != PolycellKind::Direct) continue;
+      image[v] = toObject(point.surface);
+      facelet[v] = point.facelet_normal;
     }
   }
 
@@ -125,24 +222,27 @@ std::vector<glm::vec3> optimizePolycubeCoordinates(const Mesh& mesh, const Polyc
   // position's: blend towards the raw position by the vertex's mean edge length (in cubes).
   std::vector<double> edge_sum(count, 0.0), edge_n(count, 0.0);
   for (const glm::uvec3& t : mesh.triangles) {
-    const uint32_t v3[3] = {t.x, t.y, t.z};
     for (int c = 0; c < 3; ++c) {
-      const double l = glm::length(glm::dvec3(mesh.positions[v3[c]]) - glm::dvec3(mesh.positions[v3[(c + 1) % 3]]));
-      edge_sum[v3[c]] += l, edge_n[v3[c]] += 1;
-      edge_sum[v3[(c + 1) % 3]] += l, edge_n[v3[(c + 1) % 3]] += 1;
+      const uint32_t a = t[c], b = t[(c + 1) % 3];
+      const double l = glm::length(glm::dvec3(mesh.positions[a]) - glm::dvec3(mesh.positions[b]));
+      edge_sum[a] += l, edge_n[a] += 1;
+      edge_sum[b] += l, edge_n[b] += 1;
     }
   }
   std::vector<glm::vec3> positions(count);
   for (size_t v = 0; v < count; ++v) {
     const double length = edge_n[v] > 0 ? edge_sum[v] / edge_n[v] / cube_size : 0.0;
-    const double w = std::clamp((options.coarse_edge - length) / (options.coarse_edge - options.fine_edge), 0.0, 1.0);
-    positions[v] = glm::vec3(glm::dvec3(mesh.positions[v]) + w * (image[v] - glm::dvec3(mesh.positions[v])));
+    const double w = std::clamp(
+        (options.coarse_edge - length) / (options.coarse_edge - options.fine_edge), 0.0, 1.0);
+    const glm::dvec3 raw(mesh.positions[v]);
+    positions[v] = glm::vec3(raw + w * (image[v] - raw));
   }
   if (stats) {
     stats->vertices = count;
     stats->unmapped_vertices = unmapped;
     stats->iterations = sweeps;
-    stats->milliseconds = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    stats->milliseconds =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   }
   return positions;
 }

@@ -23,9 +23,13 @@ std::string_view optimizationName(Optimization optimization);  // "none", "relax
 Optimization parseOptimization(std::string_view name);
 
 struct PolycubeCoordinatesOptions {
-  int iterations = 30;  // relaxation sweeps (each O(vertices + edges)); measured on spot at 32:
-                        // anisotropy mean 1.34 at 20, 1.31 at 80, 1.45 at 200 (drift)
-  double step = 0.5;    // fraction of the move towards the weighted neighbour average
+  int iterations = 30;  // local/global iterations (each O(vertices + triangles)); measured on
+                        // spot at 32: anisotropy mean 1.28 at 30, p95 1.84
+  double step = 1.0;    // fraction of each vertex's move to its energy minimizer
+  // Bounds on a triangle's target scale, relative to sqrt(polycube area / mesh area): the
+  // map is as similar as possible (low anisotropy) with its area change kept within them.
+  double min_scale = 0.8;
+  double max_scale = 1.2;
   // Vertices whose mean edge is at most fine_edge cubes take the optimized position; at
   // coarse_edge and beyond the raw one; linear in between (see optimizePolycubeCoordinates).
   double fine_edge = 0.5;
@@ -40,11 +44,12 @@ struct PolycubeCoordinatesStats {
 };
 
 // Per-vertex object-space positions on the polycube surface of `tables` for `mesh` (the mesh
-// the tables were built for): each vertex's cell projection, relaxed by sweeps of
-// cotangent-weighted averaging of its neighbours' images projected back through their cells
-// (boundary vertices stay), then blended towards the raw position where the mesh is coarse
-// against the cubes. Deterministic (sequential sweeps in vertex order). Memory
-// O(vertices + triangles). Throws polytile::Error for options out of range.
+// the tables were built for): each vertex's cell projection on the side its normal faces, then
+// local/global iterations of an as-similar-as-possible energy of mesh triangle -> image
+// triangle, each vertex moved to its minimizer and projected back through its cell (boundary
+// vertices stay), then blended towards the raw position where the mesh is coarse against the
+// cubes. Deterministic (sequential sweeps in vertex order). Memory O(vertices + triangles).
+// Throws polytile::Error for options out of range.
 std::vector<glm::vec3> optimizePolycubeCoordinates(const Mesh& mesh, const PolycellTables& tables,
                                                    const PolycubeCoordinatesOptions& options = {},
                                                    PolycubeCoordinatesStats* stats = nullptr);
