@@ -103,7 +103,7 @@ class ViewerTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     display_ = new VirtualDisplay();
-    dir_ = new std::filesystem::path(test::scratchDir("viewer"));
+    dir_ = new std::filesystem::path();
     mesh_ = test::sharedAsset("meshes/spot.obj").string();
     texture_ = test::sharedAsset("textures/gimp-stone33.png").string();
   }
@@ -113,6 +113,9 @@ class ViewerTest : public ::testing::Test {
   }
   void SetUp() override {
     ASSERT_FALSE(display_->display().empty()) << "Xvfb (package xvfb) did not start";
+    // A folder per test: ctest runs the tests of this file as processes side by side.
+    *dir_ = test::scratchDir(std::string("viewer_") +
+                             ::testing::UnitTest::GetInstance()->current_test_info()->name());
   }
 
   // `polytile build` of spot with the options every test shares, plus `extra`.
