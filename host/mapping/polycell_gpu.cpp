@@ -19,6 +19,7 @@ static_assert(offsetof(gpu::PolytileUniforms, lattice) == 16 && offsetof(gpu::Po
 // The runtime upload (host/runtime/device_upload.h) into the context's device, owned here.
 struct PolycellResources::Impl {
   VkDevice device = VK_NULL_HANDLE;
+  VkShaderStageFlags stages = 0;
   PolytileDeviceObjects objects;
   ~Impl() { destroyPolytileDeviceObjects(device, objects); }
 };
@@ -27,6 +28,7 @@ PolycellResources::PolycellResources(gpu::Context& context, const PolycellTables
                                      const PolytileAsset& asset, VkShaderStageFlags stages)
     : impl_(std::make_unique<Impl>()) {
   impl_->device = context.device();
+  impl_->stages = stages;
   // A transient pool on the context's queue family, for the one upload submission.
   auto pool_info = gpu::makeInfo<VkCommandPoolCreateInfo>(VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO);
   pool_info.flags = VK_COMMAND_POOL_CREATE_TRANSIENT_BIT;
@@ -41,6 +43,7 @@ PolycellResources::PolycellResources(gpu::Context& context, const PolycellTables
 PolycellResources::~PolycellResources() = default;
 VkDescriptorSetLayout PolycellResources::setLayout() const { return impl_->objects.set_layout; }
 VkDescriptorSet PolycellResources::set() const { return impl_->objects.set; }
+VkShaderStageFlags PolycellResources::stages() const { return impl_->stages; }
 uint64_t PolycellResources::deviceBytes() const { return impl_->objects.device_bytes; }
 
 namespace {

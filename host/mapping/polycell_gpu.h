@@ -32,6 +32,10 @@ class PolycellResources {
   PolycellResources& operator=(const PolycellResources&) = delete;
 
   VkDescriptorSetLayout setLayout() const;
+  // Resources made with the same stages have identically defined set layouts (a uniform
+  // block, the table words, one tile array), so a pipeline made with one's layout binds
+  // another's set (Vulkan's layout compatibility): swapping assets rebuilds no pipeline.
+  VkShaderStageFlags stages() const;
   VkDescriptorSet set() const;  // bind at the index the shader's POLYTILE_SET names
   uint64_t deviceBytes() const;  // tables + tiles + uniforms
 

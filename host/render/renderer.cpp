@@ -216,7 +216,7 @@ struct Renderer::Impl {
   gpu::UniqueDescriptorSetLayout set_layout;
   gpu::UniquePipelineLayout pipeline_layout;
   const PolycellResources* polycell = nullptr;
-  VkDescriptorSetLayout polycell_set_layout = VK_NULL_HANDLE;  // of polycell_layout
+  VkShaderStageFlags polycell_stages = 0;  // of the set layout polycell_layout was made with
   gpu::UniquePipelineLayout polycell_layout;  // set 0 + the polycell include's set 1
   gpu::UniqueDescriptorPool descriptor_pool;  // frees the sets
   VkDescriptorSet mip_set = VK_NULL_HANDLE, level0_set = VK_NULL_HANDLE;
@@ -709,12 +709,15 @@ Renderer::~Renderer() = default;
 
 void Renderer::setPolycell(const PolycellResources* resources) {
   impl_->polycell = resources;
-  if (resources == nullptr || resources->setLayout() == impl_->polycell_set_layout) return;
+  if (resources == nullptr) return;
+  // An identically defined set layout (same stages) is compatible: the pipelines stay. The
+  // pipeline layout made with the first one stays valid after that one is destroyed.
+  if (impl_->polycell_layout && resources->stages() == impl_->polycell_stages) return;
   // A new set layout: pipelines made with the old polycell layout are stale.
   for (auto it = impl_->pipelines.begin(); it != impl_->pipelines.end();)
     it = isPolycellMode(std::get<1>(it->first)) ? impl_->pipelines.erase(it) : std::next(it);
-  impl_->polycell_set_layout = resources->setLayout();
-  const VkDescriptorSetLayout layouts[2] = {impl_->set_layout.get(), impl_->polycell_set_layout};
+  impl_->polycell_stages = resources->stages();
+  const VkDescriptorSetLayout layouts[2] = {impl_->set_layout.get(), resources->setLayout()};
   static_assert(gpu::kRenderSet == 0 && gpu::kRenderPolytileSet == 1);
   auto layout_info = gpu::makeInfo<VkPipelineLayoutCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO);
   layout_info.setLayoutCount = 2;

@@ -120,6 +120,8 @@ void Rebuilder::run(RebuildRequest request) {
     result.timings_ms.emplace_back("tile_synthesis", report.tile_timings.synthesis_ms);
     stage("asset");
     result.asset = makeAsset(mesh_, report, options);
+    stage("tables");
+    result.tables = buildPolycellTables(result.asset, &mesh_);
     request.options = options;
   } catch (const std::exception& error) {
     result.error = error.what();

@@ -15,6 +15,7 @@
 #include "asset/asset.h"
 #include "core/mesh.h"
 #include "io/image_io.h"
+#include "mapping/polycell_map.h"
 #include "pipeline/build_pipeline.h"
 
 namespace polytile {
@@ -34,7 +35,8 @@ struct RebuildRequest {
 
 struct RebuildResult {
   RebuildRequest request;
-  PolytileAsset asset;                                     // empty when error is set
+  PolytileAsset asset;    // empty when error is set
+  PolycellTables tables;  // its lookup tables, built on the worker too
   std::vector<std::pair<std::string, double>> timings_ms;  // stage timings, in order
   double total_ms = 0.0;
   std::string error;  // non-empty: the build failed, with this message

@@ -491,14 +491,14 @@ void Viewer::takeRebuild() {
     return;
   }
   if (result->request.kind == RebuildKind::Naive) {
-    scene_->setNaiveAsset(std::move(result->asset));
+    scene_->setNaiveAsset(std::move(result->asset), &result->tables);
     return;
   }
   build_options_ = result->request.options;
   texture_name_ = result->request.texture_name;
   build_timings_ = result->timings_ms;
   build_ms_ = result->total_ms;
-  scene_->setAsset(std::move(result->asset), result->request.texture);
+  scene_->setAsset(std::move(result->asset), result->request.texture, &result->tables);
   status_ = "rebuilt in " + std::to_string(int(std::lround(result->total_ms))) + " ms";
 }
 
@@ -852,6 +852,9 @@ void Viewer::writeStats() {
   json["vsync"] = options_.vsync;
   json["viewer_frame_ms_median"] = median(settled(frame_ms_));
   json["viewer_gpu_ms_median"] = median(settled(gpu_ms_));
+  // The longest frame after the first few: a rebuild landing (tables, upload) shows here.
+  const std::vector<double> later = settled(frame_ms_);
+  json["viewer_frame_ms_max"] = later.empty() ? 0.0 : *std::max_element(later.begin(), later.end());
   json["headless_gpu_ms_median"] = median(headless.gpu_frame_ms);
   json["headless_frame_ms_median"] = median(headless_wall);
   json["build_ms"] = build_ms_;

@@ -17,11 +17,12 @@ ViewerScene::ViewerScene(gpu::Context& context, const Mesh& mesh, const Image& t
 
 ViewerScene::~ViewerScene() = default;
 
-void ViewerScene::setAsset(PolytileAsset asset, const Image& texture) {
+void ViewerScene::setAsset(PolytileAsset asset, const Image& texture,
+                           const PolycellTables* tables) {
   checkAssetMesh(asset, mesh_, "view");
+  const PolycellTables built = tables ? PolycellTables{} : buildPolycellTables(asset, &mesh_);
   VK_CHECK(vkDeviceWaitIdle(context_.device()));
   last_renderer_ = nullptr;
-  naive_renderer_.reset();
   naive_resources_.reset();
   polycube_renderer_.reset();
   const bool new_texture = texture.rgba != texture_.rgba || texture.width != texture_.width;
@@ -30,8 +31,7 @@ void ViewerScene::setAsset(PolytileAsset asset, const Image& texture) {
   cubes_ = 0;
   for (uint8_t solid : asset_.occupancy.solid) cubes_ += solid != 0;
   // Resources before the renderer that binds them; the old ones go after it.
-  auto resources =
-      std::make_unique<PolycellResources>(context_, buildPolycellTables(asset_, &mesh_), asset_);
+  auto resources = std::make_unique<PolycellResources>(context_, tables ? *tables : built, asset_);
   if (!mesh_renderer_ || new_texture)
     mesh_renderer_ = std::make_unique<Renderer>(context_, mesh_, texture_);
   mesh_renderer_->setPolycell(resources.get());
@@ -40,16 +40,12 @@ void ViewerScene::setAsset(PolytileAsset asset, const Image& texture) {
   polycube_mesh_ = polycubeMesh(asset_);
 }
 
-void ViewerScene::setNaiveAsset(PolytileAsset asset) {
+void ViewerScene::setNaiveAsset(PolytileAsset asset, const PolycellTables* tables) {
   checkAssetMesh(asset, mesh_, "view");
+  const PolycellTables built = tables ? PolycellTables{} : buildPolycellTables(asset, &mesh_);
   VK_CHECK(vkDeviceWaitIdle(context_.device()));
-  if (last_renderer_ == naive_renderer_.get()) last_renderer_ = nullptr;
-  naive_renderer_.reset();
-  naive_resources_ =
-      std::make_unique<PolycellResources>(context_, buildPolycellTables(asset, &mesh_), asset);
-  naive_renderer_ = std::make_unique<Renderer>(context_, mesh_, texture_);
-  naive_renderer_->setPolycell(naive_resources_.get());
-  naive_renderer_->setPolytilePositions(asset.polycube_positions);
+  mesh_renderer_->setPolycell(resources_.get());
+  naive_resources_ = std::make_unique<PolycellResources>(context_, tables ? *tables : built, asset);
 }
 
 bool ViewerScene::canDraw(RenderShader shader) const {
@@ -64,7 +60,6 @@ Renderer& ViewerScene::rendererFor(RenderShader shader) {
                 (shader == RenderShader::Naive && !texture_.rgba.empty()
                      ? " shader's tiles are not built yet"
                      : " shader needs the texture (--texture)"));
-  if (shader == RenderShader::Naive) return *naive_renderer_;
   if (shader == RenderShader::Polycube) {
     if (!polycube_renderer_) {
       polycube_renderer_ = std::make_unique<Renderer>(context_, polycube_mesh_, Image{});
@@ -72,6 +67,9 @@ Renderer& ViewerScene::rendererFor(RenderShader shader) {
     }
     return *polycube_renderer_;
   }
+  // The previous frame has completed (one frame in flight), so the set can change.
+  mesh_renderer_->setPolycell(shader == RenderShader::Naive ? naive_resources_.get()
+                                                            : resources_.get());
   return *mesh_renderer_;
 }
 

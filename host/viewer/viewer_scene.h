@@ -10,6 +10,7 @@
 #include "asset/asset.h"
 #include "core/mesh.h"
 #include "io/image_io.h"
+#include "mapping/polycell_map.h"
 #include "pipeline/render_pipeline.h"
 
 namespace polytile {
@@ -29,11 +30,12 @@ class ViewerScene {
   ViewerScene(const ViewerScene&) = delete;
   ViewerScene& operator=(const ViewerScene&) = delete;
 
-  // A new asset for the same mesh (a rebuild), with the texture it was built from. Waits for
-  // the device.
-  void setAsset(PolytileAsset asset, const Image& texture);
+  // A new asset for the same mesh (a rebuild), with the texture it was built from and its
+  // lookup tables (buildPolycellTables(asset, &mesh); built here when null). Waits for the
+  // device.
+  void setAsset(PolytileAsset asset, const Image& texture, const PolycellTables* tables = nullptr);
   // The naive ablation's asset (the same polycube with unmatched tiles), from a rebuild.
-  void setNaiveAsset(PolytileAsset asset);
+  void setNaiveAsset(PolytileAsset asset, const PolycellTables* tables = nullptr);
   bool hasNaiveAsset() const { return naive_resources_ != nullptr; }
 
   const PolytileAsset& asset() const { return asset_; }
@@ -67,7 +69,9 @@ class ViewerScene {
   Bounds bounds_;
   uint64_t cubes_ = 0;
   std::unique_ptr<PolycellResources> resources_, naive_resources_;
-  std::unique_ptr<Renderer> mesh_renderer_, naive_renderer_, polycube_renderer_;
+  // The naive tiles are drawn by the mesh's renderer with their own set: the set layouts are
+  // compatible, so switching keeps the pipelines.
+  std::unique_ptr<Renderer> mesh_renderer_, polycube_renderer_;
   Mesh polycube_mesh_;
   Renderer* last_renderer_ = nullptr;
 };
