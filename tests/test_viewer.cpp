@@ -248,6 +248,22 @@ TEST_F(ViewerTest, FollowsAResizedWindowAndShaderKeys) {
   EXPECT_GT(d.within_two, 0.999);
 }
 
+TEST_F(ViewerTest, WithoutATextureTheTexturedShadersFallBackToPolytile) {
+  // An asset alone: triplanar and naive need the texture, so the view shows polytile (and a
+  // script that asks for naive tiles does not wait for them).
+  const std::string asset = build("seed1", "--resolution 20 --seed 1");
+  const std::string shot = (*dir_ / "untextured.png").string();
+  const test::CliResult result =
+      test::runCli("view --mesh " + mesh_ + " --asset " + asset +
+                       " --no-vsync --no-panel --width 480 --height 270 " +
+                       "--frames 3 --shader naive --script 'R,2' --screenshot " + shot,
+                   "DISPLAY=" + display_->display());
+  expectClean(result);
+  const Difference d = compare(loadImage(shot), render(asset, "--width 480 --height 270"));
+  EXPECT_LT(d.mean, 0.5);
+  EXPECT_GT(d.within_two, 0.999);
+}
+
 TEST_F(ViewerTest, BadInputsGetOneLineErrors) {
   const std::string asset = build("seed1", "--resolution 20 --seed 1");
   test::CliResult result =

@@ -396,6 +396,7 @@ class Viewer {
   RenderShader shader_;
   bool lit_ = true, panel_ = true;
   bool naive_wanted_ = false;
+  bool naive_failed_ = false;  // not asked again (a script would wait for it forever)
   std::string status_;
   int screenshots_ = 0;
   size_t script_next_ = 0;
@@ -488,6 +489,7 @@ void Viewer::takeRebuild() {
   if (!result) return;
   if (!result->error.empty()) {
     status_ = "rebuild failed: " + result->error;
+    naive_failed_ = naive_failed_ || result->request.kind == RebuildKind::Naive;
     return;
   }
   if (result->request.kind == RebuildKind::Naive) {
@@ -499,6 +501,7 @@ void Viewer::takeRebuild() {
   build_timings_ = result->timings_ms;
   build_ms_ = result->total_ms;
   scene_->setAsset(std::move(result->asset), result->request.texture, &result->tables);
+  naive_failed_ = false;  // the next naive tiles are of the new asset
   status_ = "rebuilt in " + std::to_string(int(std::lround(result->total_ms))) + " ms";
 }
 
@@ -618,9 +621,14 @@ void Viewer::handleInput(double /*frame_seconds*/) {
   }
   input_events_.keys.clear();
   // The naive tiles are built on first use (and again after each rebuild).
-  naive_wanted_ = shader_ == RenderShader::Naive && !scene_->hasNaiveAsset();
-  if (naive_wanted_ && !rebuilder_->busy() && !scene_->texture().rgba.empty())
+  const bool textured = !scene_->texture().rgba.empty();
+  naive_wanted_ =
+      shader_ == RenderShader::Naive && !scene_->hasNaiveAsset() && textured && !naive_failed_;
+  if (naive_wanted_ && !rebuilder_->busy())
     requestRebuild(RebuildKind::Naive, build_options_, scene_->texture(), texture_name_);
+  if (renderShaderNeedsTexture(shader_) && !textured)
+    status_ = "the " + std::string(renderShaderName(shader_)) +
+              " shader needs the texture (--texture); showing polytile";
 }
 
 std::string Viewer::titleText(double fps) const {
