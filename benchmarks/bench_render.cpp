@@ -2,8 +2,8 @@
 // off, unlit, gimp-brick; GPU timestamps around the render pass, median of 50 frames after 10
 // warm-up frames. Plain (one fetch, the cost floor), triplanar (three fetches + blend, the
 // engine baseline) and polytile (the polycell include, forward; asset at resolution 32, T 64)
-// side by side, with trilinear filtering and with level 0 only; the summary lines give the
-// ratios.
+// side by side, with trilinear filtering and with level 0 only, and the deferred path (G-buffer
+// pass + compute mapping and shading of every pixel); the summary lines give the ratios.
 #include <algorithm>
 #include <cstdio>
 #include <string>
@@ -53,30 +53,72 @@ double frameMs(Renderer& renderer, ShadingMode mode, bool mipmaps) {
   return median({result.gpu_frame_ms.begin() + kWarmupFrames, result.gpu_frame_ms.end()});
 }
 
+// The deferred path's GPU time per frame: the G-buffer pass plus the compute pass that maps
+// and shades every pixel (renderDeferred without its host round trip), median of
+// kDeferredFrames frames after one warm-up.
+constexpr int kDeferredFrames = 10;
+double deferredFrameMs(Renderer& renderer, GpuPolycellMapper& mapper, bool mipmaps) {
+  RenderOptions options;
+  options.width = 1280;
+  options.height = 720;
+  std::vector<double> frames;
+  for (int frame = 0; frame <= kDeferredFrames; ++frame) {
+    const GBuffer gbuffer = renderer.renderGBuffer(options);
+    GpuPolycellMapper::ShadeInput input;
+    input.positions = gbuffer.position;
+    input.ddx = gbuffer.ddx;
+    input.ddy = gbuffer.ddy;
+    input.normals = gbuffer.normal;
+    input.lit = false;
+    input.mip0 = !mipmaps;
+    mapper.shade(input);
+    if (gbuffer.gpu_ms <= 0 || mapper.lastShadeGpuMs() <= 0)
+      throw Error("the device's queue has no timestamps; GPU frame times cannot be measured");
+    if (frame > 0) frames.push_back(gbuffer.gpu_ms + mapper.lastShadeGpuMs());
+  }
+  return median(frames);
+}
+
 struct Comparison {
-  double plain_ms = 0, triplanar_ms = 0, polytile_ms = 0;  // medians over the rounds
-  double ratio = 0, polytile_plain = 0, polytile_triplanar = 0;
+  double plain_ms = 0, triplanar_ms = 0, polytile_ms = 0, deferred_ms = 0;  // medians over rounds
+  double ratio = 0, polytile_plain = 0, polytile_triplanar = 0, deferred_plain = 0,
+         deferred_triplanar = 0;
 };
 
 // One iteration = one round; the counters are the medians over all rounds.
-void compareModes(benchmark::State& state, Renderer& renderer, bool mipmaps, Comparison& out) {
-  std::vector<double> plain, triplanar, polytile, ratio, polytile_plain, polytile_triplanar;
+void compareModes(benchmark::State& state, Renderer& renderer, GpuPolycellMapper& mapper,
+                  bool mipmaps, Comparison& out) {
+  std::vector<double> plain, triplanar, polytile, deferred, ratio, polytile_plain,
+      polytile_triplanar, deferred_plain, deferred_triplanar;
   for (auto _ : state) {
     plain.push_back(frameMs(renderer, ShadingMode::Plain, mipmaps));
     triplanar.push_back(frameMs(renderer, ShadingMode::Triplanar, mipmaps));
     polytile.push_back(frameMs(renderer, ShadingMode::Polytile, mipmaps));
+    deferred.push_back(deferredFrameMs(renderer, mapper, mipmaps));
     ratio.push_back(triplanar.back() / plain.back());
     polytile_plain.push_back(polytile.back() / plain.back());
     polytile_triplanar.push_back(polytile.back() / triplanar.back());
+    deferred_plain.push_back(deferred.back() / plain.back());
+    deferred_triplanar.push_back(deferred.back() / triplanar.back());
   }
-  out = {median(plain), median(triplanar), median(polytile), median(ratio), median(polytile_plain),
-         median(polytile_triplanar)};
+  out = {median(plain),
+         median(triplanar),
+         median(polytile),
+         median(deferred),
+         median(ratio),
+         median(polytile_plain),
+         median(polytile_triplanar),
+         median(deferred_plain),
+         median(deferred_triplanar)};
   state.counters["plain_gpu_ms"] = out.plain_ms;
   state.counters["triplanar_gpu_ms"] = out.triplanar_ms;
   state.counters["polytile_gpu_ms"] = out.polytile_ms;
   state.counters["triplanar/plain"] = out.ratio;
   state.counters["polytile/plain"] = out.polytile_plain;
   state.counters["polytile/triplanar"] = out.polytile_triplanar;
+  state.counters["deferred_gpu_ms"] = out.deferred_ms;
+  state.counters["deferred/plain"] = out.deferred_plain;
+  state.counters["deferred/triplanar"] = out.deferred_triplanar;
 }
 
 }  // namespace
@@ -99,17 +141,18 @@ int main(int argc, char** argv) {
     const PolycellResources resources(context, tables, asset);
     Renderer renderer(context, mesh, texture);
     renderer.setPolycell(&resources);
+    GpuPolycellMapper mapper(context, resources);
     // Trilinear is what the baselines ship with; level 0 only isolates the fetch count from
     // mip selection (on lavapipe a magnified fetch reads one level, a minified one two).
     Comparison trilinear, level0;
     benchmark::RegisterBenchmark(
         "render_spot_1280x720/trilinear",
-        [&](benchmark::State& state) { compareModes(state, renderer, true, trilinear); })
+        [&](benchmark::State& state) { compareModes(state, renderer, mapper, true, trilinear); })
         ->Iterations(kRounds)
         ->Unit(benchmark::kMillisecond);
     benchmark::RegisterBenchmark(
         "render_spot_1280x720/mip0",
-        [&](benchmark::State& state) { compareModes(state, renderer, false, level0); })
+        [&](benchmark::State& state) { compareModes(state, renderer, mapper, false, level0); })
         ->Iterations(kRounds)
         ->Unit(benchmark::kMillisecond);
     benchmark::RunSpecifiedBenchmarks();
@@ -118,10 +161,13 @@ int main(int argc, char** argv) {
          {std::pair{"trilinear", trilinear}, std::pair{"mip 0", level0}})
       if (result.plain_ms > 0)
         std::printf(
-            "spot 1280x720 %s on %s: plain %.2f ms, triplanar %.2f ms, polytile %.2f ms (GPU, median); "
-            "triplanar / plain %.2f, polytile / plain %.2f, polytile / triplanar %.2f\n",
-            name, device.c_str(), result.plain_ms, result.triplanar_ms, result.polytile_ms, result.ratio,
-            result.polytile_plain, result.polytile_triplanar);
+            "spot 1280x720 %s on %s: plain %.2f ms, triplanar %.2f ms, polytile %.2f ms forward, "
+            "%.2f ms deferred (GPU, median); triplanar / plain %.2f, polytile / plain %.2f "
+            "forward, "
+            "%.2f deferred, polytile / triplanar %.2f forward, %.2f deferred\n",
+            name, device.c_str(), result.plain_ms, result.triplanar_ms, result.polytile_ms,
+            result.deferred_ms, result.ratio, result.polytile_plain, result.deferred_plain,
+            result.polytile_triplanar, result.deferred_triplanar);
   } catch (const std::exception& error) {
     std::fprintf(stderr, "bench_render: %s\n", error.what());
     return 1;

@@ -8,6 +8,7 @@
 #include "vk/buffer.h"
 #include "vk/check.h"
 #include "vk/context.h"
+#include "vk/gpu_timer.h"
 #include "vk/shaders.h"
 
 namespace polytile {
@@ -62,11 +63,12 @@ struct PointPipeline {
   gpu::UniquePipelineLayout layout;
   gpu::UniquePipeline pipeline;
   gpu::UniqueDescriptorPool pool;
+  gpu::GpuTimer timer;
   uint32_t buffers = 0;
 
   PointPipeline(gpu::Context& context, VkDescriptorSetLayout polycell_layout, const char* shader_id,
                 uint32_t buffer_count, uint32_t push_bytes)
-      : buffers(buffer_count) {
+      : timer(context), buffers(buffer_count) {
     const VkDevice device = context.device();
     std::vector<VkDescriptorSetLayoutBinding> bindings(buffer_count);
     for (uint32_t i = 0; i < buffer_count; ++i)
@@ -119,8 +121,9 @@ struct PointPipeline {
   }
 
   // One submission: binds `storage` as set 0 and the polycell set as set 1, then dispatches
-  // `count` invocations in groups of kMapGroupSize, pushing {first, count} + `extra`.
-  void run(gpu::Context& context, VkDescriptorSet polycell_set, std::span<const gpu::Buffer* const> storage,
+  // `count` invocations in groups of kMapGroupSize, pushing {first, count} + `extra`. Returns
+  // the dispatches' GPU time in milliseconds (0 without timestamps).
+  double run(gpu::Context& context, VkDescriptorSet polycell_set, std::span<const gpu::Buffer* const> storage,
            uint32_t count, std::span<const std::byte> extra) {
     const VkDevice device = context.device();
     auto allocate = gpu::makeInfo<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
@@ -146,6 +149,7 @@ struct PointPipeline {
     std::vector<std::byte> push(sizeof(MapBatch) + extra.size());
     if (!extra.empty()) std::memcpy(push.data() + sizeof(MapBatch), extra.data(), extra.size());
     context.submitAndWait([&](VkCommandBuffer command_buffer) {
+      timer.begin(command_buffer);
       vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline.get());
       const VkDescriptorSet sets[2] = {set, polycell_set};
       vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE, layout.get(), 0, 2, sets, 0, nullptr);
@@ -157,10 +161,12 @@ struct PointPipeline {
                            push.data());
         vkCmdDispatch(command_buffer, std::min(max_groups, groups - group), 1, 1);
       }
+      timer.end(command_buffer);
       gpu::memoryBarrier(command_buffer, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
                          VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
     });
     VK_CHECK(vkFreeDescriptorSets(device, pool.get(), 1, &set));
+    return timer.milliseconds().value_or(0.0);
   }
 };
 
@@ -175,6 +181,7 @@ struct GpuPolycellMapper::Impl {
   gpu::Context& context;
   VkDescriptorSet polycell_set;
   PointPipeline map_pipeline, shade_pipeline;
+  double shade_gpu_ms = 0.0;  // of the last shade()
   Impl(gpu::Context& c, const PolycellResources& resources)
       : context(c),
         polycell_set(resources.set()),
@@ -221,12 +228,15 @@ std::vector<GpuPolycellPoint> GpuPolycellMapper::map(std::span<const glm::vec3> 
   return results;
 }
 
+double GpuPolycellMapper::lastShadeGpuMs() const { return impl_->shade_gpu_ms; }
+
 std::vector<glm::vec4> GpuPolycellMapper::shade(const ShadeInput& input) {
   gpu::Context& context = impl_->context;
   const size_t pixels = input.positions.size();
   if (input.ddx.size() != pixels || input.ddy.size() != pixels || input.normals.size() != pixels)
     throw Error("GpuPolycellMapper::shade: the G-buffer's planes differ in size");
   std::vector<glm::vec4> colours(pixels);
+  impl_->shade_gpu_ms = 0.0;
   const ShadeConstants constants{input.lit ? 1u : 0u, input.mip0 ? 1u : 0u, glm::vec4(input.camera_position, 1.0f),
                                  glm::vec4(input.light_direction, 0.0f)};
   for (size_t start = 0; start < pixels; start += kMapBatch) {
@@ -239,7 +249,8 @@ std::vector<glm::vec4> GpuPolycellMapper::shade(const ShadeInput& input) {
     }
     const gpu::Buffer out(context, bytes, gpu::MemoryDomain::Readback);
     const gpu::Buffer* storage[5] = {&planes[0], &planes[1], &planes[2], &planes[3], &out};
-    impl_->shade_pipeline.run(context, impl_->polycell_set, storage, count, std::as_bytes(std::span(&constants, 1)));
+    impl_->shade_gpu_ms +=
+        impl_->shade_pipeline.run(context, impl_->polycell_set, storage, count, std::as_bytes(std::span(&constants, 1)));
     std::memcpy(colours.data() + start, out.mapped(), bytes);
   }
   return colours;

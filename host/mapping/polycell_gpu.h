@@ -76,6 +76,9 @@ class GpuPolycellMapper {
   };
   // Linear RGB, alpha 1 on covered pixels.
   std::vector<glm::vec4> shade(const ShadeInput& input);
+  // GPU time of the last shade()'s dispatches, milliseconds (0 without timestamps): with the
+  // G-buffer pass's, the deferred path's frame time (the uploads and read-back excluded).
+  double lastShadeGpuMs() const;
 
  private:
   struct Impl;

@@ -83,6 +83,7 @@ struct GBuffer {
                                     // (dFdxFine, dFdyFine), w = 0
   std::vector<glm::vec4> normal;    // xyz: unit object-space normal (16-bit float), w = 1
   std::vector<uint8_t> coverage;    // 1 where the mesh covers the pixel centre, else 0
+  double gpu_ms = 0;                // GPU time of the pass (0 without timestamps)
 };
 
 // GPU resources for drawing one mesh with one texture: vertex buffers with area-weighted

@@ -19,6 +19,7 @@
 #include "vk/buffer.h"
 #include "vk/check.h"
 #include "vk/context.h"
+#include "vk/gpu_timer.h"
 
 namespace polytile {
 namespace {
@@ -207,7 +208,6 @@ struct Renderer::Impl {
   uint32_t vertex_count = 0;
   uint32_t index_count = 0;
   bool has_texture = false;
-  uint32_t timestamp_bits = 0;  // 0: the queue cannot write timestamps
 
   gpu::Buffer vertices, indices, uniforms;  // vertices: vertex_count positions, then normals
   gpu::Buffer polytile_positions;           // empty: the positions are mapped
@@ -220,7 +220,7 @@ struct Renderer::Impl {
   gpu::UniquePipelineLayout polycell_layout;  // set 0 + the polycell include's set 1
   gpu::UniqueDescriptorPool descriptor_pool;  // frees the sets
   VkDescriptorSet mip_set = VK_NULL_HANDLE, level0_set = VK_NULL_HANDLE;
-  gpu::UniqueQueryPool query_pool;  // two timestamps, reused by every frame
+  gpu::GpuTimer timer;  // around every frame's render pass
   // Declared before the targets and pipelines that were made with them.
   std::map<std::pair<Pass, VkSampleCountFlagBits>, gpu::UniqueRenderPass> render_passes;
   std::map<std::tuple<Pass, ShadingMode, VkSampleCountFlagBits>, gpu::UniquePipeline> pipelines;
@@ -240,8 +240,6 @@ struct Renderer::Impl {
   // One frame's render pass (between two timestamps when the queue has them).
   void recordPass(VkCommandBuffer command_buffer, Pass pass, VkPipeline pipeline, VkDescriptorSet set,
                   std::span<const VkClearValue> clear_values, bool polycell_set);
-  // GPU time of the last recorded pass (waits for it); nullopt without timestamps.
-  std::optional<double> readFrameMs();
   // The checks, pipeline, targets, uniforms and clear values of a forward render.
   struct ForwardFrame {
     VkPipeline pipeline = VK_NULL_HANDLE;
@@ -254,7 +252,7 @@ struct Renderer::Impl {
 };
 
 Renderer::Impl::Impl(gpu::Context& context_in, const Mesh& mesh, const Image& texture_image)
-    : context(context_in) {
+    : context(context_in), timer(context_in) {
   validateMesh(mesh, "Renderer");
   if (mesh.positions.size() > UINT32_MAX || mesh.triangles.size() > UINT32_MAX / 3)
     throw Error("Renderer: " + std::to_string(mesh.triangles.size()) + " triangles over " +
@@ -275,7 +273,6 @@ Renderer::Impl::Impl(gpu::Context& context_in, const Mesh& mesh, const Image& te
   if (!(family.queueFlags & VK_QUEUE_GRAPHICS_BIT))
     throw Error("Renderer: the queue polytile uses on " + std::string(context.deviceName()) +
                 " has no graphics support; rendering needs a graphics queue");
-  timestamp_bits = limits.timestampPeriod > 0 ? family.timestampValidBits : 0;
   if (!gpu::hasFormatFeatures(context, kDepthFormat,
                               VK_FORMAT_FEATURE_DEPTH_STENCIL_ATTACHMENT_BIT))
     throw Error("Renderer: " + std::string(context.deviceName()) +
@@ -430,15 +427,6 @@ Renderer::Impl::Impl(gpu::Context& context_in, const Mesh& mesh, const Image& te
     vkUpdateDescriptorSets(device, 2, writes, 0, nullptr);
   }
 
-  if (timestamp_bits > 0) {
-    auto query_info =
-        gpu::makeInfo<VkQueryPoolCreateInfo>(VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO);
-    query_info.queryType = VK_QUERY_TYPE_TIMESTAMP;
-    query_info.queryCount = 2;
-    VkQueryPool raw_query_pool = VK_NULL_HANDLE;
-    VK_CHECK(vkCreateQueryPool(device, &query_info, nullptr, &raw_query_pool));
-    query_pool = gpu::UniqueQueryPool(device, raw_query_pool);
-  }
 }
 
 void Renderer::Impl::checkDevice(Pass pass, const RenderOptions& options, const char* what) const {
@@ -628,10 +616,7 @@ void Renderer::Impl::recordPass(VkCommandBuffer command_buffer, Pass pass, VkPip
                                 VkDescriptorSet set, std::span<const VkClearValue> clear_values,
                                 bool polycell_set) {
   const Targets& target = *targets;
-  if (query_pool) {
-    vkCmdResetQueryPool(command_buffer, query_pool.get(), 0, 2);
-    vkCmdWriteTimestamp(command_buffer, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, query_pool.get(), 0);
-  }
+  timer.begin(command_buffer);
   auto begin = gpu::makeInfo<VkRenderPassBeginInfo>(VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO);
   begin.renderPass = renderPass(pass, target.samples);
   begin.framebuffer = target.framebuffer.get();
@@ -639,10 +624,17 @@ void Renderer::Impl::recordPass(VkCommandBuffer command_buffer, Pass pass, VkPip
   begin.clearValueCount = uint32_t(clear_values.size());
   begin.pClearValues = clear_values.data();
   vkCmdBeginRenderPass(command_buffer, &begin, VK_SUBPASS_CONTENTS_INLINE);
-  vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_handle);
   const VkViewport viewport{0, 0, float(target.width), float(target.height), 0, 1};
   vkCmdSetViewport(command_buffer, 0, 1, &viewport);
   vkCmdSetScissor(command_buffer, 0, 1, &begin.renderArea);
+  const VkBuffer vertex_buffers[kVertexBindingCount] = {
+      vertices.get(), vertices.get(),
+      polytile_positions.get() != VK_NULL_HANDLE ? polytile_positions.get() : vertices.get()};
+  const VkDeviceSize vertex_offsets[kVertexBindingCount] = {
+      0, VkDeviceSize(vertex_count) * sizeof(glm::vec3), 0};
+  vkCmdBindVertexBuffers(command_buffer, 0, kVertexBindingCount, vertex_buffers, vertex_offsets);
+  vkCmdBindIndexBuffer(command_buffer, indices.get(), 0, VK_INDEX_TYPE_UINT32);
+  vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_handle);
   if (polycell_set) {
     const VkDescriptorSet sets[2] = {set, polycell->set()};
     vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_GRAPHICS, polycell_layout.get(),
@@ -651,27 +643,9 @@ void Renderer::Impl::recordPass(VkCommandBuffer command_buffer, Pass pass, VkPip
     vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_layout.get(),
                             gpu::kRenderSet, 1, &set, 0, nullptr);
   }
-  const VkBuffer vertex_buffers[kVertexBindingCount] = {
-      vertices.get(), vertices.get(),
-      polytile_positions.get() != VK_NULL_HANDLE ? polytile_positions.get() : vertices.get()};
-  const VkDeviceSize vertex_offsets[kVertexBindingCount] = {
-      0, VkDeviceSize(vertex_count) * sizeof(glm::vec3), 0};
-  vkCmdBindVertexBuffers(command_buffer, 0, kVertexBindingCount, vertex_buffers, vertex_offsets);
-  vkCmdBindIndexBuffer(command_buffer, indices.get(), 0, VK_INDEX_TYPE_UINT32);
   vkCmdDrawIndexed(command_buffer, index_count, 1, 0, 0, 0);
   vkCmdEndRenderPass(command_buffer);
-  if (query_pool)
-    vkCmdWriteTimestamp(command_buffer, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, query_pool.get(), 1);
-}
-
-std::optional<double> Renderer::Impl::readFrameMs() {
-  if (!query_pool) return std::nullopt;
-  uint64_t stamps[2] = {0, 0};
-  VK_CHECK(vkGetQueryPoolResults(context.device(), query_pool.get(), 0, 2, sizeof(stamps), stamps,
-                                 sizeof(uint64_t), VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
-  const uint64_t mask = timestamp_bits >= 64 ? ~0ull : (1ull << timestamp_bits) - 1;
-  const uint64_t ticks = (stamps[1] - stamps[0]) & mask;  // wraps within the valid bits
-  return double(ticks) * double(context.limits().timestampPeriod) * 1e-6;
+  timer.end(command_buffer);
 }
 
 std::vector<double> Renderer::Impl::draw(Pass pass, VkPipeline pipeline_handle, VkDescriptorSet set,
@@ -697,7 +671,7 @@ std::vector<double> Renderer::Impl::draw(Pass pass, VkPipeline pipeline_handle, 
                          VK_ACCESS_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_HOST_BIT,
                          VK_ACCESS_HOST_READ_BIT);
     });
-    if (const std::optional<double> ms = readFrameMs()) frame_ms.push_back(*ms);
+    if (const std::optional<double> ms = timer.milliseconds()) frame_ms.push_back(*ms);
   }
   return frame_ms;
 }
@@ -803,7 +777,7 @@ VkImage Renderer::recordRender(VkCommandBuffer command_buffer, const RenderOptio
   return impl_->targets->colour.back().image();
 }
 
-std::optional<double> Renderer::lastGpuFrameMs() { return impl_->readFrameMs(); }
+std::optional<double> Renderer::lastGpuFrameMs() { return impl_->timer.milliseconds(); }
 
 GBuffer Renderer::renderGBuffer(const RenderOptions& options) {
   checkRenderOptions(options, "renderGBuffer");
@@ -818,9 +792,10 @@ GBuffer Renderer::renderGBuffer(const RenderOptions& options) {
   impl_->writeUniforms(options);
   VkClearValue clear_values[gpu::kGBufferTargetCount + 1]{};  // zeros: uncovered
   clear_values[gpu::kGBufferTargetCount].depthStencil = {1.0f, 0};
-  impl_->draw(Pass::GBuffer, pipeline, impl_->mip_set, clear_values, 1);
+  const std::vector<double> frame_ms = impl_->draw(Pass::GBuffer, pipeline, impl_->mip_set, clear_values, 1);
 
   GBuffer result;
+  result.gpu_ms = frame_ms.empty() ? 0.0 : frame_ms.front();
   result.width = options.width;
   result.height = options.height;
   const size_t pixels = size_t(width) * height;
