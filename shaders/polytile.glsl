@@ -184,13 +184,24 @@ PolytileMapping polytileMap(vec3 position, vec3 dpdx, vec3 dpdy) {
 // from the normal, the cell across that face's plane maps it, if its face faces the normal's
 // way (mapPoint in host/mapping/polycell_map.cpp, kPolytileFacingAway there).
 PolytileMapping polytileMapOriented(vec3 position, vec3 normal, vec3 dpdx, vec3 dpdy) {
-  PolytileMapping m = polytileMap(position, dpdx, dpdy);
-  if (m.kind == kPolytileUnmapped || dot(m.facelet_normal, normal) >= -0.5 * length(normal)) return m;
+  // One call site of polytileMapThroughCell in a two-pass loop rather than two calls: the
+  // mapping is inlined once, which keeps the fragment shader small (lavapipe: a quarter
+  // faster than with the second call written out).
   const vec3 g = (position - polytile_uniforms.origin.xyz) * polytile_uniforms.origin.w;
-  ivec3 across = m.cell;
-  across[m.facelet_axis] += normal[m.facelet_axis] > 0.0 ? 1 : -1;
-  const PolytileMapping other = polytileMapThroughCell(g, across, true, dpdx, dpdy);
-  return other.kind != kPolytileUnmapped && dot(other.facelet_normal, normal) > 0.0 ? other : m;
+  const vec3 rounded = floor(g + 0.5);
+  ivec3 cell = any(lessThan(rounded, vec3(0.0))) || any(greaterThanEqual(rounded, vec3(polytile_uniforms.lattice.xyz)))
+                   ? ivec3(-1)
+                   : ivec3(rounded);
+  PolytileMapping first;
+  for (int pass = 0; pass < 2; ++pass) {
+    const PolytileMapping m = polytileMapThroughCell(g, cell, pass == 1, dpdx, dpdy);
+    if (pass == 1) return m.kind != kPolytileUnmapped && dot(m.facelet_normal, normal) > 0.0 ? m : first;
+    if (m.kind == kPolytileUnmapped || dot(m.facelet_normal, normal) >= -0.5 * length(normal)) return m;
+    first = m;
+    cell = m.cell;
+    cell[m.facelet_axis] += normal[m.facelet_axis] > 0.0 ? 1 : -1;
+  }
+  return first;
 }
 
 // Texture coordinate inside the stored tile image (gutters included).

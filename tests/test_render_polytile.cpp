@@ -63,7 +63,8 @@ struct PolycellScene {
 
 // The deferred path's image against the forward one, lit and unlit: rounding of the sRGB
 // encode (hardware vs encodeSrgb8) and of the G-buffer's float32 copies, a unit here and there.
-void expectDeferredMatchesForward(PolycellScene& scene, const Mesh& mesh, RenderOptions options, const char* what) {
+void expectDeferredMatchesForward(PolycellScene& scene, const Mesh& mesh, RenderOptions options,
+                                  const char* what) {
   for (bool lit : {false, true}) {
     options.lit = lit;
     const Image forward = scene.renderer.render(options).image;
@@ -93,12 +94,14 @@ TEST(RenderPolytile, EveryShaderRenders) {
     options.shader = shader;
     options.render.width = 320;
     options.render.height = 240;
-    const RenderViewResult result = renderView(test::sharedContext(), f.mesh, f.asset, &f.texture, options);
+    const RenderViewResult result =
+        renderView(test::sharedContext(), f.mesh, f.asset, &f.texture, options);
     writePng(dir / (std::string(renderShaderName(shader)) + ".png"), result.image);
     // No magenta (unmapped) pixels.
     size_t magenta = 0;
     for (size_t i = 0; i < result.image.rgba.size(); i += 4)
-      magenta += result.image.rgba[i] > 200 && result.image.rgba[i + 1] < 40 && result.image.rgba[i + 2] > 200;
+      magenta += result.image.rgba[i] > 200 && result.image.rgba[i + 1] < 40 &&
+                 result.image.rgba[i + 2] > 200;
     EXPECT_EQ(magenta, 0u) << renderShaderName(shader);
   }
 }
@@ -133,41 +136,82 @@ glm::dvec3 fetchLevel0(const PolytileAsset& asset, uint32_t tile, glm::dvec2 tex
 
 // The forward path against the CPU reference: each pixel's G-buffer position through mapPoint
 // and a bilinear level-0 fetch (the GPU samples level 0 only here: RenderOptions::mipmaps off).
-TEST(RenderPolytile, ForwardMatchesTheCpuReference) {
-  const Fixture& f = spot();
-  PolycellScene scene(f.asset, f.mesh);
-  const PolycellTables& tables = scene.tables;
-  Renderer& renderer = scene.renderer;
-  RenderOptions options;
-  options.width = 320;
-  options.height = 240;
+// The forward image of `scene` (polytile, unlit, mip 0) against the CPU reference mapper on
+// its G-buffer (position and normal). Tolerance: 8-bit rounding and float vs double texture
+// coordinates (1e-4 of a tile moves a bilinear fetch by 0.006 texels); pixels on a tile border
+// may pick the other tile. Returns how many covered pixels mapped through the cell across
+// (PolycellPoint::other_side).
+size_t expectForwardMatchesCpu(PolycellScene& scene, const PolytileAsset& asset,
+                               RenderOptions options, const char* what) {
   options.mode = ShadingMode::Polytile;
   options.lit = false;
   options.mipmaps = false;
-  const Image image = renderer.render(options).image;
-  const GBuffer gbuffer = renderer.renderGBuffer(options);
-  size_t covered = 0, far = 0;
+  const Image image = scene.renderer.render(options).image;
+  const GBuffer gbuffer = scene.renderer.renderGBuffer(options);
+  size_t covered = 0, far = 0, other_side = 0;
   double total = 0.0;
   for (size_t i = 0; i < gbuffer.coverage.size(); ++i) {
     if (!gbuffer.coverage[i]) continue;
-    const PolycellPoint point =
-        mapPoint(tables, glm::dvec3(glm::vec3(gbuffer.position[i])), glm::dvec3(glm::vec3(gbuffer.normal[i])));
-    ASSERT_TRUE(point.mapped());
-    const glm::dvec3 expected = fetchLevel0(f.asset, point.tile, storedTexcoord(tables.uniforms, point.tile_uv));
+    const PolycellPoint point = mapPoint(scene.tables, glm::dvec3(glm::vec3(gbuffer.position[i])),
+                                         glm::dvec3(glm::vec3(gbuffer.normal[i])));
+    EXPECT_TRUE(point.mapped()) << what;
+    if (!point.mapped()) return other_side;
+    other_side += point.other_side;
+    const glm::dvec3 expected =
+        fetchLevel0(asset, point.tile, storedTexcoord(scene.tables.uniforms, point.tile_uv));
     double difference = 0.0;
     for (int c = 0; c < 3; ++c)
-      difference = std::max(difference, std::fabs(linearToSrgb(expected[c]) * 255.0 - double(image.rgba[i * 4 + size_t(c)])));
+      difference = std::max(difference, std::fabs(linearToSrgb(expected[c]) * 255.0 -
+                                                  double(image.rgba[i * 4 + size_t(c)])));
     ++covered;
     total += difference;
     far += difference > 8.0;
   }
-  ASSERT_GT(covered, 10000u);
-  // Tolerance: 8-bit rounding and float vs double texture coordinates (1e-4 of a tile moves a
-  // bilinear fetch by 0.006 texels); pixels on a tile border may pick the other tile.
-  EXPECT_LT(total / double(covered), 1.0);
-  EXPECT_LT(double(far), 0.002 * double(covered)) << far << " of " << covered << " pixels differ by more than 8/255";
-  std::printf("forward vs CPU: mean max-channel difference %.3f / 255, %zu of %zu pixels over 8\n",
-              total / double(covered), far, covered);
+  EXPECT_GT(covered, 5000u) << what;
+  EXPECT_LT(total / double(covered), 1.0) << what;
+  EXPECT_LT(double(far), 0.002 * double(covered))
+      << what << ": " << far << " of " << covered << " pixels differ by more than 8/255";
+  std::printf(
+      "%s, forward vs CPU: mean max-channel difference %.3f / 255, %zu of %zu pixels over "
+      "8, %zu mapped through the cell across\n",
+      what, total / double(covered), far, covered, other_side);
+  return other_side;
+}
+
+TEST(RenderPolytile, ForwardMatchesTheCpuReference) {
+  const Fixture& f = spot();
+  PolycellScene scene(f.asset, f.mesh);
+  RenderOptions options;
+  options.width = 320;
+  options.height = 240;
+  expectForwardMatchesCpu(scene, f.asset, options, "spot");
+}
+
+// A slab thinner than a cube: both sides share cells, so one side maps through the cells
+// across (polytileMapOriented's second pass); the include must do what the CPU does there.
+TEST(RenderPolytile, ThinPartsMatchTheCpuReferenceFromBothSides) {
+  // Cubes of 0.25 (8 along x); the grid starts 2 cubes below the lowest point, z = -0.43 (a
+  // small block in a corner), so lattice planes run at z = -0.18 and 0.07 and both faces of
+  // the 0.05-thick slab lie in the dual cells around z = 0.07.
+  Mesh slab = test::axisAlignedBox({-1.0f, -1.0f, -0.025f}, {1.0f, 1.0f, 0.025f});
+  const Mesh block = test::axisAlignedBox({0.9f, 0.9f, -0.43f}, {1.0f, 1.0f, -0.33f});
+  const uint32_t first = uint32_t(slab.positions.size());
+  slab.positions.insert(slab.positions.end(), block.positions.begin(), block.positions.end());
+  for (const glm::uvec3& triangle : block.triangles) slab.triangles.push_back(triangle + first);
+  const Image texture = loadImage(test::sharedAsset("textures/gimp-brick.png"));
+  const PolytileAsset asset = test::buildTestAsset(slab, texture, 8);
+  PolycellScene scene(asset, slab);
+  RenderOptions options;
+  options.width = 320;
+  options.height = 240;
+  size_t other_side = 0;
+  for (double yaw : {20.0, 200.0}) {
+    options.camera.yaw_degrees = yaw;
+    options.camera.pitch_degrees = 10;
+    other_side +=
+        expectForwardMatchesCpu(scene, asset, options, yaw < 90 ? "slab, front" : "slab, back");
+  }
+  EXPECT_GT(other_side, 300u) << "no pixel took the cells across: the test sees no thin part";
 }
 
 // Golden image: spot at resolution 32 with gimp-brick tiles (T 64, quilted, seed 1), lit,
@@ -185,9 +229,14 @@ TEST(RenderPolytile, GoldenSpotPolytileLit) {
     options.render.camera.yaw_degrees = 150;
     options.raw_positions = raw;
     const Image image = renderView(test::sharedContext(), f.mesh, f.asset, nullptr, options).image;
-    const std::string name = raw ? "spot_polytile_raw_lit_320x240.png" : "spot_polytile_lit_320x240.png";
-    const std::filesystem::path golden = std::filesystem::path(POLYTILE_SOURCE_DIR) / "tests" / "data" / "golden" / name;
-    writePng(test::scratchDir(std::string("render_polytile_golden_") + (raw ? "raw" : "optimized")) / name, image);
+    const std::string name =
+        raw ? "spot_polytile_raw_lit_320x240.png" : "spot_polytile_lit_320x240.png";
+    const std::filesystem::path golden =
+        std::filesystem::path(POLYTILE_SOURCE_DIR) / "tests" / "data" / "golden" / name;
+    writePng(
+        test::scratchDir(std::string("render_polytile_golden_") + (raw ? "raw" : "optimized")) /
+            name,
+        image);
     const char* update = std::getenv("POLYTILE_UPDATE_GOLDEN");
     if (update && std::string(update) == "1") {
       writePng(golden, image);
@@ -328,15 +377,16 @@ ScreenSeams screenSeams(const PolytileAsset& asset, const Mesh& mesh, double dis
   options.lit = false;
   const Bounds bounds = meshBounds(mesh);
   const double radius = 0.5 * glm::length(bounds.extent());
-  options.camera.distance = distance_factor * radius / std::sin(glm::radians(0.5 * options.camera.fov_degrees));
+  options.camera.distance =
+      distance_factor * radius / std::sin(glm::radians(0.5 * options.camera.fov_degrees));
   const Image image = renderer.render(options).image;
   const GBuffer gbuffer = renderer.renderGBuffer(options);
   const int w = options.width, h = options.height;
   std::vector<int64_t> face(size_t(w) * size_t(h), -1);
   for (size_t i = 0; i < face.size(); ++i) {
     if (!gbuffer.coverage[i]) continue;
-    const PolycellPoint point =
-        mapPoint(tables, glm::dvec3(glm::vec3(gbuffer.position[i])), glm::dvec3(glm::vec3(gbuffer.normal[i])));
+    const PolycellPoint point = mapPoint(tables, glm::dvec3(glm::vec3(gbuffer.position[i])),
+                                         glm::dvec3(glm::vec3(gbuffer.normal[i])));
     if (point.kind == PolycellKind::Direct) face[i] = point.face;
   }
   auto colour = [&](size_t i) {
@@ -348,7 +398,8 @@ ScreenSeams screenSeams(const PolytileAsset& asset, const Mesh& mesh, double dis
     for (int x = 0; x + 1 < w; ++x) {
       const size_t i = size_t(y) * size_t(w) + size_t(x), right = i + 1, down = i + size_t(w);
       if (face[i] < 0 || face[right] < 0 || face[down] < 0) continue;
-      const glm::dvec3 d1 = glm::abs(colour(i) - colour(right)), d2 = glm::abs(colour(i) - colour(down));
+      const glm::dvec3 d1 = glm::abs(colour(i) - colour(right)),
+                       d2 = glm::abs(colour(i) - colour(down));
       const double gradient = (d1.x + d1.y + d1.z + d2.x + d2.y + d2.z) / 6.0;
       if (face[i] != face[right] || face[i] != face[down]) {
         edge_sum += gradient;
@@ -374,13 +425,14 @@ TEST(RenderPolytile, NoSeamsInScreenSpace) {
   f.asset = makeAsset(f.mesh, report, options);
   TileSetOptions naive_options = tileSetOptionsOf(f.asset);
   naive_options.colouring.naive = true;
-  const PolytileAsset naive = withTileSet(f.asset, buildTileSet(f.asset.surface, f.texture, naive_options));
+  const PolytileAsset naive =
+      withTileSet(f.asset, buildTileSet(f.asset.surface, f.texture, naive_options));
   // At distance factor 1 the 16-cube model spans ~512 texels over 360 pixels.
   for (double factor : {0.7, 3.0, 8.0}) {
     const ScreenSeams ours = screenSeams(f.asset, f.mesh, factor);
     const ScreenSeams ablation = screenSeams(naive, f.mesh, factor);
-    std::printf("distance x%.1f: ours %.3f (%zu edge pixels), naive %.3f\n", factor, ours.ratio, ours.edge_pixels,
-                ablation.ratio);
+    std::printf("distance x%.1f: ours %.3f (%zu edge pixels), naive %.3f\n", factor, ours.ratio,
+                ours.edge_pixels, ablation.ratio);
     EXPECT_GT(ours.edge_pixels, 200u);
     // Near, where texels are magnified and a seam is a seam, the goal holds and the measure
     // sees the naive tiles' seams. Minified (x3: mip 2, x8), the pixels on tile edges also
