@@ -354,17 +354,45 @@ int runEval(const EvalCommand& command) {
   return 0;
 }
 
-// ---- render ----
-struct RenderCommand {
+// ---- render and view: what is drawn, and from where ----
+struct SceneCommand {
   std::string mesh_path;
   std::string asset_path;
-  std::string output_path;
   std::string shader = "polytile";
   int width = 1280, height = 720;
   double yaw = 30, pitch = 20, distance = 0;
-  int turntable = 1;
   int msaa = 1;
   bool unlit = false;
+};
+
+// The options `render` and `view` share; `what` names the image ("image", "window").
+void addSceneOptions(CLI::App& command, SceneCommand& scene, const char* shaders, const std::string& what,
+                     const char* unlit_help) {
+  command.add_option("--mesh", scene.mesh_path, "input mesh (.obj, .gltf, .glb)")->required();
+  command.add_option("--asset", scene.asset_path, "asset from polytile build (else built from --texture)");
+  command.add_option("--shader", scene.shader, shaders);
+  command.add_option("--width", scene.width, what + " width in pixels")->check(CLI::Range(1, 16384));
+  command.add_option("--height", scene.height, what + " height in pixels")->check(CLI::Range(1, 16384));
+  command.add_option("--yaw", scene.yaw, "camera yaw in degrees about +y");
+  command.add_option("--pitch", scene.pitch, "camera pitch in degrees, -89..89");
+  command.add_option("--distance", scene.distance, "camera distance to the model's centre (0: frame it)");
+  command.add_option("--msaa", scene.msaa, "samples per pixel: 1, 2, 4 or 8");
+  command.add_flag("--unlit", scene.unlit, unlit_help);
+}
+
+Camera cameraOf(const SceneCommand& scene) {
+  Camera camera;
+  camera.yaw_degrees = scene.yaw;
+  camera.pitch_degrees = scene.pitch;
+  camera.distance = scene.distance;
+  return camera;
+}
+
+// ---- render ----
+struct RenderCommand {
+  SceneCommand scene;
+  std::string output_path;
+  int turntable = 1;
   bool deferred = false;
   bool raw = false;
 };
@@ -372,19 +400,10 @@ struct RenderCommand {
 CLI::App* addRenderCommand(CLI::App& app, RenderCommand& render, PolycubeCommand& polycube, BuildCommand& build,
                            CommonOptions& common) {
   CLI::App* command = app.add_subcommand("render", "render a mesh with polytile's shaders or a baseline to PNG");
-  command->add_option("--mesh", render.mesh_path, "input mesh (.obj, .gltf, .glb)")->required();
-  command->add_option("--asset", render.asset_path, "asset from polytile build (else built from --texture)");
-  command->add_option("--shader", render.shader,
-                      "polytile, triplanar, naive, polycube, cells, distortion, borders or plain");
-  command->add_option("--width", render.width, "image width in pixels")->check(CLI::Range(1, 16384));
-  command->add_option("--height", render.height, "image height in pixels")->check(CLI::Range(1, 16384));
-  command->add_option("--yaw", render.yaw, "camera yaw in degrees about +y");
-  command->add_option("--pitch", render.pitch, "camera pitch in degrees, -89..89");
-  command->add_option("--distance", render.distance, "camera distance to the model's centre (0: frame it)");
+  addSceneOptions(*command, render.scene, "polytile, triplanar, naive, polycube, cells, distortion, borders or plain",
+                  "image", "no lighting: the texture's own colours");
   command->add_option("--turntable", render.turntable, "views around the model, side by side")
       ->check(CLI::Range(1, 64));
-  command->add_option("--msaa", render.msaa, "samples per pixel: 1, 2, 4 or 8");
-  command->add_flag("--unlit", render.unlit, "no lighting: the texture's own colours");
   command->add_flag("--deferred", render.deferred,
                     "G-buffer pass + compute mapping instead of the forward shader (same image)");
   command->add_flag("--raw", render.raw,
@@ -406,30 +425,29 @@ int runRender(const RenderCommand& command, const PolycubeCommand& polycube, con
               const CommonOptions& common) {
   const auto start = std::chrono::steady_clock::now();
   RenderViewOptions options;
-  options.shader = parseRenderShader(command.shader);
-  options.render.width = command.width;
-  options.render.height = command.height;
-  options.render.camera.yaw_degrees = command.yaw;
-  options.render.camera.pitch_degrees = command.pitch;
-  options.render.camera.distance = command.distance;
-  options.render.msaa = command.msaa;
-  options.render.lit = !command.unlit;
+  const SceneCommand& scene = command.scene;
+  options.shader = parseRenderShader(scene.shader);
+  options.render.width = scene.width;
+  options.render.height = scene.height;
+  options.render.camera = cameraOf(scene);
+  options.render.msaa = scene.msaa;
+  options.render.lit = !scene.unlit;
   options.turntable = command.turntable;
   options.threads = build.threads;
   options.deferred = command.deferred;
   options.raw_positions = command.raw;
-  if (command.asset_path.empty() && build.texture_path.empty())
+  if (scene.asset_path.empty() && build.texture_path.empty())
     throw Error("render needs --asset, or --texture to build one");
   checkOutputDirectory(command.output_path);
   if (!common.stats_path.empty()) checkOutputDirectory(common.stats_path);
-  const Mesh mesh = loadMesh(command.mesh_path);
+  const Mesh mesh = loadMesh(scene.mesh_path);
   std::optional<Image> texture;
   if (!build.texture_path.empty()) texture = loadImage(build.texture_path);
   auto context = makeContext(common, true);
   PolytileAsset asset;
   double build_ms = 0.0;
-  if (!command.asset_path.empty()) {
-    asset = loadAsset(command.asset_path);
+  if (!scene.asset_path.empty()) {
+    asset = loadAsset(scene.asset_path);
   } else {
     const BuildOptions build_options = buildOptions(polycube, build, common);
     const BuildReport report =
@@ -442,10 +460,10 @@ int runRender(const RenderCommand& command, const PolycubeCommand& polycube, con
   const double total_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   nlohmann::ordered_json json;
   json["shader"] = renderShaderName(options.shader);
-  json["width"] = command.width;
-  json["height"] = command.height;
+  json["width"] = scene.width;
+  json["height"] = scene.height;
   json["views"] = command.turntable;
-  json["msaa"] = command.msaa;
+  json["msaa"] = scene.msaa;
   json["path"] = command.deferred ? "deferred" : "forward";
   json["optimization"] = result.optimized_coordinates ? asset.optimization : std::string("none");
   json["device"] = std::string(context->deviceName());
@@ -461,13 +479,7 @@ int runRender(const RenderCommand& command, const PolycubeCommand& polycube, con
 
 // ---- view ----
 struct ViewCommand {
-  std::string mesh_path;
-  std::string asset_path;
-  std::string shader = "polytile";
-  int width = 1280, height = 720;
-  double yaw = 30, pitch = 20, distance = 0;
-  int msaa = 1;
-  bool unlit = false;
+  SceneCommand scene;
   bool no_panel = false;
   bool no_vsync = false;
   int frames = 0;
@@ -478,17 +490,9 @@ struct ViewCommand {
 CLI::App* addViewCommand(CLI::App& app, ViewCommand& view, PolycubeCommand& polycube, BuildCommand& build,
                          CommonOptions& common) {
   CLI::App* command = app.add_subcommand("view", "real-time preview in a window (orbit, shader modes, rebuilds)");
-  command->add_option("--mesh", view.mesh_path, "input mesh (.obj, .gltf, .glb)")->required();
-  command->add_option("--asset", view.asset_path, "asset from polytile build (else built from --texture)");
-  command->add_option("--shader", view.shader,
-                      "first shader: polytile, triplanar, naive, polycube, cells, distortion or borders");
-  command->add_option("--width", view.width, "window width in pixels")->check(CLI::Range(1, 16384));
-  command->add_option("--height", view.height, "window height in pixels")->check(CLI::Range(1, 16384));
-  command->add_option("--yaw", view.yaw, "camera yaw in degrees about +y");
-  command->add_option("--pitch", view.pitch, "camera pitch in degrees, -89..89");
-  command->add_option("--distance", view.distance, "camera distance to the model's centre (0: frame it)");
-  command->add_option("--msaa", view.msaa, "samples per pixel: 1, 2, 4 or 8");
-  command->add_flag("--unlit", view.unlit, "start without lighting (L toggles)");
+  addSceneOptions(*command, view.scene,
+                  "first shader: polytile, triplanar, naive, polycube, cells, distortion or borders", "window",
+                  "start without lighting (L toggles)");
   command->add_flag("--no-panel", view.no_panel, "start with the stats panel hidden (H toggles)");
   command->add_flag("--no-vsync", view.no_vsync, "present without waiting for vertical blank where possible");
   command->add_option("--frames", view.frames, "present this many frames, then exit (for scripts)")
@@ -513,7 +517,8 @@ CLI::App* addViewCommand(CLI::App& app, ViewCommand& view, PolycubeCommand& poly
 int runView(const ViewCommand& command, const PolycubeCommand& polycube, const BuildCommand& build,
             const CommonOptions& common) {
 #if POLYTILE_HAS_VIEWER
-  if (command.asset_path.empty() && build.texture_path.empty())
+  const SceneCommand& scene = command.scene;
+  if (scene.asset_path.empty() && build.texture_path.empty())
     throw Error("view needs --asset, or --texture to build one");
   if (!command.screenshot_path.empty()) checkOutputDirectory(command.screenshot_path);
   if (!common.stats_path.empty()) {
@@ -521,22 +526,20 @@ int runView(const ViewCommand& command, const PolycubeCommand& polycube, const B
     checkOutputDirectory(common.stats_path);
   }
   ViewerOptions options;
-  options.width = command.width;
-  options.height = command.height;
-  options.shader = parseRenderShader(command.shader);
+  options.width = scene.width;
+  options.height = scene.height;
+  options.shader = parseRenderShader(scene.shader);
   if (options.shader == RenderShader::Plain) throw Error("view: the plain shader is for benchmarks; use render");
-  options.camera.yaw_degrees = command.yaw;
-  options.camera.pitch_degrees = command.pitch;
-  options.camera.distance = command.distance;
-  options.msaa = command.msaa;
-  options.lit = !command.unlit;
+  options.camera = cameraOf(scene);
+  options.msaa = scene.msaa;
+  options.lit = !scene.unlit;
   options.panel = !command.no_panel;
   options.vsync = !command.no_vsync;
   options.frames = command.frames;
   options.screenshot_path = command.screenshot_path;
   options.stats_path = common.stats_path;
   options.device = common.device;
-  options.title = fs::path(command.mesh_path).filename().string();
+  options.title = fs::path(scene.mesh_path).filename().string();
   for (size_t start = 0; start < command.script.size();) {
     const size_t comma = std::min(command.script.find(',', start), command.script.size());
     if (comma > start) options.script.push_back(command.script.substr(start, comma - start));
@@ -544,12 +547,12 @@ int runView(const ViewCommand& command, const PolycubeCommand& polycube, const B
   }
   checkViewerScript(options.script);
   ViewerInput input;
-  input.mesh = loadMesh(command.mesh_path);
+  input.mesh = loadMesh(scene.mesh_path);
   if (!build.texture_path.empty()) {
     input.texture = loadImage(build.texture_path);
     input.texture_path = build.texture_path;
   }
-  if (!command.asset_path.empty()) input.asset = loadAsset(command.asset_path);
+  if (!scene.asset_path.empty()) input.asset = loadAsset(scene.asset_path);
   input.build = buildOptions(polycube, build, common);
   runViewer(std::move(input), options);
   return 0;

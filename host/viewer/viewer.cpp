@@ -374,6 +374,10 @@ class Viewer {
   // Writes the frame drawFrame(true) read back; an empty path picks polytile_N.png.
   void writeScreenshot(const std::string& path);
   void writeStats();
+  // The render of the current view at the swapchain's size, and the shader drawn now (the
+  // chosen one, or polytile while it cannot be drawn).
+  RenderOptions viewOptions() const;
+  RenderShader drawnShader() const;
 
   ViewerOptions options_;
   ViewerInput input_;
@@ -723,13 +727,8 @@ bool Viewer::drawFrame(bool capture) {
   VK_CHECK(vkResetFences(context_->device(), 1, &frame_->fence));
 
   const VkExtent2D extent = swapchain_->extent();
-  RenderOptions render;
-  render.width = int(extent.width);
-  render.height = int(extent.height);
-  render.msaa = options_.msaa;
-  render.lit = lit_;
-  render = orbit_.apply(render, meshBounds(scene_->mesh()));
-  const RenderShader shader = scene_->canDraw(shader_) ? shader_ : RenderShader::Polytile;
+  const RenderOptions render = viewOptions();
+  const RenderShader shader = drawnShader();
 
   const VkCommandBuffer command_buffer = frame_->command_buffer;
   VK_CHECK(vkResetCommandBuffer(command_buffer, 0));
@@ -827,17 +826,25 @@ void Viewer::writeScreenshot(const std::string& path) {
             << "\n";
 }
 
+RenderOptions Viewer::viewOptions() const {
+  RenderOptions render;
+  render.width = int(swapchain_->extent().width);
+  render.height = int(swapchain_->extent().height);
+  render.msaa = options_.msaa;
+  render.lit = lit_;
+  return orbit_.apply(render, meshBounds(scene_->mesh()));
+}
+
+RenderShader Viewer::drawnShader() const {
+  return scene_->canDraw(shader_) ? shader_ : RenderShader::Polytile;
+}
+
 void Viewer::writeStats() {
   // The same view rendered headless in this process, for the viewer's frame time beside it.
   const VkExtent2D extent = swapchain_->extent();
-  RenderOptions render;
-  render.width = int(extent.width);
-  render.height = int(extent.height);
-  render.msaa = options_.msaa;
-  render.lit = lit_;
+  RenderOptions render = viewOptions();
   render.frames = std::clamp(options_.frames, 1, 50);
-  render = orbit_.apply(render, meshBounds(scene_->mesh()));
-  const RenderShader shader = scene_->canDraw(shader_) ? shader_ : RenderShader::Polytile;
+  const RenderShader shader = drawnShader();
   std::vector<double> headless_wall;
   RenderResult headless;
   for (int round = 0; round < 3; ++round) {
