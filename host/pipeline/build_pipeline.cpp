@@ -80,6 +80,26 @@ TileSetOptions tileSetOptionsOf(const PolytileAsset& asset, int threads) {
   return options;
 }
 
+BuildOptions buildOptionsOf(const PolytileAsset& asset) {
+  const AssetBuildParameters& p = asset.parameters;
+  BuildOptions options;
+  options.polycube.grid.resolution = p.resolution > 0 ? p.resolution : 32;
+  options.polycube.grid.cube_size = p.resolution > 0 ? 0.0 : p.cube_size;
+  if (!p.correction.empty()) options.polycube.polycube.correction = parseCorrection(p.correction);
+  options.tiles = tileSetOptionsOf(asset);
+  options.optimization =
+      parseOptimization(asset.optimization.empty() ? "none" : asset.optimization);
+  return options;
+}
+
+Polycube polycubeOf(const PolytileAsset& asset) {
+  Polycube polycube;
+  polycube.grid = asset.grid;
+  polycube.occupancy = asset.occupancy;
+  polycube.surface = asset.surface;
+  return polycube;
+}
+
 PolytileAsset withTileSet(const PolytileAsset& source, const TileSet& tiles) {
   PolytileAsset asset = source;
   asset.faces.clear();

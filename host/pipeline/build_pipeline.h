@@ -41,6 +41,12 @@ PolytileAsset makeAsset(const Mesh& mesh, const BuildReport& report, const Build
 // on its polycube: the naive ablation, another seed.
 TileSetOptions tileSetOptionsOf(const PolytileAsset& asset, int threads = 0);
 
+// The whole build's options an asset was made with (its AssetBuildParameters: grid,
+// correction, tiles, optimization), for rebuilding it with some of them changed.
+BuildOptions buildOptionsOf(const PolytileAsset& asset);
+// The asset's polycube as the polycube stage makes it (grid, occupancy, surface).
+Polycube polycubeOf(const PolytileAsset& asset);
+
 // `asset` with its faces' tiles replaced by `tiles` (built on asset.surface).
 PolytileAsset withTileSet(const PolytileAsset& asset, const TileSet& tiles);
 

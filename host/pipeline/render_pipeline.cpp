@@ -42,6 +42,17 @@ bool renderShaderNeedsTexture(RenderShader shader) {
   return shader == RenderShader::Triplanar || shader == RenderShader::Naive || shader == RenderShader::Plain;
 }
 
+ShadingMode shadingModeOf(RenderShader shader) {
+  switch (shader) {
+    case RenderShader::Triplanar: return ShadingMode::Triplanar;
+    case RenderShader::Plain: return ShadingMode::Plain;
+    case RenderShader::Cells: return ShadingMode::Cells;
+    case RenderShader::Distortion: return ShadingMode::Distortion;
+    case RenderShader::Borders: return ShadingMode::TileBorders;
+    default: return ShadingMode::Polytile;
+  }
+}
+
 Image renderDeferred(Renderer& renderer, GpuPolycellMapper& mapper, const Mesh& mesh, const RenderOptions& options) {
   const GBuffer gbuffer = renderer.renderGBuffer(options);
   const RenderView view = makeRenderView(options.frame_bounds ? *options.frame_bounds : meshBounds(mesh), options);
@@ -90,14 +101,7 @@ RenderViewResult renderView(gpu::Context& context, const Mesh& mesh, const Polyt
     throw Error("render: turntable must be in [1, 64], not " + std::to_string(options.turntable));
 
   RenderOptions render = options.render;
-  switch (options.shader) {
-    case RenderShader::Triplanar: render.mode = ShadingMode::Triplanar; break;
-    case RenderShader::Plain: render.mode = ShadingMode::Plain; break;
-    case RenderShader::Cells: render.mode = ShadingMode::Cells; break;
-    case RenderShader::Distortion: render.mode = ShadingMode::Distortion; break;
-    case RenderShader::Borders: render.mode = ShadingMode::TileBorders; break;
-    default: render.mode = ShadingMode::Polytile; break;
-  }
+  render.mode = shadingModeOf(options.shader);
   // Every shader frames the mesh's own box, so the polycube is drawn in the mesh's view.
   if (!render.frame_bounds) render.frame_bounds = meshBounds(mesh);
 

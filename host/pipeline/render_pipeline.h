@@ -29,6 +29,9 @@ std::string_view renderShaderName(RenderShader shader);
 // Throws polytile::Error listing the names for anything else.
 RenderShader parseRenderShader(std::string_view name);
 bool renderShaderNeedsTexture(RenderShader shader);
+// The renderer's mode that draws `shader` (naive and polycube draw ShadingMode::Polytile, with
+// other tiles or another mesh).
+ShadingMode shadingModeOf(RenderShader shader);
 
 struct RenderViewOptions {
   RenderShader shader = RenderShader::Polytile;

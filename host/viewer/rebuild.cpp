@@ -16,26 +16,6 @@ double millisecondsSince(std::chrono::steady_clock::time_point start) {
 }
 }  // namespace
 
-BuildOptions buildOptionsOf(const PolytileAsset& asset) {
-  const AssetBuildParameters& p = asset.parameters;
-  BuildOptions options;
-  options.polycube.grid.resolution = p.resolution > 0 ? p.resolution : 32;
-  options.polycube.grid.cube_size = p.resolution > 0 ? 0.0 : p.cube_size;
-  if (!p.correction.empty()) options.polycube.polycube.correction = parseCorrection(p.correction);
-  options.tiles = tileSetOptionsOf(asset);
-  options.optimization =
-      parseOptimization(asset.optimization.empty() ? "none" : asset.optimization);
-  return options;
-}
-
-Polycube polycubeOf(const PolytileAsset& asset) {
-  Polycube polycube;
-  polycube.grid = asset.grid;
-  polycube.occupancy = asset.occupancy;
-  polycube.surface = asset.surface;
-  return polycube;
-}
-
 Rebuilder::Rebuilder(const Mesh& mesh, Polycube polycube, std::vector<glm::vec3> polycube_positions)
     : mesh_(mesh),
       polycube_(std::move(polycube)),

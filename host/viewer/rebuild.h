@@ -80,9 +80,4 @@ class Rebuilder {
   std::thread worker_;
 };
 
-// The build options an asset was made with (its AssetBuildParameters), for rebuilding it.
-BuildOptions buildOptionsOf(const PolytileAsset& asset);
-// The asset's polycube as the polycube stage makes it (grid, occupancy, surface).
-Polycube polycubeOf(const PolytileAsset& asset);
-
 }  // namespace polytile

@@ -261,22 +261,6 @@ struct FrameObjects {
   }
 };
 
-void imageBarrier(VkCommandBuffer command_buffer, VkImage image, VkImageLayout from,
-                  VkImageLayout to, VkPipelineStageFlags src_stage, VkAccessFlags src_access,
-                  VkPipelineStageFlags dst_stage, VkAccessFlags dst_access) {
-  auto barrier = gpu::makeInfo<VkImageMemoryBarrier>(VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER);
-  barrier.srcAccessMask = src_access;
-  barrier.dstAccessMask = dst_access;
-  barrier.oldLayout = from;
-  barrier.newLayout = to;
-  barrier.srcQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-  barrier.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
-  barrier.image = image;
-  barrier.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-  vkCmdPipelineBarrier(command_buffer, src_stage, dst_stage, 0, 0, nullptr, 0, nullptr, 1,
-                       &barrier);
-}
-
 #if POLYTILE_HAS_IMGUI
 void checkImguiResult(VkResult result) {
   if (result != VK_SUCCESS)
@@ -361,7 +345,7 @@ class Viewer {
   void run();
 
  private:
-  void handleInput(double frame_seconds);
+  void handleInput();
   bool scriptDone() const;
   void takeRebuild();
   void requestRebuild(RebuildKind kind, BuildOptions options, Image texture,
@@ -513,7 +497,7 @@ bool Viewer::scriptDone() const {
   return script_next_ >= options_.script.size();
 }
 
-void Viewer::handleInput(double /*frame_seconds*/) {
+void Viewer::handleInput() {
   GLFWwindow* window = window_->handle();
   // One scripted token per frame, each after the previous one's rebuild has landed.
   if (!scriptDone() && !rebuilder_->busy() && !naive_wanted_) {
@@ -737,9 +721,9 @@ bool Viewer::drawFrame(bool capture) {
   VK_CHECK(vkBeginCommandBuffer(command_buffer, &begin));
   const VkImage scene_image = scene_->record(command_buffer, shader, render);
   const VkImage target = swapchain_->image(index);
-  imageBarrier(command_buffer, target, VK_IMAGE_LAYOUT_UNDEFINED,
-               VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_TRANSFER_BIT, 0,
-               VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT);
+  gpu::imageBarrier(command_buffer, target, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
+                    VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_TRANSFER_BIT, 0,
+                    VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT);
   VkImageBlit blit{};
   blit.srcSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
   blit.srcOffsets[1] = {int32_t(extent.width), int32_t(extent.height), 1};
@@ -758,19 +742,19 @@ bool Viewer::drawFrame(bool capture) {
 #endif
   vkCmdEndRenderPass(command_buffer);
   if (capture) {
-    imageBarrier(command_buffer, target, VK_IMAGE_LAYOUT_PRESENT_SRC_KHR,
-                 VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
-                 VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT,
-                 VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT,
-                 VK_ACCESS_TRANSFER_READ_BIT);
+    gpu::imageBarrier(command_buffer, target, VK_IMAGE_ASPECT_COLOR_BIT,
+                      VK_IMAGE_LAYOUT_PRESENT_SRC_KHR, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
+                      VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT,
+                      VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT,
+                      VK_ACCESS_TRANSFER_READ_BIT);
     VkBufferImageCopy copy{};
     copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
     copy.imageExtent = {extent.width, extent.height, 1};
     vkCmdCopyImageToBuffer(command_buffer, target, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
                            frame_->screenshot.get(), 1, &copy);
-    imageBarrier(command_buffer, target, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
-                 VK_IMAGE_LAYOUT_PRESENT_SRC_KHR, VK_PIPELINE_STAGE_TRANSFER_BIT, 0,
-                 VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, 0);
+    gpu::imageBarrier(command_buffer, target, VK_IMAGE_ASPECT_COLOR_BIT,
+                      VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_IMAGE_LAYOUT_PRESENT_SRC_KHR,
+                      VK_PIPELINE_STAGE_TRANSFER_BIT, 0, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, 0);
     gpu::memoryBarrier(command_buffer, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
                        VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
   }
@@ -898,7 +882,7 @@ void Viewer::run() {
       frame_->attach(*context_, *swapchain_);
     }
     takeRebuild();
-    handleInput(0.0);
+    handleInput();
     // With a script, the last frame waits for the script and its rebuilds.
     const bool last = options_.frames > 0 && presented + 1 >= options_.frames && scriptDone() &&
                       !rebuilder_->busy() && !naive_wanted_ && !rebuilder_->hasResult();

@@ -75,26 +75,7 @@ Renderer& ViewerScene::rendererFor(RenderShader shader) {
 
 RenderOptions ViewerScene::modeOptions(RenderShader shader, const RenderOptions& options) const {
   RenderOptions render = options;
-  switch (shader) {
-    case RenderShader::Triplanar:
-      render.mode = ShadingMode::Triplanar;
-      break;
-    case RenderShader::Plain:
-      render.mode = ShadingMode::Plain;
-      break;
-    case RenderShader::Cells:
-      render.mode = ShadingMode::Cells;
-      break;
-    case RenderShader::Distortion:
-      render.mode = ShadingMode::Distortion;
-      break;
-    case RenderShader::Borders:
-      render.mode = ShadingMode::TileBorders;
-      break;
-    default:
-      render.mode = ShadingMode::Polytile;
-      break;
-  }
+  render.mode = shadingModeOf(shader);
   // As renderView: every shader frames the mesh's box, so the polycube shares the view.
   if (!render.frame_bounds) render.frame_bounds = bounds_;
   return render;
