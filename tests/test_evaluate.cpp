@@ -219,14 +219,25 @@ TEST(Evaluate, AxisAlignedBoxIsUndistorted) {
   EXPECT_EQ(d.compressed_area_fraction, 0.0);
   EXPECT_EQ(d.singular_area_fraction, 0.0);
   EXPECT_EQ(e.pairs.dropped_boundary, 0u);  // closed
-  // With the identity map, every seam left is in the tiles' corner squares: away from the
-  // corners, pairs across tile edges differ no more than pairs within a tile.
+  // With the identity map the tiles alone decide: away from the corners, pairs across tile
+  // edges differ no more than pairs within a tile, and against each pair's seamless
+  // prediction the tile edges stay within the goal corners included (the texels along an edge
+  // are its diamond into the corner squares); cell faces, where only the map could break,
+  // match their prediction.
   ASSERT_TRUE(e.seam_ratio_tile_edges && e.seam_ratio_tile_edges_off_corners);
+  ASSERT_TRUE(e.seam_ratio_tile_edges_continuation && e.seam_ratio_cell_faces_continuation &&
+              e.continuation_ratio_same_cell);
   std::printf(
-      "box: seam ratio tile edges %.4f, off corners %.4f, per texel %.4f, cell faces %.4f\n",
+      "box: seam ratio tile edges %.4f, off corners %.4f, per texel %.4f, cell faces %.4f; "
+      "against the seamless prediction: tile edges %.4f, cell faces %.4f, same cell %.4f\n",
       *e.seam_ratio_tile_edges, *e.seam_ratio_tile_edges_off_corners,
-      e.seam_ratio_tile_edges_per_texel.value_or(-1), e.seam_ratio_cell_faces.value_or(-1));
+      e.seam_ratio_tile_edges_per_texel.value_or(-1), e.seam_ratio_cell_faces.value_or(-1),
+      *e.seam_ratio_tile_edges_continuation, *e.seam_ratio_cell_faces_continuation,
+      *e.continuation_ratio_same_cell);
   EXPECT_LE(*e.seam_ratio_tile_edges_off_corners, 1.10);
+  EXPECT_LE(*e.seam_ratio_tile_edges_continuation, 1.10);
+  EXPECT_NEAR(*e.seam_ratio_cell_faces_continuation, 1.0, 0.01);
+  EXPECT_NEAR(*e.continuation_ratio_same_cell, 1.0, 0.01);
 }
 
 // ---- shared meshes ----
@@ -294,17 +305,37 @@ TEST_P(EvaluateOnMesh, SeamlessAgainstNaive) {
   ASSERT_TRUE(ours.seam_ratio_tile_edges && ours.seam_ratio_cell_faces);
   ASSERT_TRUE(naive.seam_ratio_tile_edges.has_value());
   EXPECT_GE(*naive.seam_ratio_tile_edges, kMinNaiveSeamRatio);
-  // The goal (DESIGN §5) is c.max_seam_ratio for ours. Mapping raw positions does not reach it
-  // (1.49-1.59 measured): the central projections stretch the texture ~1.4x across polycube
-  // edges, so pairs there differ more per mesh distance although the colour is continuous
-  // (per texel of image distance the ratio is 1.08-1.13), and tile corners mismatch within G
-  // texels. Until per-vertex polycube coordinates land, this asserts what holds: matched tiles
-  // remove most of the naive tiles' seam signal, and cell faces stay near the goal.
+  // The goal (DESIGN §5) is c.max_seam_ratio for ours, held against each pair's seamless
+  // prediction (EvaluationMeasures::seam_ratio_tile_edges_continuation). The plain ratio
+  // (1.2-1.5 measured) also counts the map's stretch across polycube edges, where a walk of
+  // fixed length on the mesh covers more texels, and the content of the few samples' centre
+  // lines along which tile edges and cell faces run: it asserts what it can tell apart,
+  // matched tiles removing most of the naive tiles' seam signal.
   EXPECT_LE(*ours.seam_ratio_tile_edges, 0.5 * *naive.seam_ratio_tile_edges);
   EXPECT_LE(*ours.seam_ratio_cell_faces, 1.2);  // 1.06-1.18 measured
-  if (*ours.seam_ratio_tile_edges > c.max_seam_ratio)
-    std::printf("%s: seam ratio %.3f above the goal %.2f\n", c.mesh.c_str(),
-                *ours.seam_ratio_tile_edges, c.max_seam_ratio);
+  std::printf(
+      "%s: against the seamless prediction: tile edges %.4f (naive %.4f, raw %.4f), cell faces "
+      "%.4f (raw %.4f), same cell %.4f, skipped %llu; matched in image distance %.4f\n",
+      c.mesh.c_str(), ours.seam_ratio_tile_edges_continuation.value_or(-1),
+      naive.seam_ratio_tile_edges_continuation.value_or(-1),
+      ours.raw ? ours.raw->seam_ratio_tile_edges_continuation.value_or(-1) : -1.0,
+      ours.seam_ratio_cell_faces_continuation.value_or(-1),
+      ours.raw ? ours.raw->seam_ratio_cell_faces_continuation.value_or(-1) : -1.0,
+      ours.continuation_ratio_same_cell.value_or(-1),
+      (unsigned long long)ours.pairs.continuation_skipped,
+      ours.seam_ratio_tile_edges_matched.value_or(-1));
+  ASSERT_TRUE(ours.seam_ratio_tile_edges_continuation && ours.seam_ratio_cell_faces_continuation &&
+              ours.continuation_ratio_same_cell && naive.seam_ratio_tile_edges_continuation);
+  EXPECT_LE(*ours.seam_ratio_tile_edges_continuation, c.max_seam_ratio);
+  EXPECT_LE(*ours.seam_ratio_cell_faces_continuation, c.max_seam_ratio);
+  EXPECT_GE(*naive.seam_ratio_tile_edges_continuation, kMinNaiveSeamRatio);
+  EXPECT_NEAR(*ours.continuation_ratio_same_cell, 1.0, 0.01);
+  if (ours.raw) {
+    ASSERT_TRUE(ours.raw->seam_ratio_tile_edges_continuation.has_value());
+    EXPECT_LE(*ours.raw->seam_ratio_tile_edges_continuation, c.max_seam_ratio) << "raw";
+  }
+  // Predictions leave the gutter only where the map stretches over G texels in half a texel.
+  EXPECT_LT(ours.pairs.continuation_skipped, ours.pairs.measured / 100);
   // Enough pairs on both sides of the ratio to mean something.
   EXPECT_GT(ours.pairs.different_faces, 500u);
   EXPECT_GT(ours.pairs.different_cells, 500u);

@@ -1,6 +1,7 @@
 // Wang tile synthesis on the shared textures: the edge strips and gutters are exactly their
 // side's diamond at every mip level (so tiles sharing an edge are continuous), the seams move
 // off the diagonal and lower its cost, and the output does not depend on the thread count.
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <map>
@@ -118,6 +119,42 @@ TEST(TileSynthesis, StripsAndGuttersAreExactlyTheirDiamond) {
         const TileImage tile = synthesizeTile(samples, key, optionsFor(method, c.tile_size));
         expectStripsExact(samples, key, tile, c.tile_size,
                           c.texture + " T=" + std::to_string(c.tile_size) + " " + method.name);
+      }
+  }
+}
+
+// The texels on both sides of each tile edge (the tile's own and its first gutter texel) are
+// the edge's diamond along the whole edge, into the corner squares: only the two end texels
+// may show another diamond. So two tiles sharing an edge agree along all of it, whatever
+// their other edges, and bilinear reads across it see no seam next to a polycube vertex.
+TEST(TileSynthesis, EdgeTexelsAreTheirDiamondIntoTheCorners) {
+  std::mt19937 rng(11);
+  for (const int t : {32, 64, 128}) {
+    const std::vector<DiamondSample> samples = samplesOf("unsplash-water.jpg", t);
+    const int g = kGutter, n = t + 2 * g;
+    for (const Method& method : kMethods)
+      for (int k = 0; k < 6; ++k) {
+        const TileKey key = randomKey(rng, int(samples.size()));
+        const TileImage tile = synthesizeTile(samples, key, optionsFor(method, t));
+        int wrong = 0, checked = 0;
+        for (int along = 1; along < t - 1; ++along)
+          for (int depth = -1; depth <= 0; ++depth) {
+            // (i, j) of the texel `depth` inside side s (0 on the tile, -1 in the gutter).
+            const std::array<glm::ivec2, 4> texels = {
+                glm::ivec2{along, depth}, glm::ivec2{t - 1 - depth, along},
+                glm::ivec2{along, t - 1 - depth}, glm::ivec2{depth, along}};
+            for (int side = 0; side < 4; ++side) {
+              const glm::ivec2 ij = texels[size_t(side)];
+              const int col = ij.x + g, row = ij.y + g;
+              ++checked;
+              if (tile.labels[size_t(row) * n + col] != side ||
+                  texelAt(tile.mips[0], n, col, row) !=
+                      diamondTexel(samples, key, side, ij.x, ij.y, t, g))
+                ++wrong;
+            }
+          }
+        EXPECT_EQ(wrong, 0) << "T=" << t << " " << method.name << " key " << k;
+        EXPECT_EQ(checked, 4 * 2 * (t - 2));
       }
   }
 }

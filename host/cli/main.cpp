@@ -337,7 +337,9 @@ int runEval(const EvalCommand& command) {
     if (m.fallback_area_fraction) std::cout << ", fallback area " << *m.fallback_area_fraction;
     std::cout << "; seam ratio tile edges " << show(m.seam_ratio_tile_edges) << " (off corners "
               << show(m.seam_ratio_tile_edges_off_corners) << "), cell faces "
-              << show(m.seam_ratio_cell_faces) << ", " << m.pairs.measured
+              << show(m.seam_ratio_cell_faces) << "; against the seamless prediction: tile edges "
+              << show(m.seam_ratio_tile_edges_continuation) << ", cell faces "
+              << show(m.seam_ratio_cell_faces_continuation) << "; " << m.pairs.measured
               << " pairs, mean difference " << m.pairs.mean_difference;
     if (const auto& d = m.distortion)
       std::cout << "; anisotropy mean " << d->anisotropy_mean << ", p95 " << show(d->anisotropy_p95)
@@ -651,8 +653,10 @@ int runDemo(const std::string& output_dir, const CommonOptions& common) {
   summarize(report.polycube);
   std::cout << "tiles: " << report.tiles.tiles.size() << " distinct for "
             << report.tiles.faces.size() << " faces, synthesis " << report.tile_timings.synthesis_ms
-            << " ms\neval: coverage " << evaluation.coverage << ", seam ratio (tile edges) "
-            << evaluation.seam_ratio_tile_edges.value_or(0) << "\nwrote demo_polycube.obj, demo.ptl, "
+            << " ms\neval: coverage " << evaluation.coverage
+            << ", seam ratio (tile edges, against the seamless prediction) "
+            << evaluation.seam_ratio_tile_edges_continuation.value_or(0)
+            << "\nwrote demo_polycube.obj, demo.ptl, "
             << "demo_net.png, demo_sheet.png (rows: polytile, triplanar, polycube), demo_compare.png (raw, optimized, "
             << "triplanar) and demo_stats.json in "
             << output_dir << "\n";

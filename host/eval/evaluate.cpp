@@ -289,6 +289,65 @@ class WrappedTexture {
   std::vector<glm::vec3> texels_;
 };
 
+// Pair counts and difference sums by image distance (see kSeamDistanceBinsPerOctave).
+struct DistanceBins {
+  std::array<uint64_t, kSeamDistanceBins> count{};
+  std::array<double, kSeamDistanceBins> sum{};
+
+  static size_t binOf(double texels) {
+    const double position =
+        (std::log2(std::max(texels, 1e-300)) - kSeamDistanceMinOctave) * kSeamDistanceBinsPerOctave;
+    return size_t(std::clamp(std::floor(position), 0.0, double(kSeamDistanceBins - 1)));
+  }
+  void insert(double texels, double difference) {
+    const size_t bin = binOf(texels);
+    ++count[bin];
+    sum[bin] += difference;
+  }
+  void add(const DistanceBins& o) {
+    for (size_t b = 0; b < count.size(); ++b) count[b] += o.count[b], sum[b] += o.sum[b];
+  }
+};
+
+// Sum of the differences of `pairs` over the sum of what `reference` pairs at the same image
+// distance differ on average (the nearest bin with kSeamMinReferencePairs where a bin has
+// fewer).
+std::optional<double> matchedRatio(const DistanceBins& pairs, const DistanceBins& reference) {
+  double observed = 0, expected = 0;
+  uint64_t counted = 0;
+  for (int b = 0; b < kSeamDistanceBins; ++b) {
+    if (pairs.count[size_t(b)] == 0) continue;
+    int nearest = -1;
+    for (int offset = 0; offset < kSeamDistanceBins && nearest < 0; ++offset)
+      for (const int candidate : {b - offset, b + offset})
+        if (candidate >= 0 && candidate < kSeamDistanceBins &&
+            reference.count[size_t(candidate)] >= kSeamMinReferencePairs) {
+          nearest = candidate;
+          break;
+        }
+    if (nearest < 0) return std::nullopt;
+    const double mean = reference.sum[size_t(nearest)] / double(reference.count[size_t(nearest)]);
+    observed += pairs.sum[size_t(b)];
+    expected += mean * double(pairs.count[size_t(b)]);
+    counted += pairs.count[size_t(b)];
+  }
+  if (counted == 0 || !(expected > 0)) return std::nullopt;
+  return observed / expected;
+}
+
+// Observed pair differences against the seamless prediction (see predictedDifference).
+struct ContinuationTotals {
+  uint64_t count = 0;
+  double observed = 0, predicted = 0;
+  void add(const ContinuationTotals& o) {
+    count += o.count, observed += o.observed, predicted += o.predicted;
+  }
+  std::optional<double> ratio() const {
+    if (count == 0 || !(predicted > 0)) return std::nullopt;
+    return observed / predicted;
+  }
+};
+
 struct ChunkTotals {
   uint64_t mapped = 0, rectangular = 0, nearest = 0;
   uint64_t dropped = 0, unmapped_pairs = 0, measured = 0;
@@ -299,8 +358,15 @@ struct ChunkTotals {
          sum_per_texel_same = 0;
   uint64_t finite_anisotropy = 0, singular = 0, compressed = 0;
   double anisotropy_sum = 0;
+  DistanceBins across_faces, same_face_bins, across_cells, same_cell_bins;
+  ContinuationTotals continued_faces, continued_cells, continued_same;
+  uint64_t continuation_skipped = 0;
 
   void add(const ChunkTotals& o) {
+    continued_faces.add(o.continued_faces), continued_cells.add(o.continued_cells);
+    continued_same.add(o.continued_same), continuation_skipped += o.continuation_skipped;
+    across_faces.add(o.across_faces), same_face_bins.add(o.same_face_bins);
+    across_cells.add(o.across_cells), same_cell_bins.add(o.same_cell_bins);
     mapped += o.mapped, rectangular += o.rectangular, nearest += o.nearest;
     dropped += o.dropped, unmapped_pairs += o.unmapped_pairs, measured += o.measured;
     different_faces += o.different_faces, same_face += o.same_face;
@@ -475,7 +541,8 @@ Evaluation evaluate(const Mesh& mesh, const PolytileAsset& asset, const Image* t
       c.valid = true;
       return c;
     }
-    const glm::dvec3 normal = lambda.x * glm::dvec3(vertex_normals[tri.x]) + lambda.y * glm::dvec3(vertex_normals[tri.y]) +
+    const glm::dvec3 normal = lambda.x * glm::dvec3(vertex_normals[tri.x]) +
+                              lambda.y * glm::dvec3(vertex_normals[tri.y]) +
                               lambda.z * glm::dvec3(vertex_normals[tri.z]);
     c.point = mapPoint(tables, attributeAt(set, tri, lambda), normal);
     if (!c.point.mapped()) return c;
@@ -485,11 +552,32 @@ Evaluation evaluate(const Mesh& mesh, const PolytileAsset& asset, const Image* t
   };
 
   // Chebyshev distance of face coordinates to the nearest face corner, in fractions of a face;
-  // within G texels of a corner the tiles' corner squares do not match across edges.
+  // within G texels of a corner the diamonds of the corner vertex's edges meet.
   auto cornerDistance = [](const glm::dvec2& uv) {
     return std::max(std::min(uv.x, 1.0 - uv.x), std::min(uv.y, 1.0 - uv.y));
   };
   const double corner_margin = double(asset.gutter) / double(tile_size);
+
+  // The colour `from`'s tile shows `delta` (object units of the mapped attribute) away from
+  // `from`, the map continued to first order; nullopt where that leaves the gutter.
+  const double gutter_texels = double(asset.gutter);
+  auto continuedColour = [&](const Colour& from,
+                             const glm::dvec3& delta) -> std::optional<glm::dvec3> {
+    glm::dvec2 d = from.point.face_jacobian * delta;
+    for (uint32_t r = 0; r < from.point.rotation; ++r) d = glm::dvec2(-d.y, d.x);
+    const glm::dvec2 uv = from.point.tile_uv + d;
+    const glm::dvec2 outside = glm::abs(uv - glm::clamp(uv, 0.0, 1.0)) * double(tile_size);
+    // Bilinear reads one texel further out.
+    if (std::max(outside.x, outside.y) > gutter_texels - 1.0) return std::nullopt;
+    return tiles->bilinear(from.point.tile, storedTexcoord(tables.uniforms, uv));
+  };
+  auto predictedDifference = [&](const Colour& here, const Colour& there,
+                                 const glm::dvec3& attribute_step) -> std::optional<double> {
+    const auto from_here = continuedColour(here, attribute_step);
+    const auto from_there = continuedColour(there, -attribute_step);
+    if (!from_here || !from_there) return std::nullopt;
+    return 0.5 * (glm::length(here.rgb - *from_here) + glm::length(there.rgb - *from_there));
+  };
 
   auto runChunk = [&](size_t chunk) {
     const size_t end = std::min(count, (chunk + 1) * kChunk);
@@ -553,10 +641,28 @@ Evaluation evaluate(const Mesh& mesh, const PolytileAsset& asset, const Image* t
         ++out.measured;
         out.sum_all += difference;
         if (triplanar) continue;
-        // Distance between the two images on the polycube, in texels (a chord across a bent
-        // edge).
-        const double texels =
-            glm::length(here.point.surface - there.point.surface) * double(tile_size);
+        // Distance between the two images on the polycube, in texels, to first order: the
+        // attribute's step through each end's projection Jacobian, averaged. Unlike the chord
+        // between the images it does not shrink where the pair straddles a bent polycube edge.
+        const glm::dvec3 attribute_step =
+            attributeAt(set, mesh.triangles[walked->triangle], walked->barycentric) -
+            attributeAt(set, tri, lambda);
+        const double texels = 0.5 * double(tile_size) *
+                              (glm::length(here.point.face_jacobian * attribute_step) +
+                               glm::length(there.point.face_jacobian * attribute_step));
+        // The seamless prediction of each end's colour from the other: its tile continued
+        // along the step (through the gutter across a tile edge), to first order.
+        const auto predicted = predictedDifference(here, there, attribute_step);
+        if (predicted) {
+          ContinuationTotals& c = here.point.face != there.point.face   ? out.continued_faces
+                                  : here.point.cell != there.point.cell ? out.continued_cells
+                                                                        : out.continued_same;
+          ++c.count;
+          c.observed += difference;
+          c.predicted += *predicted;
+        } else {
+          ++out.continuation_skipped;
+        }
         if (here.point.face != there.point.face) {
           ++out.different_faces;
           out.sum_different_faces += difference;
@@ -569,10 +675,12 @@ Evaluation evaluate(const Mesh& mesh, const PolytileAsset& asset, const Image* t
             ++out.per_texel_different;
             out.sum_per_texel_different += difference / texels;
           }
+          out.across_faces.insert(texels, difference);
           continue;
         }
         ++out.same_face;
         out.sum_same_face += difference;
+        out.same_face_bins.insert(texels, difference);
         if (texels > 0) {
           ++out.per_texel_same;
           out.sum_per_texel_same += difference / texels;
@@ -580,9 +688,11 @@ Evaluation evaluate(const Mesh& mesh, const PolytileAsset& asset, const Image* t
         if (here.point.cell != there.point.cell) {
           ++out.different_cells;
           out.sum_different_cells += difference;
+          out.across_cells.insert(texels, difference);
         } else {
           ++out.same_cell;
           out.sum_same_cell += difference;
+          out.same_cell_bins.insert(texels, difference);
         }
       }
     }
@@ -645,6 +755,12 @@ Evaluation evaluate(const Mesh& mesh, const PolytileAsset& asset, const Image* t
     measures.seam_ratio_tile_edges_per_texel =
         ratio(sum.sum_per_texel_different, sum.per_texel_different, sum.sum_per_texel_same,
               sum.per_texel_same);
+    measures.seam_ratio_tile_edges_continuation = sum.continued_faces.ratio();
+    measures.seam_ratio_cell_faces_continuation = sum.continued_cells.ratio();
+    measures.continuation_ratio_same_cell = sum.continued_same.ratio();
+    pairs.continuation_skipped = sum.continuation_skipped;
+    measures.seam_ratio_tile_edges_matched = matchedRatio(sum.across_faces, sum.same_face_bins);
+    measures.seam_ratio_cell_faces_matched = matchedRatio(sum.across_cells, sum.same_cell_bins);
     if (sum.mapped > 0) {
       DistortionStats d;
       d.anisotropy_mean = mean(sum.anisotropy_sum, sum.finite_anisotropy);
@@ -688,6 +804,11 @@ void measuresJson(Json& json, const EvaluationMeasures& e, bool tiled) {
   json["seam_ratio_cell_faces"] = optionalJson(e.seam_ratio_cell_faces);
   json["seam_ratio_tile_edges_off_corners"] = optionalJson(e.seam_ratio_tile_edges_off_corners);
   json["seam_ratio_tile_edges_per_texel"] = optionalJson(e.seam_ratio_tile_edges_per_texel);
+  json["seam_ratio_tile_edges_matched"] = optionalJson(e.seam_ratio_tile_edges_matched);
+  json["seam_ratio_cell_faces_matched"] = optionalJson(e.seam_ratio_cell_faces_matched);
+  json["seam_ratio_tile_edges_continuation"] = optionalJson(e.seam_ratio_tile_edges_continuation);
+  json["seam_ratio_cell_faces_continuation"] = optionalJson(e.seam_ratio_cell_faces_continuation);
+  json["continuation_ratio_same_cell"] = optionalJson(e.continuation_ratio_same_cell);
   const std::optional<DistortionStats>& d = e.distortion;
   json["anisotropy_mean"] = d ? Json(d->anisotropy_mean) : Json(nullptr);
   json["anisotropy_p95"] = d ? optionalJson(d->anisotropy_p95) : Json(nullptr);
@@ -711,6 +832,7 @@ void measuresJson(Json& json, const EvaluationMeasures& e, bool tiled) {
       tiled ? Json(p.different_faces_off_corners) : Json(nullptr);
   pairs["different_cells"] = tiled ? Json(p.different_cells) : Json(nullptr);
   pairs["same_cell"] = tiled ? Json(p.same_cell) : Json(nullptr);
+  pairs["continuation_skipped"] = tiled ? Json(p.continuation_skipped) : Json(nullptr);
   Json& means = json["mean_difference"];
   means["all"] = p.mean_difference;
   means["different_faces"] =

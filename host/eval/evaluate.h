@@ -66,6 +66,14 @@ struct DistortionStats {
 };
 inline constexpr double kCompressedAreaScale = 0.25;
 
+// Image-distance bins of the matched seam ratios: kSeamDistanceBinsPerOctave per doubling,
+// from 2^kSeamDistanceMinOctave texels up (distances outside go to the end bins); a bin with
+// fewer than kSeamMinReferencePairs reference pairs borrows the nearest bin that has them.
+inline constexpr int kSeamDistanceBinsPerOctave = 4;
+inline constexpr int kSeamDistanceMinOctave = -8;
+inline constexpr int kSeamDistanceBins = 4 * 16;
+inline constexpr uint64_t kSeamMinReferencePairs = 16;
+
 // Walked pairs (p, p') and their colour differences |colour(p) - colour(p')|: Euclidean
 // length of the linear-light RGB difference. "Different faces": the two mapped points lie on
 // different polycube surface faces (a tile edge was crossed; faces with the same stored tile
@@ -81,6 +89,7 @@ struct PairStats {
   uint64_t different_faces = 0, same_face = 0;
   uint64_t different_faces_off_corners = 0;     // both points >= G texels from every face corner
   uint64_t different_cells = 0, same_cell = 0;  // of the same-face pairs
+  uint64_t continuation_skipped = 0;            // measured pairs without a seamless prediction
   double mean_difference = 0;                   // over all measured pairs
   double mean_difference_different_faces = 0, mean_difference_same_face = 0;
   double mean_difference_different_faces_off_corners = 0;
@@ -99,10 +108,27 @@ struct EvaluationMeasures {
   // triplanar or when a group is empty or its mean is 0.
   std::optional<double> seam_ratio_tile_edges, seam_ratio_cell_faces;
   // Diagnostics that split the tile-edge ratio into its causes: the same ratio without pairs
-  // near face corners (where edge-coloured Wang tiles cannot match), and the ratio of mean
+  // near face corners (where several tiles' diamonds meet), and the ratio of mean
   // |colour difference| per texel of distance between the two images on the polycube
   // (cancels the map's stretch, which the plain ratio sees where it concentrates at edges).
   std::optional<double> seam_ratio_tile_edges_off_corners, seam_ratio_tile_edges_per_texel;
+  // The seam ratios with a denominator matched in image distance: each pair across a tile edge
+  // (cell face) is compared with the mean difference of same-face (same-cell) pairs whose
+  // images lie as far apart on the polycube (kSeamDistanceBinsPerOctave bins a doubling of
+  // texels). A walk of fixed length on the mesh covers more texels where the map stretches,
+  // and the map stretches most across polycube edges; this ratio sees a colour jump there, not
+  // the stretch, but still what the tiles show along those lines (see below).
+  std::optional<double> seam_ratio_tile_edges_matched, seam_ratio_cell_faces_matched;
+  // The seam ratios against the seamless prediction, on the same pairs: the observed
+  // difference of a pair across a tile edge (cell face) over the difference each end's own tile
+  // predicts, continued along the step to first order (through its gutter, which holds the
+  // continuation of its edge diamonds; pairs whose prediction leaves the gutter are skipped).
+  // It compares each pair with itself, so neither the map's stretch nor what the tiles show
+  // along particular lines (tile edges and cell faces run along the few samples' own centre
+  // lines) moves it: continuous => 1. continuation_ratio_same_cell is the same ratio for pairs
+  // within one cell, where the map is smooth: how close to 1 the first-order prediction is.
+  std::optional<double> seam_ratio_tile_edges_continuation, seam_ratio_cell_faces_continuation;
+  std::optional<double> continuation_ratio_same_cell;
   std::optional<DistortionStats> distortion;  // nullopt for triplanar
 };
 

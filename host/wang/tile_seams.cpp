@@ -97,8 +97,14 @@ std::shared_ptr<const TileLayout> buildTileLayout(const TileGeometry& geometry) 
         const int along = (x * corner.x + y * corner.y) / 2;  // x, y odd: exact
         const int b = (x * across.x + y * across.y) / 2;
         // Within min(W, 0.8 * distance along) of the half-diagonal: 0.8 < tan 45 deg keeps
-        // the four bands apart.
-        if (along > 0 && 5 * std::abs(b) <= 4 * along && int64_t(b) * b <= band_squared)
+        // the four bands apart. The band narrows the same way towards the tile corner, so the
+        // cut never reaches the texels next to an edge, in the corner squares included: there
+        // the edge's two tiles would show different diamonds (their other edges differ).
+        // The texel next to an edge at d texels from the corner has along = T - 1 - d and
+        // |b| = d, so 5 |b| < 4 (T - 1 - along) excludes it; gutters past the corner too.
+        const int to_corner = t - 1 - along;
+        if (along > 0 && 5 * std::abs(b) <= 4 * along && 5 * std::abs(b) < 4 * to_corner &&
+            int64_t(b) * b <= band_squared)
           texels.push_back({along, b, row * n + col});
       }
     std::sort(texels.begin(), texels.end(), [](const BandTexel& a, const BandTexel& b) {
