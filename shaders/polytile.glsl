@@ -204,11 +204,18 @@ PolytileMapping polytileMapOriented(vec3 position, vec3 normal, vec3 dpdx, vec3 
   return first;
 }
 
-// Texture coordinate inside the stored tile image (gutters included).
+// Texture coordinate inside the stored tile image (gutters included), pinned to the circle of
+// kPolytileCornerRadius texels around a tile corner within it.
 vec2 polytileStoredTexcoord(vec2 tile_uv) {
   const float t = float(polytile_uniforms.tiles.x);
   const float g = float(polytile_uniforms.tiles.y);
-  return (vec2(g) + tile_uv * t) / (t + 2.0 * g);
+  vec2 texels = tile_uv * t;
+  const vec2 corner = floor(tile_uv + 0.5) * t;
+  const vec2 from_corner = texels - corner;
+  const float distance_to_corner = length(from_corner);
+  if (distance_to_corner > 0.0 && distance_to_corner < kPolytileCornerRadius)
+    texels = corner + from_corner * (kPolytileCornerRadius / distance_to_corner);
+  return (vec2(g) + texels) / (t + 2.0 * g);
 }
 
 // Where stored tile `tile` is in the tile array: xy offset and scale of its atlas slot in the

@@ -360,6 +360,58 @@ INSTANTIATE_TEST_SUITE_P(SharedMeshes, EvaluateOnMesh,
                                            MeshCase{"teapot", "gimp-brick.png", 1.25}),
                          [](const auto& test_info) { return test_info.param.mesh; });
 
+// Every shared mesh, the textures taken in turn, against the seamless prediction alone: the
+// goal (1.10 closed, 1.25 open or thin), the naive ablation far above it, cell faces within
+// the goal, and the optimized positions no worse than raw ones on the same pairs. At 64 cubes
+// with the default tiles (T = 64): at 32 the cow's ears and legs are thinner than a cube, and
+// where a thin part's two sides share cells the switch to the side a normal faces is a seam
+// (cow with crinkle paper: 1.13 at 32, 1.07 at 64; scripts/eval-seams has the whole matrix).
+class SeamsOnMesh : public ::testing::TestWithParam<MeshCase> {};
+
+TEST_P(SeamsOnMesh, MatchTheSeamlessPrediction) {
+  const MeshCase& c = GetParam();
+  const Built b = build(test::loadSharedMesh(c.mesh), c.texture, 64, 64, 8);
+  EvaluationOptions options;
+  options.samples = 100000;
+  const Evaluation ours = evaluate(b.mesh, b.asset, &b.texture, options);
+  options.shader = EvaluationShader::Naive;
+  const Evaluation naive = evaluate(b.mesh, b.asset, &b.texture, options);
+  ASSERT_TRUE(ours.seam_ratio_tile_edges_continuation && ours.seam_ratio_cell_faces_continuation &&
+              ours.continuation_ratio_same_cell && naive.seam_ratio_tile_edges_continuation);
+  const EvaluationMeasures& raw = ours.raw ? *ours.raw : ours;
+  ASSERT_TRUE(raw.seam_ratio_tile_edges_continuation.has_value());
+  std::printf(
+      "%s with %s: tile edges %.4f (raw %.4f, naive %.4f), cell faces %.4f, same cell %.4f\n",
+      c.mesh.c_str(), c.texture.c_str(), *ours.seam_ratio_tile_edges_continuation,
+      *raw.seam_ratio_tile_edges_continuation, *naive.seam_ratio_tile_edges_continuation,
+      *ours.seam_ratio_cell_faces_continuation, *ours.continuation_ratio_same_cell);
+  EXPECT_EQ(ours.coverage, 1.0);
+  EXPECT_LE(*ours.seam_ratio_tile_edges_continuation, c.max_seam_ratio);
+  EXPECT_LE(*ours.seam_ratio_tile_edges_continuation,
+            *raw.seam_ratio_tile_edges_continuation + 0.03);
+  EXPECT_LE(*ours.seam_ratio_cell_faces_continuation, c.max_seam_ratio);
+  EXPECT_GE(*naive.seam_ratio_tile_edges_continuation, kMinNaiveSeamRatio);
+  EXPECT_NEAR(*ours.continuation_ratio_same_cell, 1.0, 0.01);
+  EXPECT_GT(ours.pairs.different_faces, 500u);
+  EXPECT_LT(ours.pairs.continuation_skipped, ours.pairs.measured / 100);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    SharedMeshes, SeamsOnMesh,
+    ::testing::Values(
+        MeshCase{"bunny", "gimp-burlap.png", 1.10}, MeshCase{"cow", "gimp-crinklepaper.png", 1.10},
+        MeshCase{"cube", "gimp-rock.png", 1.10},
+        MeshCase{"cube_no_bottom", "gimp-stone33.png", 1.25},
+        MeshCase{"fandisk", "gimp-walnut.png", 1.10},
+        MeshCase{"fish_low_resolution", "unsplash-water.jpg", 1.25},
+        MeshCase{"penguin", "gimp-brick.png", 1.10},
+        MeshCase{"plane_holes", "gimp-burlap.png", 1.25},
+        MeshCase{"sphere", "gimp-crinklepaper.png", 1.10}, MeshCase{"spot", "gimp-rock.png", 1.10},
+        MeshCase{"spot_low_resolution", "gimp-stone33.png", 1.10},
+        MeshCase{"teapot", "gimp-walnut.png", 1.25}, MeshCase{"torus", "unsplash-water.jpg", 1.10},
+        MeshCase{"wingnut", "gimp-brick.png", 1.25}),
+    [](const auto& test_info) { return test_info.param.mesh; });
+
 std::string withoutTimings(const std::string& json) {
   nlohmann::json parsed = nlohmann::json::parse(json);
   parsed.erase("timings_ms");

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "eval/surface_sampling.h"
 #include "io/image_io.h"
 #include "mapping/polycell_gpu.h"
 #include "mapping/polycell_map.h"
@@ -132,6 +133,55 @@ glm::dvec3 fetchLevel0(const PolytileAsset& asset, uint32_t tile, glm::dvec2 tex
       sum += w * glm::dvec3(srgbToLinearByte(t[0]), srgbToLinearByte(t[1]), srgbToLinearByte(t[2]));
     }
   return sum;
+}
+
+// Lookups within gpu::kPolytileCornerRadius texels of a tile corner read the circle of that
+// radius (the edge's end texel, which only one of the edge's two tiles shows, is never
+// reached): the include on the GPU does what storedTexcoord does, and it changes what is read.
+TEST(RenderPolytile, CornerLookupsArePinnedAsOnTheCpu) {
+  const Fixture& f = spot();
+  PolycellScene scene(f.asset, f.mesh);
+  const gpu::PolytileUniforms& uniforms = scene.tables.uniforms;
+  const double t = uniforms.tiles.x, g = uniforms.tiles.y, radius = gpu::kPolytileCornerRadius;
+  std::vector<glm::vec3> points;
+  std::vector<PolycellPoint> expected_points;
+  for (const SurfaceSample& sample : sampleSurface(f.mesh, 400000, 17)) {
+    const glm::vec3 p(sample.position);
+    const PolycellPoint point = mapPoint(scene.tables, glm::dvec3(p));
+    if (point.kind != PolycellKind::Direct) continue;
+    const glm::dvec2 from_corner = (point.tile_uv - glm::floor(point.tile_uv + 0.5)) * t;
+    const double d = glm::length(from_corner);
+    // Away from the corner itself and from the face borders, where float and double may pick
+    // other faces or directions.
+    if (d < 0.05 || d > radius ||
+        std::min(std::fabs(from_corner.x), std::fabs(from_corner.y)) < 0.01)
+      continue;
+    points.push_back(p);
+    expected_points.push_back(point);
+  }
+  ASSERT_GT(points.size(), 200u);
+  const std::vector<GpuPolycellPoint> gpu_points = scene.mapper.map(points);
+  ASSERT_EQ(gpu_points.size(), points.size());
+  size_t compared = 0, changed = 0, far = 0;
+  double worst = 0.0;
+  for (size_t i = 0; i < points.size(); ++i) {
+    const PolycellPoint& cpu = expected_points[i];
+    const GpuPolycellPoint& gpu_point = gpu_points[i];
+    if (gpu_point.tile != cpu.tile) continue;
+    ++compared;
+    const glm::dvec3 pinned = fetchLevel0(f.asset, cpu.tile, storedTexcoord(uniforms, cpu.tile_uv));
+    const glm::dvec3 unpinned =
+        fetchLevel0(f.asset, cpu.tile, (glm::dvec2(g) + cpu.tile_uv * t) / (t + 2.0 * g));
+    const double error = glm::length(glm::dvec3(glm::vec3(gpu_point.colour)) - pinned);
+    worst = std::max(worst, error);
+    far += error > 0.02;
+    changed += glm::length(unpinned - pinned) > 0.05;
+  }
+  std::printf("corner lookups: %zu compared, %zu read other texels than unpinned, worst %.4f\n",
+              compared, changed, worst);
+  EXPECT_GT(compared, points.size() * 99 / 100);
+  EXPECT_LT(double(far), 0.01 * double(compared)) << far << " of " << compared;
+  EXPECT_GT(changed, compared / 10) << "the pin must change what a corner lookup reads";
 }
 
 // The forward path against the CPU reference: each pixel's G-buffer position through mapPoint

@@ -22,13 +22,13 @@ uint32_t polycellConfigWord(uint8_t pattern);
 uint32_t polycellFaceletMask(uint8_t pattern);
 
 struct PolycellTableStats {
-  uint64_t bricks = 0;              // bricks holding at least one record
-  uint64_t direct_cells = 0;        // surface cells (their own projection)
-  uint64_t rectangular_cells = 0;   // trivial model cells merged with a face neighbour
-  uint64_t nearest_cells = 0;       // trivial model cells with no non-trivial face neighbour
+  uint64_t bricks = 0;             // bricks holding at least one record
+  uint64_t direct_cells = 0;       // surface cells (their own projection)
+  uint64_t rectangular_cells = 0;  // trivial model cells merged with a face neighbour
+  uint64_t nearest_cells = 0;      // trivial model cells with no non-trivial face neighbour
   uint64_t facelet_words = 0;
-  uint64_t bytes = 0;               // uniforms + tables
-  uint64_t dense_bytes = 0;         // what one word per lattice vertex would take instead
+  uint64_t bytes = 0;        // uniforms + tables
+  uint64_t dense_bytes = 0;  // what one word per lattice vertex would take instead
 };
 
 struct PolycellTables {
@@ -51,20 +51,20 @@ enum class PolycellKind : uint8_t { Unmapped, Direct, Rectangular, Nearest };
 
 struct PolycellPoint {
   PolycellKind kind = PolycellKind::Unmapped;
-  glm::ivec3 cell{0};         // lattice vertex whose record was read (round(g))
-  glm::ivec3 target{0};       // lattice vertex whose projection was used
+  glm::ivec3 cell{0};                       // lattice vertex whose record was read (round(g))
+  glm::ivec3 target{0};                     // lattice vertex whose projection was used
   CellClass cell_class = CellClass::Empty;  // of the target
-  glm::dvec3 surface{0.0};    // projected point, grid coordinates
-  uint32_t face = 0;          // polycube surface face (extractSurface order)
-  glm::dvec2 face_uv{0.0};    // in [0, 1]^2, the face's frame (faceFrame with the up axis)
-  uint32_t tile = 0;          // stored tile (array layer)
+  glm::dvec3 surface{0.0};                  // projected point, grid coordinates
+  uint32_t face = 0;                        // polycube surface face (extractSurface order)
+  glm::dvec2 face_uv{0.0};  // in [0, 1]^2, the face's frame (faceFrame with the up axis)
+  uint32_t tile = 0;        // stored tile (array layer)
   uint32_t rotation = 0;
-  glm::dvec2 tile_uv{0.0};    // stored tile coordinates in [0, 1]^2, gutter excluded
+  glm::dvec2 tile_uv{0.0};  // stored tile coordinates in [0, 1]^2, gutter excluded
   // d face_uv / d object position (glm: 3 columns, 2 rows), within the projection piece used.
   glm::dmat3x2 face_jacobian{0.0};
-  int facelet_axis = 0;                // the face's axis
-  glm::dvec3 facelet_normal{0.0};      // its outward unit normal
-  bool other_side = false;             // mapped through the cell across (thin parts, see mapPoint)
+  int facelet_axis = 0;            // the face's axis
+  glm::dvec3 facelet_normal{0.0};  // its outward unit normal
+  bool other_side = false;         // mapped through the cell across (thin parts, see mapPoint)
   bool mapped() const { return kind != PolycellKind::Unmapped; }
 };
 
@@ -78,10 +78,19 @@ inline constexpr double kPolytileFacingAway = -0.5;
 PolycellPoint mapPoint(const PolycellTables& tables, const glm::dvec3& object_position,
                        const glm::dvec3& normal = glm::dvec3(0.0));
 
-// Texture coordinate in the stored tile image (gutters included) of stored tile coordinates.
+// Texture coordinate in the stored tile image (gutters included) of stored tile coordinates,
+// pinned to the circle of gpu::kPolytileCornerRadius texels around a tile corner within it
+// (polytileStoredTexcoord).
 inline glm::dvec2 storedTexcoord(const gpu::PolytileUniforms& uniforms, const glm::dvec2& tile_uv) {
   const double t = uniforms.tiles.x, g = uniforms.tiles.y;
-  return (glm::dvec2(g) + tile_uv * t) / (t + 2.0 * g);
+  glm::dvec2 texels = tile_uv * t;
+  const glm::dvec2 corner = glm::floor(tile_uv + 0.5) * t;
+  const glm::dvec2 from_corner = texels - corner;
+  const double distance_to_corner = glm::length(from_corner);
+  const double radius = double(gpu::kPolytileCornerRadius);
+  if (distance_to_corner > 0.0 && distance_to_corner < radius)
+    texels = corner + from_corner * (radius / distance_to_corner);
+  return (glm::dvec2(g) + texels) / (t + 2.0 * g);
 }
 
 }  // namespace polytile

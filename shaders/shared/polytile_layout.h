@@ -63,6 +63,14 @@ POLYTILE_CONSTANT uint kPolytileKindDirect = 0u;       // the cell's own project
 POLYTILE_CONSTANT uint kPolytileKindRectangular = 1u;  // trivial cell merged with a neighbour
 POLYTILE_CONSTANT uint kPolytileKindNearest = 2u;      // last resort: nearest non-trivial cell
 POLYTILE_CONSTANT uint kPolytileKindShift = 8u;
+
+// Within this many level-0 texels of a tile corner, lookups read the texel circle of that
+// radius around the corner, in the same direction (polytileStoredTexcoord / storedTexcoord).
+// The texels along a tile edge are the edge's diamond in both tiles except the edge's end
+// texel, which can only be one of the two diamonds meeting at the corner; bilinear reads
+// within 1.5 texels of a corner reach it. Pinned to the circle, both tiles read the same texels
+// on their shared edge, so the texture is continuous there up to the polycube vertex itself.
+POLYTILE_CONSTANT float kPolytileCornerRadius = 1.5f;
 POLYTILE_CONSTANT uint kPolytileMergeAxisShift = 10u;
 POLYTILE_CONSTANT uint kPolytileMergeSideBit = 12u;
 
@@ -71,16 +79,16 @@ POLYTILE_CONSTANT uint kPolytileMergeSideBit = 12u;
 POLYTILE_CONSTANT uint kPolytileRotationShift = 30u;
 
 struct PolytileUniforms {
-  vec4 origin;       // xyz: object-space position of lattice vertex (0,0,0); w: 1 / cube size
-  ivec4 lattice;     // xyz: lattice vertices per axis (cube dims + 1); w: up axis (0, 1, 2)
-  ivec4 bricks;      // xyz: bricks per axis; w: number of surface faces
-  ivec4 tiles;       // x: T, y: G, z: mip levels, w: stored tiles (layers)
-  uvec4 offsets;     // word offsets in the tables: x configs, y brick index, z brick cells,
-                     // w cell records
-  uvec4 offsets2;    // x: facelet faces, y: face table, z: total words, w: tiles per atlas
-                     // row: each array layer holds w x w stored tiles (1 unless there are more
-                     // tiles than the device's array layers); tile t is in layer t / w^2, at
-                     // column (t % w^2) % w and row (t % w^2) / w
+  vec4 origin;     // xyz: object-space position of lattice vertex (0,0,0); w: 1 / cube size
+  ivec4 lattice;   // xyz: lattice vertices per axis (cube dims + 1); w: up axis (0, 1, 2)
+  ivec4 bricks;    // xyz: bricks per axis; w: number of surface faces
+  ivec4 tiles;     // x: T, y: G, z: mip levels, w: stored tiles (layers)
+  uvec4 offsets;   // word offsets in the tables: x configs, y brick index, z brick cells,
+                   // w cell records
+  uvec4 offsets2;  // x: facelet faces, y: face table, z: total words, w: tiles per atlas
+                   // row: each array layer holds w x w stored tiles (1 unless there are more
+                   // tiles than the device's array layers); tile t is in layer t / w^2, at
+                   // column (t % w^2) % w and row (t % w^2) / w
 };
 
 #ifdef __cplusplus
