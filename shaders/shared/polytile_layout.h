@@ -63,6 +63,12 @@ POLYTILE_CONSTANT uint kPolytileKindDirect = 0u;       // the cell's own project
 POLYTILE_CONSTANT uint kPolytileKindRectangular = 1u;  // trivial cell merged with a neighbour
 POLYTILE_CONSTANT uint kPolytileKindNearest = 2u;      // last resort: nearest non-trivial cell
 POLYTILE_CONSTANT uint kPolytileKindShift = 8u;
+POLYTILE_CONSTANT uint kPolytileMergeAxisShift = 10u;
+POLYTILE_CONSTANT uint kPolytileMergeSideBit = 12u;
+
+// Face table: one word per polycube surface face: stored tile | rotation << 30 (face texel x
+// = stored texel at x turned counter-clockwise `rotation` quarter turns about the centre).
+POLYTILE_CONSTANT uint kPolytileRotationShift = 30u;
 
 // Within this many level-0 texels of a tile corner, lookups read the texel circle of that
 // radius around the corner, in the same direction (polytileStoredTexcoord / storedTexcoord).
@@ -71,12 +77,6 @@ POLYTILE_CONSTANT uint kPolytileKindShift = 8u;
 // within 1.5 texels of a corner reach it. Pinned to the circle, both tiles read the same texels
 // on their shared edge, so the texture is continuous there up to the polycube vertex itself.
 POLYTILE_CONSTANT float kPolytileCornerRadius = 1.5f;
-POLYTILE_CONSTANT uint kPolytileMergeAxisShift = 10u;
-POLYTILE_CONSTANT uint kPolytileMergeSideBit = 12u;
-
-// Face table: one word per polycube surface face: stored tile | rotation << 30 (face texel x
-// = stored texel at x turned counter-clockwise `rotation` quarter turns about the centre).
-POLYTILE_CONSTANT uint kPolytileRotationShift = 30u;
 
 struct PolytileUniforms {
   vec4 origin;     // xyz: object-space position of lattice vertex (0,0,0); w: 1 / cube size
