@@ -485,12 +485,12 @@ TEST(RenderPolytile, NoSeamsInScreenSpace) {
                 ours.edge_pixels, ablation.ratio);
     EXPECT_GT(ours.edge_pixels, 200u);
     // Near, where texels are magnified and a seam is a seam, the goal holds and the measure
-    // sees the naive tiles' seams. Minified (x3: mip 2, x8), the pixels on tile edges also
-    // sit where the raw-position mapping stretches or squeezes the texture (polycube edges,
-    // cell corners), which changes their mip level and gradient whether or not there is a
-    // seam: ours and naive measure alike there (1.16 / 1.22 at x3, 1.48 / 0.75 at x8 on
-    // walnut), so those figures are reported, not asserted, until per-vertex polycube
-    // coordinates remove the stretch.
+    // sees the naive tiles' seams. Minified (x3: mip 2, x8) it no longer tells them apart:
+    // ours and naive measure alike (1.16 / 1.22 at x3, 1.51 / 0.75 at x8 on walnut; the naive
+    // tiles lower at x8 than ours), so what raises the pixels on tile edges there is not a
+    // seam but where they sit (polycube edges, where the map's Jacobian and so the mip level
+    // change). Those figures are reported, not asserted; the seam goal is held against each
+    // pair's seamless prediction in test_evaluate (EvaluationMeasures).
     if (factor < 1.0) {
       EXPECT_LE(ours.ratio, 1.15) << "distance factor " << factor;
       EXPECT_GE(ablation.ratio, 1.3) << "the measure must see the naive tiles' seams";
