@@ -3,7 +3,9 @@
 // warm-up frames. Plain (one fetch, the cost floor), triplanar (three fetches + blend, the
 // engine baseline) and polytile (the polycell include, forward; asset at resolution 32, T 64)
 // side by side, with trilinear filtering and with level 0 only, and the deferred path (G-buffer
-// pass + compute mapping and shading of every pixel); the summary lines give the ratios.
+// pass + compute mapping and shading of every pixel: the pass's GPU time plus the compute
+// submission's host time, since lavapipe's timestamps do not cover compute work; the
+// timestamps' own figure is reported beside it); the summary lines give the ratios.
 #include <algorithm>
 #include <cstdio>
 #include <string>
@@ -53,11 +55,14 @@ double frameMs(Renderer& renderer, ShadingMode mode, bool mipmaps) {
   return median({result.gpu_frame_ms.begin() + kWarmupFrames, result.gpu_frame_ms.end()});
 }
 
-// The deferred path's GPU time per frame: the G-buffer pass plus the compute pass that maps
-// and shades every pixel (renderDeferred without its host round trip), median of
-// kDeferredFrames frames after one warm-up.
+// The deferred path's time per frame: the G-buffer pass (GPU timestamps) plus the compute
+// pass that maps and shades every pixel (its submission's host time, submit to fence:
+// renderDeferred without its uploads and read-back), median of kDeferredFrames frames after
+// one warm-up. `shade_timestamp_ms` gets the median of the compute pass's timestamps.
 constexpr int kDeferredFrames = 10;
-double deferredFrameMs(Renderer& renderer, GpuPolycellMapper& mapper, bool mipmaps) {
+double deferredFrameMs(Renderer& renderer, GpuPolycellMapper& mapper, bool mipmaps,
+                       double& shade_timestamp_ms) {
+  std::vector<double> timestamps;
   RenderOptions options;
   options.width = 1280;
   options.height = 720;
@@ -74,8 +79,11 @@ double deferredFrameMs(Renderer& renderer, GpuPolycellMapper& mapper, bool mipma
     mapper.shade(input);
     if (gbuffer.gpu_ms <= 0 || mapper.lastShadeGpuMs() <= 0)
       throw Error("the device's queue has no timestamps; GPU frame times cannot be measured");
-    if (frame > 0) frames.push_back(gbuffer.gpu_ms + mapper.lastShadeGpuMs());
+    if (frame == 0) continue;
+    frames.push_back(gbuffer.gpu_ms + mapper.lastShadeSubmitMs());
+    timestamps.push_back(mapper.lastShadeGpuMs());
   }
+  shade_timestamp_ms = median(timestamps);
   return median(frames);
 }
 
@@ -89,12 +97,14 @@ struct Comparison {
 void compareModes(benchmark::State& state, Renderer& renderer, GpuPolycellMapper& mapper,
                   bool mipmaps, Comparison& out) {
   std::vector<double> plain, triplanar, polytile, deferred, ratio, polytile_plain,
-      polytile_triplanar, deferred_plain, deferred_triplanar;
+      polytile_triplanar, deferred_plain, deferred_triplanar, shade_timestamps;
   for (auto _ : state) {
     plain.push_back(frameMs(renderer, ShadingMode::Plain, mipmaps));
     triplanar.push_back(frameMs(renderer, ShadingMode::Triplanar, mipmaps));
     polytile.push_back(frameMs(renderer, ShadingMode::Polytile, mipmaps));
-    deferred.push_back(deferredFrameMs(renderer, mapper, mipmaps));
+    double shade_timestamp_ms = 0;
+    deferred.push_back(deferredFrameMs(renderer, mapper, mipmaps, shade_timestamp_ms));
+    shade_timestamps.push_back(shade_timestamp_ms);
     ratio.push_back(triplanar.back() / plain.back());
     polytile_plain.push_back(polytile.back() / plain.back());
     polytile_triplanar.push_back(polytile.back() / triplanar.back());
@@ -116,7 +126,8 @@ void compareModes(benchmark::State& state, Renderer& renderer, GpuPolycellMapper
   state.counters["triplanar/plain"] = out.ratio;
   state.counters["polytile/plain"] = out.polytile_plain;
   state.counters["polytile/triplanar"] = out.polytile_triplanar;
-  state.counters["deferred_gpu_ms"] = out.deferred_ms;
+  state.counters["deferred_ms"] = out.deferred_ms;
+  state.counters["deferred_shade_timestamp_ms"] = median(shade_timestamps);
   state.counters["deferred/plain"] = out.deferred_plain;
   state.counters["deferred/triplanar"] = out.deferred_triplanar;
 }
@@ -162,7 +173,8 @@ int main(int argc, char** argv) {
       if (result.plain_ms > 0)
         std::printf(
             "spot 1280x720 %s on %s: plain %.2f ms, triplanar %.2f ms, polytile %.2f ms forward, "
-            "%.2f ms deferred (GPU, median); triplanar / plain %.2f, polytile / plain %.2f "
+            "%.2f ms deferred (G-buffer GPU + shade submission, median); triplanar / plain "
+            "%.2f, polytile / plain %.2f "
             "forward, "
             "%.2f deferred, polytile / triplanar %.2f forward, %.2f deferred\n",
             name, device.c_str(), result.plain_ms, result.triplanar_ms, result.polytile_ms,

@@ -1,6 +1,7 @@
 #include "mapping/polycell_gpu.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cstring>
 
 #include "core/error.h"
@@ -122,7 +123,8 @@ struct PointPipeline {
 
   // One submission: binds `storage` as set 0 and the polycell set as set 1, then dispatches
   // `count` invocations in groups of kMapGroupSize, pushing {first, count} + `extra`. Returns
-  // the dispatches' GPU time in milliseconds (0 without timestamps).
+  // the dispatches' GPU time in milliseconds (0 without timestamps); `last_submit_ms` gets the
+  // host time from submission to its fence.
   double run(gpu::Context& context, VkDescriptorSet polycell_set, std::span<const gpu::Buffer* const> storage,
            uint32_t count, std::span<const std::byte> extra) {
     const VkDevice device = context.device();
@@ -148,6 +150,7 @@ struct PointPipeline {
     const uint32_t max_groups = context.limits().maxComputeWorkGroupCount[0];
     std::vector<std::byte> push(sizeof(MapBatch) + extra.size());
     if (!extra.empty()) std::memcpy(push.data() + sizeof(MapBatch), extra.data(), extra.size());
+    const auto submitted = std::chrono::steady_clock::now();
     context.submitAndWait([&](VkCommandBuffer command_buffer) {
       timer.begin(command_buffer);
       vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline.get());
@@ -165,9 +168,12 @@ struct PointPipeline {
       gpu::memoryBarrier(command_buffer, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
                          VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
     });
+    last_submit_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - submitted).count();
     VK_CHECK(vkFreeDescriptorSets(device, pool.get(), 1, &set));
     return timer.milliseconds().value_or(0.0);
   }
+  double last_submit_ms = 0.0;
 };
 
 // Push constants of shade_points.comp after {first, count}.
@@ -181,7 +187,8 @@ struct GpuPolycellMapper::Impl {
   gpu::Context& context;
   VkDescriptorSet polycell_set;
   PointPipeline map_pipeline, shade_pipeline;
-  double shade_gpu_ms = 0.0;  // of the last shade()
+  double shade_gpu_ms = 0.0;     // of the last shade()
+  double shade_submit_ms = 0.0;  // of the last shade()
   Impl(gpu::Context& c, const PolycellResources& resources)
       : context(c),
         polycell_set(resources.set()),
@@ -229,6 +236,7 @@ std::vector<GpuPolycellPoint> GpuPolycellMapper::map(std::span<const glm::vec3> 
 }
 
 double GpuPolycellMapper::lastShadeGpuMs() const { return impl_->shade_gpu_ms; }
+double GpuPolycellMapper::lastShadeSubmitMs() const { return impl_->shade_submit_ms; }
 
 std::vector<glm::vec4> GpuPolycellMapper::shade(const ShadeInput& input) {
   gpu::Context& context = impl_->context;
@@ -237,6 +245,7 @@ std::vector<glm::vec4> GpuPolycellMapper::shade(const ShadeInput& input) {
     throw Error("GpuPolycellMapper::shade: the G-buffer's planes differ in size");
   std::vector<glm::vec4> colours(pixels);
   impl_->shade_gpu_ms = 0.0;
+  impl_->shade_submit_ms = 0.0;
   const ShadeConstants constants{input.lit ? 1u : 0u, input.mip0 ? 1u : 0u, glm::vec4(input.camera_position, 1.0f),
                                  glm::vec4(input.light_direction, 0.0f)};
   for (size_t start = 0; start < pixels; start += kMapBatch) {
@@ -251,6 +260,7 @@ std::vector<glm::vec4> GpuPolycellMapper::shade(const ShadeInput& input) {
     const gpu::Buffer* storage[5] = {&planes[0], &planes[1], &planes[2], &planes[3], &out};
     impl_->shade_gpu_ms +=
         impl_->shade_pipeline.run(context, impl_->polycell_set, storage, count, std::as_bytes(std::span(&constants, 1)));
+    impl_->shade_submit_ms += impl_->shade_pipeline.last_submit_ms;
     std::memcpy(colours.data() + start, out.mapped(), bytes);
   }
   return colours;

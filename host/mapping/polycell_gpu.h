@@ -8,8 +8,8 @@
 #include <span>
 #include <vector>
 
-#include <glm/glm.hpp>
 #include <vulkan/vulkan.h>
+#include <glm/glm.hpp>
 
 #include "asset/asset.h"
 #include "mapping/polycell_map.h"
@@ -26,7 +26,8 @@ class PolycellResources {
   // when the device's limits (storage buffer range, array layers, image size) cannot hold
   // them, naming the limit; VulkanError when the device fails.
   PolycellResources(gpu::Context& context, const PolycellTables& tables, const PolytileAsset& asset,
-                    VkShaderStageFlags stages = VK_SHADER_STAGE_FRAGMENT_BIT | VK_SHADER_STAGE_COMPUTE_BIT);
+                    VkShaderStageFlags stages = VK_SHADER_STAGE_FRAGMENT_BIT |
+                                                VK_SHADER_STAGE_COMPUTE_BIT);
   ~PolycellResources();
   PolycellResources(const PolycellResources&) = delete;
   PolycellResources& operator=(const PolycellResources&) = delete;
@@ -36,7 +37,7 @@ class PolycellResources {
   // block, the table words, one tile array), so a pipeline made with one's layout binds
   // another's set (Vulkan's layout compatibility): swapping assets rebuilds no pipeline.
   VkShaderStageFlags stages() const;
-  VkDescriptorSet set() const;  // bind at the index the shader's POLYTILE_SET names
+  VkDescriptorSet set() const;   // bind at the index the shader's POLYTILE_SET names
   uint64_t deviceBytes() const;  // tables + tiles + uniforms
 
  private:
@@ -71,14 +72,18 @@ class GpuPolycellMapper {
   struct ShadeInput {
     std::span<const glm::vec4> positions, ddx, ddy, normals;
     bool lit = true;
-    bool mip0 = false;  // level 0 only
+    bool mip0 = false;                                                   // level 0 only
     glm::vec3 camera_position{0.0f}, light_direction{0.0f, 1.0f, 0.0f};  // object space
   };
   // Linear RGB, alpha 1 on covered pixels.
   std::vector<glm::vec4> shade(const ShadeInput& input);
-  // GPU time of the last shade()'s dispatches, milliseconds (0 without timestamps): with the
-  // G-buffer pass's, the deferred path's frame time (the uploads and read-back excluded).
+  // GPU time of the last shade()'s dispatches, milliseconds (0 without timestamps).
   double lastShadeGpuMs() const;
+  // Host time of the last shade()'s submissions, from submit to fence, milliseconds (the
+  // uploads and read-back excluded): with the G-buffer pass's GPU time, the deferred path's
+  // frame time. It bounds the dispatches' cost from above where timestamps do not cover compute
+  // work: lavapipe's read 0.08 ms around a 1280 x 720 shade whose submission takes ~75 ms.
+  double lastShadeSubmitMs() const;
 
  private:
   struct Impl;
