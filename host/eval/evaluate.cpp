@@ -652,18 +652,20 @@ Evaluation evaluate(const Mesh& mesh, const PolytileAsset& asset, const Image* t
                                glm::length(there.point.face_jacobian * attribute_step));
         // The seamless prediction of each end's colour from the other: its tile continued
         // along the step (through the gutter across a tile edge), to first order.
+        const bool across_face = here.point.face != there.point.face;
+        const bool across_cell = here.point.cell != there.point.cell;
         const auto predicted = predictedDifference(here, there, attribute_step);
         if (predicted) {
-          ContinuationTotals& c = here.point.face != there.point.face   ? out.continued_faces
-                                  : here.point.cell != there.point.cell ? out.continued_cells
-                                                                        : out.continued_same;
+          ContinuationTotals& c = across_face   ? out.continued_faces
+                                  : across_cell ? out.continued_cells
+                                                : out.continued_same;
           ++c.count;
           c.observed += difference;
           c.predicted += *predicted;
         } else {
           ++out.continuation_skipped;
         }
-        if (here.point.face != there.point.face) {
+        if (across_face) {
           ++out.different_faces;
           out.sum_different_faces += difference;
           if (cornerDistance(here.point.face_uv) >= corner_margin &&
@@ -685,7 +687,7 @@ Evaluation evaluate(const Mesh& mesh, const PolytileAsset& asset, const Image* t
           ++out.per_texel_same;
           out.sum_per_texel_same += difference / texels;
         }
-        if (here.point.cell != there.point.cell) {
+        if (across_cell) {
           ++out.different_cells;
           out.sum_different_cells += difference;
           out.across_cells.insert(texels, difference);

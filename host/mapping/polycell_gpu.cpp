@@ -121,11 +121,16 @@ struct PointPipeline {
     pool = gpu::UniqueDescriptorPool(device, raw_pool);
   }
 
+  // What one submission took, milliseconds: the dispatches' GPU time (0 without timestamps)
+  // and the host time from submission to its fence.
+  struct RunTimes {
+    double gpu_ms = 0.0;
+    double submit_ms = 0.0;
+  };
+
   // One submission: binds `storage` as set 0 and the polycell set as set 1, then dispatches
-  // `count` invocations in groups of kMapGroupSize, pushing {first, count} + `extra`. Returns
-  // the dispatches' GPU time in milliseconds (0 without timestamps); `last_submit_ms` gets the
-  // host time from submission to its fence.
-  double run(gpu::Context& context, VkDescriptorSet polycell_set, std::span<const gpu::Buffer* const> storage,
+  // `count` invocations in groups of kMapGroupSize, pushing {first, count} + `extra`.
+  RunTimes run(gpu::Context& context, VkDescriptorSet polycell_set, std::span<const gpu::Buffer* const> storage,
            uint32_t count, std::span<const std::byte> extra) {
     const VkDevice device = context.device();
     auto allocate = gpu::makeInfo<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
@@ -168,12 +173,11 @@ struct PointPipeline {
       gpu::memoryBarrier(command_buffer, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
                          VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
     });
-    last_submit_ms =
+    const double submit_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - submitted).count();
     VK_CHECK(vkFreeDescriptorSets(device, pool.get(), 1, &set));
-    return timer.milliseconds().value_or(0.0);
+    return {timer.milliseconds().value_or(0.0), submit_ms};
   }
-  double last_submit_ms = 0.0;
 };
 
 // Push constants of shade_points.comp after {first, count}.
@@ -258,9 +262,10 @@ std::vector<glm::vec4> GpuPolycellMapper::shade(const ShadeInput& input) {
     }
     const gpu::Buffer out(context, bytes, gpu::MemoryDomain::Readback);
     const gpu::Buffer* storage[5] = {&planes[0], &planes[1], &planes[2], &planes[3], &out};
-    impl_->shade_gpu_ms +=
+    const auto times =
         impl_->shade_pipeline.run(context, impl_->polycell_set, storage, count, std::as_bytes(std::span(&constants, 1)));
-    impl_->shade_submit_ms += impl_->shade_pipeline.last_submit_ms;
+    impl_->shade_gpu_ms += times.gpu_ms;
+    impl_->shade_submit_ms += times.submit_ms;
     std::memcpy(colours.data() + start, out.mapped(), bytes);
   }
   return colours;
