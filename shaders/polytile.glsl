@@ -24,9 +24,7 @@
 layout(std140, set = POLYTILE_SET, binding = kPolytileUniformsBinding) uniform PolytileUniformBlock {
   PolytileUniforms polytile_uniforms;
 };
-layout(std430, set = POLYTILE_SET, binding = kPolytileTablesBinding) readonly buffer PolytileTableBlock {
-  uint polytile_words[];
-};
+layout(set = POLYTILE_SET, binding = kPolytileTablesBinding) uniform usamplerBuffer polytile_tables;
 #ifndef POLYTILE_NO_TILES
 layout(set = POLYTILE_SET, binding = kPolytileTilesBinding) uniform sampler2DArray polytile_tiles;
 #endif
@@ -48,6 +46,9 @@ struct PolytileMapping {
 };
 
 const uint kPolytileUnmapped = 0u;
+
+// Word i of the lookup tables.
+uint polytileWord(uint i) { return texelFetch(polytile_tables, int(i)).x; }
 
 // Unit axis vector of a face frame: +-e_axis.
 vec3 polytileAxis(int axis, float sign_value) {
@@ -79,21 +80,21 @@ PolytileMapping polytileMapThroughCell(vec3 g, ivec3 v, bool outside, vec3 dpdx,
   m.cell = v;
   const uvec3 b = uvec3(v) >> kPolytileBrickShift;
   const uvec3 bricks = uvec3(polytile_uniforms.bricks.xyz);
-  const uint brick = polytile_words[polytile_uniforms.offsets.y + b.x + bricks.x * (b.y + bricks.y * b.z)];
+  const uint brick = polytileWord(polytile_uniforms.offsets.y + b.x + bricks.x * (b.y + bricks.y * b.z));
   if (brick == kPolytileNoCell) return m;
   const uvec3 local = uvec3(v) & (kPolytileBrickSize - 1u);
   const uint record_index =
-      polytile_words[polytile_uniforms.offsets.z + brick * kPolytileBrickSize * kPolytileBrickSize * kPolytileBrickSize +
-                     local.x + kPolytileBrickSize * (local.y + kPolytileBrickSize * local.z)];
+      polytileWord(polytile_uniforms.offsets.z + brick * kPolytileBrickSize * kPolytileBrickSize * kPolytileBrickSize +
+                     local.x + kPolytileBrickSize * (local.y + kPolytileBrickSize * local.z));
   if (record_index == kPolytileNoCell) return m;
   const uint record_base = polytile_uniforms.offsets.w + record_index * kPolytileRecordWords;
-  const uint head = polytile_words[record_base];
-  const uint facelet_base = polytile_words[record_base + 1u];
-  const uint target_xy = polytile_words[record_base + 2u];
-  const ivec3 target = ivec3(int(target_xy & 0xFFFFu), int(target_xy >> 16), int(polytile_words[record_base + 3u]));
+  const uint head = polytileWord(record_base);
+  const uint facelet_base = polytileWord(record_base + 1u);
+  const uint target_xy = polytileWord(record_base + 2u);
+  const ivec3 target = ivec3(int(target_xy & 0xFFFFu), int(target_xy >> 16), int(polytileWord(record_base + 3u)));
   const uint pattern = head & 0xFFu;
   const uint kind = (head >> kPolytileKindShift) & 3u;
-  const uint config = polytile_words[polytile_uniforms.offsets.x + pattern];
+  const uint config = polytileWord(polytile_uniforms.offsets.x + pattern);
 
   // Cell-local coordinates of the target and d q / d g (diagonal).
   vec3 q = g - vec3(target);
@@ -109,7 +110,9 @@ PolytileMapping polytileMapThroughCell(vec3 g, ivec3 v, bool outside, vec3 dpdx,
   }
   q = clamp(q, vec3(-0.5), vec3(0.5));
 
-  const PolytileProjection projection = polytileProjectInCell(config, q);
+  // The position's screen steps in cell units, through dq / dg (diagonal).
+  const PolytileProjection projection =
+      polytileProjectInCell(config, q, dq_dg * (dpdx * inverse_size), dq_dg * (dpdy * inverse_size));
   if (!projection.valid) return m;
   const int axis = projection.axis;
   const int octant = projection.octant;
@@ -122,8 +125,8 @@ PolytileMapping polytileMapThroughCell(vec3 g, ivec3 v, bool outside, vec3 dpdx,
   const uint bit = uint(4 * axis + ((octant >> lower) & 1) + 2 * ((octant >> higher) & 1));
   const uint mask = config >> kPolytileConfigFaceletShift;
   const uint facelet = uint(bitCount(mask & ((1u << bit) - 1u)));
-  m.face = polytile_words[polytile_uniforms.offsets2.x + facelet_base + facelet];
-  const uint face_word = polytile_words[polytile_uniforms.offsets2.y + m.face];
+  m.face = polytileWord(polytile_uniforms.offsets2.x + facelet_base + facelet);
+  const uint face_word = polytileWord(polytile_uniforms.offsets2.y + m.face);
   m.tile = face_word & ((1u << kPolytileRotationShift) - 1u);
   m.rotation = face_word >> kPolytileRotationShift;
 
@@ -146,23 +149,17 @@ PolytileMapping polytileMapThroughCell(vec3 g, ivec3 v, bool outside, vec3 dpdx,
   const vec3 cube_centre = vec3(target - 1 + ivec3(octant & 1, (octant >> 1) & 1, (octant >> 2) & 1)) + 0.5;
   m.face_uv = clamp(vec2(dot(fu, m.surface - cube_centre), dot(fv, m.surface - cube_centre)) + 0.5, 0.0, 1.0);
 
-  // Derivatives: rows (u, v) . J . dq/dg / s applied to the position's screen derivatives.
-  const mat3 chain = projection.jacobian * mat3(vec3(dq_dg.x, 0.0, 0.0), vec3(0.0, dq_dg.y, 0.0), vec3(0.0, 0.0, dq_dg.z));
-  const vec3 dsx = chain * (dpdx * inverse_size);
-  const vec3 dsy = chain * (dpdy * inverse_size);
-  vec2 dx = vec2(dot(fu, dsx), dot(fv, dsx));
-  vec2 dy = vec2(dot(fu, dsy), dot(fv, dsy));
+  // Derivatives: rows (u, v) of the projected screen steps.
+  const vec2 dx = vec2(dot(fu, projection.dpoint_x), dot(fv, projection.dpoint_x));
+  const vec2 dy = vec2(dot(fu, projection.dpoint_y), dot(fv, projection.dpoint_y));
 
-  // Stored tile: turn counter-clockwise `rotation` times about the centre.
-  vec2 t = m.face_uv;
-  for (uint r = 0u; r < m.rotation; ++r) {
-    t = vec2(1.0 - t.y, t.x);
-    dx = vec2(-dx.y, dx.x);
-    dy = vec2(-dy.y, dy.x);
-  }
-  m.tile_uv = t;
-  m.duv_dx = dx;
-  m.duv_dy = dy;
+  // Stored tile: turn counter-clockwise `rotation` times about the centre; a quarter turn
+  // takes (x, y) to (-y, x).
+  const bool odd = (m.rotation & 1u) != 0u;
+  const vec2 turn_sign = vec2(m.rotation == 1u || m.rotation == 2u ? -1.0 : 1.0, m.rotation >= 2u ? -1.0 : 1.0);
+  m.tile_uv = 0.5 + turn_sign * (odd ? m.face_uv.yx - 0.5 : m.face_uv - 0.5);
+  m.duv_dx = turn_sign * (odd ? dx.yx : dx);
+  m.duv_dy = turn_sign * (odd ? dy.yx : dy);
   m.kind = kind + 1u;
   return m;
 }
@@ -220,12 +217,16 @@ vec2 polytileStoredTexcoord(vec2 tile_uv) {
 
 // Where stored tile `tile` is in the tile array: xy offset and scale of its atlas slot in the
 // layer, z the layer.
+// In float, exactly (tile indices are far below 2^24): a CPU device divides integer vectors
+// lane by lane.
 vec4 polytileSlot(uint tile, out float layer) {
-  const uint columns = max(polytile_uniforms.offsets2.w, 1u);
-  const uint per_layer = columns * columns;
-  const uint slot = tile % per_layer;
-  layer = float(tile / per_layer);
-  return vec4(float(slot % columns), float(slot / columns), 1.0 / float(columns), 0.0);
+  const float columns = float(max(polytile_uniforms.offsets2.w, 1u));
+  const float per_layer = columns * columns;
+  const float index = float(tile);
+  layer = floor((index + 0.5) / per_layer);
+  const float slot = index - layer * per_layer;
+  const float row = floor((slot + 0.5) / columns);
+  return vec4(slot - row * columns, row, 1.0 / columns, 0.0);
 }
 
 // The tile array coordinate (xy, layer) of stored tile coordinates.

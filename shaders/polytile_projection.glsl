@@ -18,7 +18,8 @@ struct PolytileProjection {
   int axis;       // the facelet lies on the plane q[axis] = 0; -1 if !valid
   bool valid;     // false exactly on a singular set (cell corners / edges) or a class without
                   // a projection (empty, full, non-manifold)
-  mat3 jacobian;  // d point / d q, column j = derivative along q[j]; zero if !valid
+  vec3 dpoint_x;  // d point / d q applied to the tangents tx and ty; zero if !valid
+  vec3 dpoint_y;
 };
 
 // Tolerance of the "on a plane" decisions (inside the cell, on a facelet edge); the double
@@ -30,15 +31,17 @@ struct PolytileProjection {
 // any that qualifies exactly (polytileCrossSurface), so it only decides near-misses.
 const float polytileProjectionTolerance = 1e-6;
 
-// A direction field v(q) with its Jacobian jv (column j = d v / d q_j).
+// A direction field v(q) with its derivatives along the two tangents (dv = d v / d q . t).
+// Only the line through q matters, not the length of v, so every class's field is normalized.
 struct PolytileDirection {
   vec3 v;
-  mat3 jv;
+  vec3 dvx;
+  vec3 dvy;
   bool ok;
 };
 
 PolytileProjection polytileInvalidProjection(vec3 q) {
-  return PolytileProjection(q, -1, -1, false, mat3(0.0));
+  return PolytileProjection(q, -1, -1, false, vec3(0.0), vec3(0.0));
 }
 
 // The solid octants of the canonical frame (cell_config.cpp, canonicalPattern()).
@@ -54,114 +57,92 @@ uint polytileCanonicalPattern(uint cellClass) {
   }
 }
 
-// The matrix with rows r0, r1, r2 (GLSL constructors take columns).
-mat3 polytileFromRows(vec3 r0, vec3 r1, vec3 r2) { return transpose(mat3(r0, r1, r2)); }
-
-// Lines meeting the cell edges {x = 1/2, y = 1/2} and {y = -1/2, z = -1/2}: L5's piece x >= y
-// and Tripod6a's chamber x >= y >= z.
-PolytileDirection polytileEdgePairDirection(vec3 q) {
-  const float x = q.x, y = q.y, z = q.z;
-  const vec3 v = vec3((0.5 - x) * (0.5 + y), (0.5 - y) * (0.5 + y), (0.5 + z) * (0.5 - y));
-  const mat3 jv = polytileFromRows(vec3(-(0.5 + y), 0.5 - x, 0.0), vec3(0.0, -2.0 * y, 0.0),
-                                   vec3(0.0, -(0.5 + z), 0.5 - y));
-  return PolytileDirection(v, jv, true);
-}
-
-// The edge-pair field in sorted coordinates (sorted = P^T q, P a permutation), mapped back:
-// exact, the entries of P are 0 and 1.
-PolytileDirection polytileSortedEdgePairDirection(mat3 P, vec3 q) {
-  const PolytileDirection sorted = polytileEdgePairDirection(transpose(P) * q);
-  return PolytileDirection(P * sorted.v, P * sorted.jv * transpose(P), true);
-}
-
-// The permutation matrix whose column m is e_{index[m]}.
-mat3 polytilePermutation(ivec3 index) {
-  mat3 P = mat3(0.0);
-  P[0][index.x] = 1.0;
-  P[1][index.y] = 1.0;
-  P[2][index.z] = 1.0;
-  return P;
-}
-
-// L5: two pieces, mirror images across x = y.
-PolytileDirection polytileLDirection(vec3 q) {
-  return polytileSortedEdgePairDirection(
-      polytilePermutation(q.x >= q.y ? ivec3(0, 1, 2) : ivec3(1, 0, 2)), q);
-}
-
-// Tripod6a: six chambers of the coordinate order (the same sort as the C++).
-PolytileDirection polytileTripodDirection(vec3 q) {
-  ivec3 index = ivec3(0, 1, 2);
-  if (q[index.x] < q[index.y]) index.xy = index.yx;
-  if (q[index.y] < q[index.z]) index.yz = index.zy;
-  if (q[index.x] < q[index.y]) index.xy = index.yx;
-  return polytileSortedEdgePairDirection(polytilePermutation(index), q);
-}
-
-// v / |v| and its Jacobian; ok = false when v = 0 (q on the congruence's own lines).
-PolytileDirection polytileNormalized(vec3 v, mat3 jv) {
+// v / |v| with its derivatives; ok = false where v = 0 (q on the field's own singular lines).
+PolytileDirection polytileNormalized(vec3 v, vec3 dvx, vec3 dvy) {
   const float len = length(v);
-  if (!(len > 0.0)) return PolytileDirection(vec3(0.0), mat3(0.0), false);
+  if (!(len > 0.0)) return PolytileDirection(vec3(0.0), vec3(0.0), vec3(0.0), false);
   const vec3 n = v / len;
-  return PolytileDirection(n, (mat3(1.0) - outerProduct(n, n)) * jv / len, true);
+  return PolytileDirection(n, (dvx - n * dot(n, dvx)) / len, (dvy - n * dot(n, dvy)) / len, true);
 }
 
-// Stair6b: w T(e1, e11) + (1 - w) T(e3, e12), unit directions, w = 1 on faces x+, z+ and 0 on
-// x-, z- (docs/projections.md, "Blend").
-PolytileDirection polytileStairDirection(vec3 q) {
-  const PolytileDirection none = PolytileDirection(vec3(0.0), mat3(0.0), false);
-  const float x = q.x, y = q.y, z = q.z;
+// Every class's field, in the sorted frame (polytileProjectInCell), has components
+// v_i = (a_i + b_i s_i)(c_i + d_i s_y): Corner3 the line from the corner K, Edge4a from the
+// edge {y = -1/2, z = -1/2}, Flat4b orthographic, L5 and Tripod6a the lines meeting the cell
+// edges {x = 1/2, y = 1/2} and {y = -1/2, z = -1/2} in their chamber, Stair6b its two fields
+// T(e1, e11) and T(e3, e12) (docs/projections.md). One formula, not one branch a class: a
+// shader runs the branches of every class its lanes take, and on a CPU device all of them.
+PolytileDirection polytileBilinearField(vec3 a, vec3 b, vec3 c, vec3 d, vec3 s, vec3 tx, vec3 ty) {
+  const vec3 first = a + b * s;
+  const vec3 second = c + d * s.y;
+  return polytileNormalized(first * second, b * tx * second + first * d * tx.y,
+                            b * ty * second + first * d * ty.y);
+}
+
+PolytileDirection polytileCanonicalDirection(uint cellClass, vec3 s, vec3 tx, vec3 ty) {
+  const PolytileDirection none = PolytileDirection(vec3(0.0), vec3(0.0), vec3(0.0), false);
+  if (cellClass < 3u || cellClass > 8u) return none;
+  const bool edge_pair = cellClass >= 6u;  // L5, Tripod6a and both fields of Stair6b
+  const bool stair = cellClass == 8u;
+  const vec3 a = cellClass == 3u   ? vec3(0.5)
+                 : cellClass == 4u ? vec3(0.0, 0.5, 0.5)
+                 : cellClass == 5u ? vec3(0.0, 0.0, 1.0)
+                 : stair           ? vec3(0.5, 0.5, -0.5)
+                                   : vec3(0.5);
+  const vec3 b = cellClass == 3u   ? vec3(1.0)
+                 : cellClass == 4u ? vec3(0.0, 1.0, 1.0)
+                 : cellClass == 5u ? vec3(0.0)
+                                   : vec3(-1.0, -1.0, 1.0);
+  const vec3 c = edge_pair ? vec3(0.5) : vec3(1.0);
+  const vec3 d = edge_pair ? vec3(1.0, 1.0, -1.0) : vec3(0.0);
+  const PolytileDirection n1 = polytileBilinearField(a, b, c, d, s, tx, ty);
+  if (!stair) return n1;
+
+  // Stair6b: w T(e1, e11) + (1 - w) T(e3, e12), w = 1 on faces x+, z+ and 0 on x-, z-
+  // (docs/projections.md, "Blend").
+  const float x = s.x, z = s.z;
   const float h = 1.0 - abs(x - z);
   if (!(h > 0.0)) return none;
   const float w = clamp(0.5 + 0.5 * (x + z) / h, 0.0, 1.0);
-  const float s = x >= z ? 1.0 : -1.0;
-  const vec3 grad_w = vec3(0.5 * (1.0 / h + s * (x + z) / (h * h)), 0.0,
-                           0.5 * (1.0 / h - s * (x + z) / (h * h)));
-  const vec3 d1 = vec3((0.5 - x) * (0.5 + y), (0.5 - y) * (0.5 + y), (z - 0.5) * (0.5 - y));
-  const mat3 j1 = polytileFromRows(vec3(-(0.5 + y), 0.5 - x, 0.0), vec3(0.0, -2.0 * y, 0.0),
-                                   vec3(0.0, 0.5 - z, 0.5 - y));
-  const vec3 d3 = vec3((0.5 + x) * (0.5 + y), -(0.5 - y) * (0.5 + y), -(0.5 + z) * (0.5 - y));
-  const mat3 j3 = polytileFromRows(vec3(0.5 + y, 0.5 + x, 0.0), vec3(0.0, 2.0 * y, 0.0),
-                                   vec3(0.0, 0.5 + z, -(0.5 - y)));
-  const PolytileDirection n1 = polytileNormalized(d1, j1), n3 = polytileNormalized(d3, j3);
-  // d1 vanishes only on e1, e11 (where w = 1), d3 only on e3, e12 (w = 0): singular edges.
+  const float sign_xz = x >= z ? 1.0 : -1.0;
+  const vec3 grad_w = vec3(0.5 * (1.0 / h + sign_xz * (x + z) / (h * h)), 0.0,
+                           0.5 * (1.0 / h - sign_xz * (x + z) / (h * h)));
+  const PolytileDirection n3 =
+      polytileBilinearField(vec3(0.5, -0.5, -0.5), vec3(1.0, 1.0, -1.0), c, d, s, tx, ty);
+  // T(e1, e11) vanishes only on e1, e11 (where w = 1), T(e3, e12) only on e3, e12 (w = 0).
   if ((w > 0.0 && !n1.ok) || (w < 1.0 && !n3.ok)) return none;
+  const vec3 difference = n1.v - n3.v;
   return PolytileDirection(w * n1.v + (1.0 - w) * n3.v,
-                           outerProduct(n1.v - n3.v, grad_w) + w * n1.jv + (1.0 - w) * n3.jv,
-                           true);
+                           difference * dot(grad_w, tx) + w * n1.dvx + (1.0 - w) * n3.dvx,
+                           difference * dot(grad_w, ty) + w * n1.dvy + (1.0 - w) * n3.dvy, true);
 }
 
-PolytileDirection polytileCanonicalDirection(uint cellClass, vec3 q) {
-  switch (cellClass) {
-    case 3u: return PolytileDirection(q + vec3(0.5), mat3(1.0), true);  // from the corner K
-    case 4u:  // from the edge {y = -1/2, z = -1/2}
-      return PolytileDirection(vec3(0.0, q.y + 0.5, q.z + 0.5),
-                               mat3(vec3(0.0), vec3(0.0, 1.0, 0.0), vec3(0.0, 0.0, 1.0)), true);
-    case 5u: return PolytileDirection(vec3(0.0, 0.0, 1.0), mat3(0.0), true);  // orthographic
-    case 6u: return polytileLDirection(q);
-    case 7u: return polytileTripodDirection(q);
-    case 8u: return polytileStairDirection(q);
-    default: return PolytileDirection(vec3(0.0), mat3(0.0), false);
-  }
+// The solid octant of `pattern` whose facelet on the plane q[k] = 0 holds `point`, with
+// `low` the octant on the - side of the plane; -1 if the plane there separates nothing.
+int polytileSeparatedOctant(uint pattern, int k, int low) {
+  const int high = low | (1 << k);
+  const bool low_solid = ((pattern >> low) & 1u) != 0u;
+  const bool high_solid = ((pattern >> high) & 1u) != 0u;
+  return low_solid != high_solid ? (low_solid ? low : high) : -1;
 }
 
 // The solid octant of the facelet of `pattern` holding `point` (on the plane q[k] = 0), or -1
 // if none does. An in-plane coordinate within `tolerance` of 0 is on a facelet edge: either
-// side will do (the C++ loop, with the tolerance as a parameter).
+// side will do. The C++ loop tries the subsets of those coordinates' bits from all of them
+// down to none; this takes the same first success without a loop.
 int polytileFaceletOctant(uint pattern, int k, vec3 point, float tolerance) {
-  int quadrant = 0, ambiguous = 0;  // sign bits of the two in-plane coordinates
-  for (int i = 0; i < 3; ++i) {
-    if (i == k) continue;
-    if (point[i] > tolerance) quadrant |= 1 << i;
-    else if (point[i] >= -tolerance) ambiguous |= 1 << i;
-  }
-  for (int subset = ambiguous;; subset = (subset - 1) & ambiguous) {  // subsets of ambiguous
-    const int low = quadrant | subset, high = low | (1 << k);
-    const bool low_solid = ((pattern >> low) & 1u) != 0u;
-    const bool high_solid = ((pattern >> high) & 1u) != 0u;
-    if (low_solid != high_solid) return low_solid ? low : high;
-    if (subset == 0) return -1;
-  }
+  const int lower = k == 0 ? 1 : 0, higher = k == 2 ? 1 : 2;  // the in-plane axes
+  const int quadrant = (point[lower] > tolerance ? 1 << lower : 0) |
+                       (point[higher] > tolerance ? 1 << higher : 0);
+  const bool lower_ambiguous = abs(point[lower]) <= tolerance;
+  const bool higher_ambiguous = abs(point[higher]) <= tolerance;
+  int octant = polytileSeparatedOctant(pattern, k, quadrant);
+  int candidate = polytileSeparatedOctant(pattern, k, quadrant | (1 << lower));
+  if (lower_ambiguous && candidate >= 0) octant = candidate;
+  candidate = polytileSeparatedOctant(pattern, k, quadrant | (1 << higher));
+  if (higher_ambiguous && candidate >= 0) octant = candidate;
+  candidate = polytileSeparatedOctant(pattern, k, quadrant | (1 << lower) | (1 << higher));
+  if (lower_ambiguous && higher_ambiguous && candidate >= 0) octant = candidate;
+  return octant;
 }
 
 // Where the line q + mu v meets a facelet of `pattern`: of the points where it meets the
@@ -171,7 +152,8 @@ int polytileFaceletOctant(uint pattern, int k, vec3 point, float tolerance) {
 // taken only when none qualifies exactly: otherwise a point a rounding away from a facelet
 // edge could take the facelet across it, far from the reference's crossing where the lines
 // run nearly parallel to the facelets (Stair6b near its axis).
-PolytileProjection polytileCrossSurface(uint pattern, vec3 q, PolytileDirection d) {
+PolytileProjection polytileCrossSurface(uint pattern, vec3 q, PolytileDirection d, vec3 tx,
+                                        vec3 ty) {
   PolytileProjection result = polytileInvalidProjection(q);
   float best_mu = 0.0;
   bool best_tolerated = true;
@@ -198,50 +180,61 @@ PolytileProjection polytileCrossSurface(uint pattern, vec3 q, PolytileDirection 
   }
   if (!result.valid) return result;
   // Once, for the crossing chosen: P = q + mu(q) v(q) with mu = -q_k / v_k, so
-  // dP/dq = I + v (grad mu)^T + mu dv/dq.
+  // dP t = t + v (grad mu . t) + mu dv t with grad mu . t = -(t_k + mu (dv t)_k) / v_k.
   const int k = result.axis;
   const float vk = d.v[k];
   const float mu = -q[k] / vk;
-  vec3 grad_mu;
-  for (int j = 0; j < 3; ++j) grad_mu[j] = (j == k ? -1.0 / vk : 0.0) + q[k] * d.jv[j][k] / (vk * vk);
-  result.jacobian = mat3(1.0) + outerProduct(d.v, grad_mu) + mu * d.jv;
-  for (int j = 0; j < 3; ++j) result.jacobian[j][k] = 0.0;  // P_k is 0 identically
+  result.dpoint_x = tx + d.v * (-(tx[k] + mu * d.dvx[k]) / vk) + mu * d.dvx;
+  result.dpoint_y = ty + d.v * (-(ty[k] + mu * d.dvy[k]) / vk) + mu * d.dvy;
+  result.dpoint_x[k] = 0.0;  // P_k is 0 identically
+  result.dpoint_y[k] = 0.0;
   return result;
 }
 
-// The projection in the canonical frame of `cellClass` (CellClass values: 3 Corner3 ..
-// 8 Stair6b; others are invalid): q, the point, axis, octant and Jacobian are canonical-frame.
-PolytileProjection polytileProjectCanonical(uint cellClass, vec3 q) {
-  const PolytileDirection d = polytileCanonicalDirection(cellClass, q);
-  if (!d.ok || all(equal(d.v, vec3(0.0)))) return polytileInvalidProjection(q);
-  const PolytileProjection result =
-      polytileCrossSurface(polytileCanonicalPattern(cellClass), q, d);
-  return result.valid ? result : polytileInvalidProjection(q);
-}
-
-// projectInCell: `configWord` is the pattern's configuration word (polytile_layout.h, produced
-// by polycellConfigWord). M (canonical -> cell) is a signed permutation, so q_c = M^T q,
-// P = M P_c and J = M J_c M^T are exact; the complement has the same surface, its solid octant
-// is the one across the facelet.
-PolytileProjection polytileProjectInCell(uint configWord, vec3 q) {
+// projectInCell, with the derivative of the point along the tangents tx and ty (d q of two
+// screen steps; pass the unit vectors for the Jacobian's columns). `configWord` is the
+// pattern's configuration word (polytile_layout.h, produced by polycellConfigWord). M
+// (canonical -> cell) is a signed permutation; L5 and Tripod6a further sort the coordinates
+// into their chamber (a permutation P that leaves their canonical pattern as it is), so the
+// field is the one formula above in the sorted frame s = (M P)^T q. Points and tangents move
+// between frames exactly (the entries are 0 and +-1); the complement has the same surface, its
+// solid octant is the one across the facelet.
+PolytileProjection polytileProjectInCell(uint configWord, vec3 q, vec3 tx, vec3 ty) {
   const uint cell_class = configWord & kPolytileConfigClassMask;
-  mat3 M = mat3(0.0);
-  uvec3 codes;  // per column j: the row of its non-zero entry | 4 when it is -1
-  for (int j = 0; j < 3; ++j) {
-    codes[j] = (configWord >> (kPolytileConfigSymmetryShift + 3u * uint(j))) & 7u;
-    M[j][codes[j] & 3u] = (codes[j] & 4u) != 0u ? -1.0 : 1.0;
+  uvec3 codes;  // per column j of M: the row of its non-zero entry | 4 when it is -1
+  for (int j = 0; j < 3; ++j) codes[j] = (configWord >> (kPolytileConfigSymmetryShift + 3u * uint(j))) & 7u;
+  vec3 canonical;  // M^T q
+  for (int j = 0; j < 3; ++j) canonical[j] = (codes[j] & 4u) != 0u ? -q[codes[j] & 3u] : q[codes[j] & 3u];
+  // The chamber: L5 orders x, y; Tripod6a all three (the C++ sort, the same swaps).
+  ivec3 index = ivec3(0, 1, 2);
+  if (cell_class == 6u || cell_class == 7u) {
+    if (canonical[index.x] < canonical[index.y]) index.xy = index.yx;
+    if (cell_class == 7u) {
+      if (canonical[index.y] < canonical[index.z]) index.yz = index.zy;
+      if (canonical[index.x] < canonical[index.y]) index.xy = index.yx;
+    }
   }
-  const PolytileProjection canonical = polytileProjectCanonical(cell_class, transpose(M) * q);
-  if (!canonical.valid) return polytileInvalidProjection(q);
+  const uvec3 sorted_codes = uvec3(codes[index.x], codes[index.y], codes[index.z]);
+  mat3 R = mat3(0.0);  // M P: column j is e_row, signed
+  for (int j = 0; j < 3; ++j) R[j][sorted_codes[j] & 3u] = (sorted_codes[j] & 4u) != 0u ? -1.0 : 1.0;
+  const mat3 to_sorted = transpose(R);
+  const vec3 s = to_sorted * q, sx = to_sorted * tx, sy = to_sorted * ty;
+
+  const PolytileDirection d = polytileCanonicalDirection(cell_class, s, sx, sy);
+  if (!d.ok || all(equal(d.v, vec3(0.0)))) return polytileInvalidProjection(q);
+  const PolytileProjection sorted = polytileCrossSurface(polytileCanonicalPattern(cell_class), s, d, sx, sy);
+  if (!sorted.valid) return polytileInvalidProjection(q);
   PolytileProjection result;
   result.valid = true;
-  result.point = M * canonical.point;
-  result.jacobian = M * canonical.jacobian * transpose(M);
-  result.axis = int(codes[canonical.axis] & 3u);
-  // Canonical octant bit j (the sign on axis j) lands on row codes[j] & 3, flipped if negative.
+  result.point = R * sorted.point;
+  result.dpoint_x = R * sorted.dpoint_x;
+  result.dpoint_y = R * sorted.dpoint_y;
+  result.axis = int(sorted_codes[sorted.axis] & 3u);
+  // Sorted octant bit j (the sign on axis j) lands on row sorted_codes[j] & 3, flipped if
+  // negative.
   result.octant = 0;
   for (int j = 0; j < 3; ++j)
-    result.octant |= (((canonical.octant >> j) ^ int(codes[j] >> 2u)) & 1) << int(codes[j] & 3u);
+    result.octant |= (((sorted.octant >> j) ^ int(sorted_codes[j] >> 2u)) & 1) << int(sorted_codes[j] & 3u);
   if (((configWord >> kPolytileConfigComplementBit) & 1u) != 0u) result.octant ^= 1 << result.axis;
   return result;
 }

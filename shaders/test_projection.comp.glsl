@@ -28,8 +28,14 @@ layout(std430, set = 0, binding = 1) writeonly buffer Outputs {
 void main() {
   const uint i = gl_GlobalInvocationID.x;
   if (i >= uint(inputs.length())) return;
-  const PolytileProjection p = polytileProjectInCell(inputs[i].config, inputs[i].q);
+  // The Jacobian's columns: the derivatives along the unit vectors, two per call.
+  const PolytileProjection p =
+      polytileProjectInCell(inputs[i].config, inputs[i].q, vec3(1.0, 0.0, 0.0), vec3(0.0, 1.0, 0.0));
+  const PolytileProjection pz =
+      polytileProjectInCell(inputs[i].config, inputs[i].q, vec3(0.0, 0.0, 1.0), vec3(0.0));
   outputs[i].point = vec4(p.point, 0.0);
   outputs[i].info = ivec4(p.octant, p.axis, p.valid ? 1 : 0, 0);
-  for (int j = 0; j < 3; ++j) outputs[i].jacobian[j] = vec4(p.jacobian[j], 0.0);
+  outputs[i].jacobian[0] = vec4(p.dpoint_x, 0.0);
+  outputs[i].jacobian[1] = vec4(p.dpoint_y, 0.0);
+  outputs[i].jacobian[2] = vec4(pz.dpoint_x, 0.0);
 }

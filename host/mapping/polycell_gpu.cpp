@@ -252,13 +252,19 @@ std::vector<glm::vec4> GpuPolycellMapper::shade(const ShadeInput& input) {
   impl_->shade_submit_ms = 0.0;
   const ShadeConstants constants{input.lit ? 1u : 0u, input.mip0 ? 1u : 0u, glm::vec4(input.camera_position, 1.0f),
                                  glm::vec4(input.light_direction, 0.0f)};
-  for (size_t start = 0; start < pixels; start += kMapBatch) {
-    const uint32_t count = uint32_t(std::min<size_t>(kMapBatch, pixels - start));
+  // Only the covered pixels go to the device, packed: the pass's cost follows the mesh's
+  // pixels, as the forward shader's does, not the image's.
+  std::vector<uint32_t> covered;
+  for (size_t i = 0; i < pixels; ++i)
+    if (input.positions[i].w >= 0.5f) covered.push_back(uint32_t(i));
+  for (size_t start = 0; start < covered.size(); start += kMapBatch) {
+    const uint32_t count = uint32_t(std::min<size_t>(kMapBatch, covered.size() - start));
     const VkDeviceSize bytes = VkDeviceSize(count) * sizeof(glm::vec4);
     std::vector<gpu::Buffer> planes;
     for (std::span<const glm::vec4> plane : {input.positions, input.ddx, input.ddy, input.normals}) {
       planes.emplace_back(context, bytes, gpu::MemoryDomain::Upload);
-      std::memcpy(planes.back().mapped(), plane.data() + start, bytes);
+      auto* packed = reinterpret_cast<glm::vec4*>(planes.back().mapped());
+      for (uint32_t k = 0; k < count; ++k) packed[k] = plane[covered[start + k]];
     }
     const gpu::Buffer out(context, bytes, gpu::MemoryDomain::Readback);
     const gpu::Buffer* storage[5] = {&planes[0], &planes[1], &planes[2], &planes[3], &out};
@@ -266,7 +272,8 @@ std::vector<glm::vec4> GpuPolycellMapper::shade(const ShadeInput& input) {
         impl_->shade_pipeline.run(context, impl_->polycell_set, storage, count, std::as_bytes(std::span(&constants, 1)));
     impl_->shade_gpu_ms += times.gpu_ms;
     impl_->shade_submit_ms += times.submit_ms;
-    std::memcpy(colours.data() + start, out.mapped(), bytes);
+    const auto* shaded = reinterpret_cast<const glm::vec4*>(out.mapped());
+    for (uint32_t k = 0; k < count; ++k) colours[covered[start + k]] = shaded[k];
   }
   return colours;
 }

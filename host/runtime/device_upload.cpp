@@ -83,7 +83,7 @@ void upload(const PolytileAsset& asset, const PolycellTables& tables,
   vkGetPhysicalDeviceProperties(target.physical_device, &properties);
   const VkPhysicalDeviceLimits& limits = properties.limits;
   const uint64_t table_bytes = uint64_t(tables.words.size()) * 4;
-  checkTableLimits(table_bytes, limits, properties.deviceName);
+  checkTableLimits(tables.words.size(), limits, properties.deviceName);
   const TileArrayPlan plan = planTileArray(asset, limits, properties.deviceName);
   out.uniform_values = tables.uniforms;
   out.uniform_values.offsets2.w = plan.columns;
@@ -96,9 +96,18 @@ void upload(const PolytileAsset& asset, const PolycellTables& tables,
   std::memcpy(mapped, &out.uniform_values, sizeof(gpu::PolytileUniforms));
   vkUnmapMemory(device, out.uniforms_memory);
 
-  createBuffer(
-      target, table_bytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
-      VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, "the polytile tables", out.tables, out.tables_memory);
+  // A uniform texel buffer rather than a storage buffer: a CPU device gathers texel fetches in
+  // vector registers but loads storage buffer words lane by lane.
+  createBuffer(target, table_bytes,
+               VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+               VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, "the polytile tables", out.tables,
+               out.tables_memory);
+  auto table_view_info =
+      makeInfo<VkBufferViewCreateInfo>(VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO);
+  table_view_info.buffer = out.tables;
+  table_view_info.format = VK_FORMAT_R32_UINT;  // uniform texel buffer support is required
+  table_view_info.range = VK_WHOLE_SIZE;
+  VK_CHECK(vkCreateBufferView(device, &table_view_info, nullptr, &out.tables_view));
 
   auto image_info = makeInfo<VkImageCreateInfo>(VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO);
   image_info.imageType = VK_IMAGE_TYPE_2D;
@@ -195,7 +204,7 @@ void upload(const PolytileAsset& asset, const PolycellTables& tables,
 
   const VkDescriptorSetLayoutBinding bindings[] = {
       {gpu::kPolytileUniformsBinding, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1, stages, nullptr},
-      {gpu::kPolytileTablesBinding, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, stages, nullptr},
+      {gpu::kPolytileTablesBinding, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 1, stages, nullptr},
       {gpu::kPolytileTilesBinding, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1, stages, nullptr}};
   auto set_info = makeInfo<VkDescriptorSetLayoutCreateInfo>(
       VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO);
@@ -203,7 +212,7 @@ void upload(const PolytileAsset& asset, const PolycellTables& tables,
   set_info.pBindings = bindings;
   VK_CHECK(vkCreateDescriptorSetLayout(device, &set_info, nullptr, &out.set_layout));
   const VkDescriptorPoolSize pool_sizes[] = {{VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1},
-                                             {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1},
+                                             {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 1},
                                              {VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1}};
   auto pool_info =
       makeInfo<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
@@ -219,7 +228,6 @@ void upload(const PolytileAsset& asset, const PolycellTables& tables,
   VK_CHECK(vkAllocateDescriptorSets(device, &set_allocate, &out.set));
 
   const VkDescriptorBufferInfo uniform_info{out.uniforms, 0, sizeof(gpu::PolytileUniforms)};
-  const VkDescriptorBufferInfo table_info{out.tables, 0, VK_WHOLE_SIZE};
   const VkDescriptorImageInfo image_descriptor{out.sampler, out.tiles_view,
                                                VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
   VkWriteDescriptorSet writes[3];
@@ -231,7 +239,7 @@ void upload(const PolytileAsset& asset, const PolycellTables& tables,
     writes[i].descriptorType = bindings[i].descriptorType;
   }
   writes[0].pBufferInfo = &uniform_info;
-  writes[1].pBufferInfo = &table_info;
+  writes[1].pTexelBufferView = &out.tables_view;
   writes[2].pImageInfo = &image_descriptor;
   vkUpdateDescriptorSets(device, 3, writes, 0, nullptr);
 }
@@ -262,6 +270,7 @@ void destroyPolytileDeviceObjects(VkDevice device, PolytileDeviceObjects& object
   if (objects.sampler) vkDestroySampler(device, objects.sampler, nullptr);
   if (objects.tiles_view) vkDestroyImageView(device, objects.tiles_view, nullptr);
   if (objects.tiles) vkDestroyImage(device, objects.tiles, nullptr);
+  if (objects.tables_view) vkDestroyBufferView(device, objects.tables_view, nullptr);
   if (objects.tables) vkDestroyBuffer(device, objects.tables, nullptr);
   if (objects.uniforms) vkDestroyBuffer(device, objects.uniforms, nullptr);
   for (VkDeviceMemory memory :

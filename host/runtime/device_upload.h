@@ -37,6 +37,7 @@ struct PolytileDeviceObjects {
   VkDescriptorSet set = VK_NULL_HANDLE;
   VkBuffer uniforms = VK_NULL_HANDLE;  // PolytileUniforms, host-visible
   VkBuffer tables = VK_NULL_HANDLE;    // the lookup tables, device-local
+  VkBufferView tables_view = VK_NULL_HANDLE;  // R32_UINT view of `tables` (uniform texel buffer)
   VkImage tiles = VK_NULL_HANDLE;      // RGBA8 sRGB 2D array with mips, SHADER_READ_ONLY_OPTIMAL
   VkImageView tiles_view = VK_NULL_HANDLE;
   VkSampler sampler = VK_NULL_HANDLE;  // trilinear, clamp to edge
@@ -51,7 +52,7 @@ struct PolytileDeviceObjects {
 // both through one staging buffer and one submission on `target.queue`, and waits for it
 // (vkQueueWaitIdle is not used; a fence is). The tiles are ready for `stages` of any command
 // submitted to that queue afterwards. Throws polytile::Error when the device's limits
-// (storage buffer range, array layers, image size) cannot hold the asset, naming the limit;
+// (texel buffer elements, array layers, image size) cannot hold the asset, naming the limit;
 // polytile::VulkanError when a Vulkan call fails. Nothing leaks on either.
 PolytileDeviceObjects uploadPolytileAsset(const PolytileAsset& asset, const Mesh& mesh,
                                           const PolytileUploadTarget& target,

@@ -7,13 +7,13 @@
 
 namespace polytile {
 
-void checkTableLimits(uint64_t table_bytes, const VkPhysicalDeviceLimits& limits,
+void checkTableLimits(uint64_t table_words, const VkPhysicalDeviceLimits& limits,
                       std::string_view device_name) {
-  if (table_bytes > limits.maxStorageBufferRange)
-    throw Error("the polycell tables need " + std::to_string(table_bytes) + " bytes; " +
+  if (table_words > limits.maxTexelBufferElements)
+    throw Error("the polycell tables need " + std::to_string(table_words) + " words; " +
                 std::string(device_name) + " binds at most " +
-                std::to_string(limits.maxStorageBufferRange) +
-                " (maxStorageBufferRange): use a coarser cube size");
+                std::to_string(limits.maxTexelBufferElements) +
+                " (maxTexelBufferElements): use a coarser cube size");
 }
 
 TileArrayPlan planTileArray(const PolytileAsset& asset, const VkPhysicalDeviceLimits& limits,

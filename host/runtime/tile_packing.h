@@ -30,9 +30,9 @@ struct TileArrayPlan {
 TileArrayPlan planTileArray(const PolytileAsset& asset, const VkPhysicalDeviceLimits& limits,
                             std::string_view device_name);
 
-// Throws polytile::Error when `table_bytes` exceed maxStorageBufferRange (the tables are one
-// storage buffer binding).
-void checkTableLimits(uint64_t table_bytes, const VkPhysicalDeviceLimits& limits,
+// Throws polytile::Error when `table_words` exceed maxTexelBufferElements (the tables are one
+// uniform texel buffer of 32-bit words).
+void checkTableLimits(uint64_t table_words, const VkPhysicalDeviceLimits& limits,
                       std::string_view device_name);
 
 }  // namespace polytile

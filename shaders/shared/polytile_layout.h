@@ -3,8 +3,9 @@
 // C++ side. An engine binds three descriptors in the set it names with POLYTILE_SET:
 //
 //   binding kPolytileUniformsBinding  uniform PolytileUniforms (std140): grid, offsets, sizes
-//   binding kPolytileTablesBinding    readonly buffer of uint: all lookup tables, one after
-//                                     another, at the word offsets the uniforms give
+//   binding kPolytileTablesBinding    usamplerBuffer (uniform texel buffer, R32_UINT): all
+//                                     lookup tables, one after another, at the word offsets
+//                                     the uniforms give
 //   binding kPolytileTilesBinding     sampler2DArray: the Wang tiles with gutters and mips
 //
 // Lookup of a point g in grid coordinates (cube edge = 1): the cell is the nearest lattice
