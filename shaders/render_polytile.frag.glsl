@@ -1,9 +1,10 @@
 // The polytile shading modes: the runtime include (polytile.glsl, set kRenderPolytileSet) on
 // the mapped position (_POLYTILE_POS: the optimized polycube coordinates, or the object-space
 // position) and its screen derivatives; lighting and the distortion measure use the real
-// surface (object position and normal). texture_params.w picks the view:
+// surface (object position and normal). Specialization constants pick the view (kView:
 // 0 the tiles, 1 cells coloured by class, 2 a distortion heat map, 3 the tiles with their
-// borders drawn; plain_u.w = 1 samples mip level 0 only (the CPU reference's filter).
+// borders drawn) and the filter (kLevel0: mip level 0 only, the CPU reference's filter): a
+// uniform would leave every view's code in the shader, and a CPU device runs all of it.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
@@ -14,6 +15,9 @@
 layout(std140, set = kRenderSet, binding = kRenderUniformsBinding) uniform Uniforms {
   RenderUniforms u;
 };
+
+layout(constant_id = 0) const uint kView = 0u;
+layout(constant_id = 1) const bool kLevel0 = false;
 
 layout(location = 0) in vec3 object_position;
 layout(location = 1) in vec3 object_normal;
@@ -59,7 +63,7 @@ void main() {
   // The real surface's footprint, for the distortion view (outside the branches below, which
   // depend on the mapping: derivatives need uniform control flow).
   const vec3 dsdx = dFdxFine(object_position), dsdy = dFdyFine(object_position);
-  const uint view = uint(u.texture_params.w + 0.5);
+  const uint view = kView;
   vec3 albedo;
   if (m.kind == kPolytileUnmapped) {
     albedo = vec3(1.0, 0.0, 1.0);
@@ -68,7 +72,7 @@ void main() {
   } else if (view == 2u) {
     albedo = heat(anisotropy(dsdx, dsdy, m.duv_dx, m.duv_dy));  // surface -> tile
   } else {
-    albedo = u.plain_u.w > 0.5
+    albedo = kLevel0
                  ? textureLod(polytile_tiles, polytileTexcoord(m.tile, m.tile_uv), 0.0).rgb
                  : polytileSample(m).rgb;
     if (view == 3u) {

@@ -2,6 +2,7 @@
 // G-buffer's positions through mapPoint and a bilinear level-0 fetch), every mode renders
 // without unmapped pixels, and the tile borders are invisible in screen space.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -133,6 +134,71 @@ glm::dvec3 fetchLevel0(const PolytileAsset& asset, uint32_t tile, glm::dvec2 tex
       sum += w * glm::dvec3(srgbToLinearByte(t[0]), srgbToLinearByte(t[1]), srgbToLinearByte(t[2]));
     }
   return sum;
+}
+
+// The views are specialization constants of one shader: each pipeline shows its own view.
+// Cells: every pixel one of the six class colours (fallbacks darker) and several classes seen;
+// borders: the tiles with yellow lines and nothing else changed; distortion: the heat ramp,
+// mostly blue (anisotropy below 2^0.75) with some red where the map stretches.
+TEST(RenderPolytile, EachViewShowsWhatItNames) {
+  const Fixture& f = spot();
+  PolycellScene scene(f.asset, f.mesh);
+  RenderOptions options;
+  options.width = 640;
+  options.height = 480;
+  options.lit = false;
+  const GBuffer gbuffer = scene.renderer.renderGBuffer(options);
+  const auto render = [&](ShadingMode mode) {
+    options.mode = mode;
+    return scene.renderer.render(options).image;
+  };
+  const Image tiles = render(ShadingMode::Polytile), cells = render(ShadingMode::Cells),
+              borders = render(ShadingMode::TileBorders),
+              distortion = render(ShadingMode::Distortion);
+  const glm::dvec3 class_colours[6] = {{0.90, 0.30, 0.25}, {0.95, 0.70, 0.20}, {0.35, 0.70, 0.35},
+                                       {0.25, 0.55, 0.90}, {0.60, 0.40, 0.85}, {0.30, 0.80, 0.80}};
+  const auto byte = [](const Image& image, size_t i, int c) {
+    return int(image.rgba[i * 4 + size_t(c)]);
+  };
+  size_t covered = 0, not_a_class = 0, yellow = 0, changed_by_borders = 0, bluish = 0, reddish = 0;
+  std::array<size_t, 6> per_class{};
+  for (size_t i = 0; i < gbuffer.coverage.size(); ++i) {
+    if (!gbuffer.coverage[i]) continue;
+    ++covered;
+    int match = -1;
+    for (int k = 0; k < 6 && match < 0; ++k)
+      for (double scale : {1.0, 0.45}) {
+        bool same = true;
+        for (int c = 0; c < 3; ++c)
+          same = same &&
+                 std::abs(byte(cells, i, c) -
+                          int(std::lround(linearToSrgb(class_colours[k][c] * scale) * 255.0))) <= 1;
+        if (same) match = k;
+      }
+    if (match < 0)
+      ++not_a_class;
+    else
+      ++per_class[size_t(match)];
+    const bool is_yellow = byte(borders, i, 0) == 255 && std::abs(byte(borders, i, 1) - 243) <= 1 &&
+                           std::abs(byte(borders, i, 2) - 89) <= 1;
+    yellow += is_yellow;
+    bool same_as_tiles = true;
+    for (int c = 0; c < 3; ++c)
+      same_as_tiles = same_as_tiles && byte(borders, i, c) == byte(tiles, i, c);
+    changed_by_borders += !is_yellow && !same_as_tiles;
+    bluish += byte(distortion, i, 2) > byte(distortion, i, 0);
+    reddish += byte(distortion, i, 0) > byte(distortion, i, 2);
+  }
+  ASSERT_GT(covered, 5000u);
+  EXPECT_EQ(not_a_class, 0u);
+  EXPECT_GE(std::count_if(per_class.begin(), per_class.end(), [](size_t n) { return n > 0; }), 3);
+  EXPECT_GT(yellow, covered / 50);
+  EXPECT_LT(yellow, covered * 4 / 5);
+  EXPECT_EQ(changed_by_borders, 0u);
+  EXPECT_GT(bluish, covered / 2);
+  EXPECT_GT(reddish, covered / 200);
+  std::printf("views: %zu covered pixels, borders %zu, distortion blue %zu red %zu\n", covered,
+              yellow, bluish, reddish);
 }
 
 // Lookups within gpu::kPolytileCornerRadius texels of a tile corner read the circle of that

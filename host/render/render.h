@@ -37,6 +37,16 @@ inline bool isPolycellMode(ShadingMode mode) {
   return mode == ShadingMode::Polytile || mode == ShadingMode::Cells || mode == ShadingMode::Distortion ||
          mode == ShadingMode::TileBorders;
 }
+// render_polytile.frag's view constant of a polycell mode: 0 tiles, 1 cells, 2 distortion,
+// 3 tile borders.
+inline uint32_t polycellView(ShadingMode mode) {
+  switch (mode) {
+    case ShadingMode::Cells: return 1;
+    case ShadingMode::Distortion: return 2;
+    case ShadingMode::TileBorders: return 3;
+    default: return 0;
+  }
+}
 
 // An orbit camera around the centre of the mesh's bounding box, y up.
 struct Camera {

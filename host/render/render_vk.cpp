@@ -98,6 +98,14 @@ UniquePipeline createMeshPipeline(const Context& context, const MeshPipelineDesc
   stages[0].module = vertex.get();
   stages[1].stage = VK_SHADER_STAGE_FRAGMENT_BIT;
   stages[1].module = fragment.get();
+  std::vector<VkSpecializationMapEntry> constant_entries;
+  for (uint32_t i = 0; i < desc.fragment_constants.size(); ++i)
+    constant_entries.push_back({i, uint32_t(i * sizeof(uint32_t)), sizeof(uint32_t)});
+  const VkSpecializationInfo specialization{uint32_t(constant_entries.size()),
+                                            constant_entries.data(),
+                                            desc.fragment_constants.size_bytes(),
+                                            desc.fragment_constants.data()};
+  if (!constant_entries.empty()) stages[1].pSpecializationInfo = &specialization;
 
   auto vertex_input = makeInfo<VkPipelineVertexInputStateCreateInfo>(
       VK_STRUCTURE_TYPE_PIPELINE_VERTEX_INPUT_STATE_CREATE_INFO);

@@ -71,6 +71,8 @@ struct MeshPipelineDesc {
   uint32_t color_attachments = 1;
   std::span<const VkVertexInputBindingDescription> bindings;
   std::span<const VkVertexInputAttributeDescription> attributes;
+  // The fragment stage's specialization constants: constant_id i gets fragment_constants[i].
+  std::span<const uint32_t> fragment_constants;
 };
 // Built through the context's pipeline cache.
 UniquePipeline createMeshPipeline(const Context& context, const MeshPipelineDesc& desc);

@@ -223,14 +223,16 @@ struct Renderer::Impl {
   gpu::GpuTimer timer;  // around every frame's render pass
   // Declared before the targets and pipelines that were made with them.
   std::map<std::pair<Pass, VkSampleCountFlagBits>, gpu::UniqueRenderPass> render_passes;
-  std::map<std::tuple<Pass, ShadingMode, VkSampleCountFlagBits>, gpu::UniquePipeline> pipelines;
+  // Keyed by pass, mode, samples and, for the polycell modes, level 0 only (a specialization
+  // constant, as the view is: a CPU device runs every branch a shader has).
+  std::map<std::tuple<Pass, ShadingMode, VkSampleCountFlagBits, bool>, gpu::UniquePipeline> pipelines;
   std::unique_ptr<Targets> targets;
 
   Impl(gpu::Context& context_in, const Mesh& mesh, const Image& texture_image);
   // Throws polytile::Error when the device cannot render `options` in `pass`.
   void checkDevice(Pass pass, const RenderOptions& options, const char* what) const;
   VkRenderPass renderPass(Pass pass, VkSampleCountFlagBits samples);
-  VkPipeline pipeline(Pass pass, ShadingMode mode, VkSampleCountFlagBits samples);
+  VkPipeline pipeline(Pass pass, ShadingMode mode, VkSampleCountFlagBits samples, bool level0 = false);
   Targets& ensureTargets(Pass pass, uint32_t width, uint32_t height, VkSampleCountFlagBits samples);
   void writeUniforms(const RenderOptions& options);
   // Submits `frames` renders of the prepared targets, the last one read back; returns the
@@ -488,9 +490,11 @@ VkRenderPass Renderer::Impl::renderPass(Pass pass, VkSampleCountFlagBits samples
   return render_pass.get();
 }
 
-VkPipeline Renderer::Impl::pipeline(Pass pass, ShadingMode mode, VkSampleCountFlagBits samples) {
+VkPipeline Renderer::Impl::pipeline(Pass pass, ShadingMode mode, VkSampleCountFlagBits samples, bool level0) {
   if (pass == Pass::GBuffer) mode = ShadingMode::Triplanar;  // one G-buffer pipeline
-  gpu::UniquePipeline& pipeline = pipelines[{pass, mode, samples}];
+  const bool polycell_shader = pass == Pass::Forward && isPolycellMode(mode);
+  level0 = level0 && polycell_shader;
+  gpu::UniquePipeline& pipeline = pipelines[{pass, mode, samples, level0}];
   if (!pipeline) {
     const VkVertexInputBindingDescription bindings[kVertexBindingCount] = {
         {kPositionBinding, sizeof(glm::vec3), VK_VERTEX_INPUT_RATE_VERTEX},
@@ -501,6 +505,8 @@ VkPipeline Renderer::Impl::pipeline(Pass pass, ShadingMode mode, VkSampleCountFl
         {gpu::kRenderNormalLocation, kNormalBinding, VK_FORMAT_R32G32B32_SFLOAT, 0},
         {gpu::kRenderPolytilePositionLocation, kPolytilePositionBinding, VK_FORMAT_R32G32B32_SFLOAT,
          0}};
+    // render_polytile.frag's specialization constants: the view, level 0 only.
+    const uint32_t polycell_constants[2] = {polycellView(mode), level0 ? 1u : 0u};
     pipeline = gpu::createMeshPipeline(
         context,
         {.vertex_shader = "render_mesh.vert",
@@ -511,7 +517,9 @@ VkPipeline Renderer::Impl::pipeline(Pass pass, ShadingMode mode, VkSampleCountFl
          .samples = samples,
          .color_attachments = pass == Pass::GBuffer ? gpu::kGBufferTargetCount : 1u,
          .bindings = bindings,
-         .attributes = attributes});
+         .attributes = attributes,
+         .fragment_constants = polycell_shader ? std::span<const uint32_t>(polycell_constants)
+                                               : std::span<const uint32_t>()});
   }
   return pipeline.get();
 }
@@ -600,13 +608,9 @@ void Renderer::Impl::writeUniforms(const RenderOptions& options) {
   values.model = glm::mat4(1.0f);
   values.camera_position = glm::vec4(glm::vec3(view.eye), 1.0f);
   values.light_direction = glm::vec4(glm::vec3(view.light), 0.0f);
-  float polytile_view = 0.0f;
-  if (options.mode == ShadingMode::Cells) polytile_view = 1.0f;
-  if (options.mode == ShadingMode::Distortion) polytile_view = 2.0f;
-  if (options.mode == ShadingMode::TileBorders) polytile_view = 3.0f;
   values.texture_params = glm::vec4(float(view.texture_frequency), gpu::kTriplanarSharpness,
-                                    options.lit ? 1.0f : 0.0f, polytile_view);
-  values.plain_u = glm::vec4(glm::vec3(view.plain_u), options.mipmaps ? 0.0f : 1.0f);
+                                    options.lit ? 1.0f : 0.0f, 0.0f);
+  values.plain_u = glm::vec4(glm::vec3(view.plain_u), 0.0f);
   values.plain_v = glm::vec4(glm::vec3(view.plain_v), 0.0f);
   // The previous submission has completed (submitAndWait), so nothing reads the buffer now.
   std::memcpy(uniforms.mapped(), &values, sizeof(values));
@@ -745,7 +749,7 @@ Renderer::Impl::ForwardFrame Renderer::Impl::prepareForward(const RenderOptions&
     throw Error(std::string(what) + ": ShadingMode::" + modeName(options.mode) +
                 " samples a texture, and this Renderer was made without one");
   const auto samples = VkSampleCountFlagBits(options.msaa);
-  frame.pipeline = pipeline(Pass::Forward, options.mode, samples);
+  frame.pipeline = pipeline(Pass::Forward, options.mode, samples, !options.mipmaps);
   ensureTargets(Pass::Forward, uint32_t(options.width), uint32_t(options.height), samples);
   writeUniforms(options);
   frame.set = options.mipmaps ? mip_set : level0_set;
