@@ -33,11 +33,14 @@ void main() {
     return;
   }
   const vec3 p = positions[i].xyz;
-  const PolytileMapping m = polytileMapOriented(p, normals[i].xyz, ddx[i].xyz, ddy[i].xyz);
-  vec3 albedo = vec3(1.0, 0.0, 1.0);
-  if (m.kind != kPolytileUnmapped)
-    albedo = shade.mip0 != 0u ? textureLod(polytile_tiles, polytileTexcoord(m.tile, m.tile_uv), 0.0).rgb
-                              : polytileSample(m).rgb;
+  PolytileMapping m = polytileMapOriented(p, normals[i].xyz, ddx[i].xyz, ddy[i].xyz);
+  // Level 0 only: a zero footprint samples level 0 bilinearly, as textureLod(..., 0) would, with
+  // one texture instruction rather than two (a CPU device runs both sides of a branch).
+  if (shade.mip0 != 0u) {
+    m.duv_dx = vec2(0.0);
+    m.duv_dy = vec2(0.0);
+  }
+  const vec3 albedo = polytileSample(m).rgb;  // magenta where unmapped
   const float length_n = length(normals[i].xyz);
   const vec3 n = length_n > 0.0 ? normals[i].xyz / length_n : vec3(0.0, 1.0, 0.0);
   colours[i] = vec4(renderLight(albedo, n, shade.camera_position.xyz - p, shade.light_direction.xyz, shade.lit != 0u),

@@ -384,6 +384,8 @@ TEST(RenderPolytile, DeferredMatchesForward) {
   options.height = 240;
   options.mode = ShadingMode::Polytile;
   expectDeferredMatchesForward(scene, f.mesh, options, "spot");
+  options.mipmaps = false;  // level 0 only: the forward shader's kLevel0, the shade's zero footprint
+  expectDeferredMatchesForward(scene, f.mesh, options, "spot, level 0");
 }
 
 // The polytile position attribute (_POLYTILE_POS) is what the forward and deferred paths map:
