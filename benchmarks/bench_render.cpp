@@ -3,7 +3,7 @@
 // warm-up frames. Plain (one fetch, the cost floor), triplanar (three fetches + blend, the
 // engine baseline) and polytile (the polycell include, forward; asset at resolution 32, T 64)
 // side by side, with trilinear filtering and with level 0 only, and the deferred path (G-buffer
-// pass + compute mapping and shading of every pixel: the pass's GPU time plus the compute
+// pass + compute mapping and shading of every covered pixel: the pass's GPU time plus the compute
 // submission's host time, since lavapipe's timestamps do not cover compute work; the
 // timestamps' own figure is reported beside it); the summary lines give the ratios.
 #include <algorithm>
@@ -58,11 +58,15 @@ double frameMs(Renderer& renderer, ShadingMode mode, bool mipmaps) {
 // The deferred path's time per frame: the G-buffer pass (GPU timestamps) plus the compute
 // pass that maps and shades every pixel (its submission's host time, submit to fence:
 // renderDeferred without its uploads and read-back), median of kDeferredFrames frames after
-// one warm-up. `shade_timestamp_ms` gets the median of the compute pass's timestamps.
+// one warm-up. `parts` gets the medians of the two passes and of the compute pass's
+// timestamps.
 constexpr int kDeferredFrames = 10;
+struct DeferredParts {
+  double gbuffer_ms = 0, shade_ms = 0, shade_timestamp_ms = 0;
+};
 double deferredFrameMs(Renderer& renderer, GpuPolycellMapper& mapper, bool mipmaps,
-                       double& shade_timestamp_ms) {
-  std::vector<double> timestamps;
+                       DeferredParts& parts) {
+  std::vector<double> timestamps, gbuffers, shades;
   RenderOptions options;
   options.width = 1280;
   options.height = 720;
@@ -81,9 +85,11 @@ double deferredFrameMs(Renderer& renderer, GpuPolycellMapper& mapper, bool mipma
       throw Error("the device's queue has no timestamps; GPU frame times cannot be measured");
     if (frame == 0) continue;
     frames.push_back(gbuffer.gpu_ms + mapper.lastShadeSubmitMs());
+    gbuffers.push_back(gbuffer.gpu_ms);
+    shades.push_back(mapper.lastShadeSubmitMs());
     timestamps.push_back(mapper.lastShadeGpuMs());
   }
-  shade_timestamp_ms = median(timestamps);
+  parts = {median(gbuffers), median(shades), median(timestamps)};
   return median(frames);
 }
 
@@ -91,20 +97,24 @@ struct Comparison {
   double plain_ms = 0, triplanar_ms = 0, polytile_ms = 0, deferred_ms = 0;  // medians over rounds
   double ratio = 0, polytile_plain = 0, polytile_triplanar = 0, deferred_plain = 0,
          deferred_triplanar = 0;
+  double gbuffer_ms = 0, shade_ms = 0;  // the deferred path's two passes
 };
 
 // One iteration = one round; the counters are the medians over all rounds.
 void compareModes(benchmark::State& state, Renderer& renderer, GpuPolycellMapper& mapper,
                   bool mipmaps, Comparison& out) {
   std::vector<double> plain, triplanar, polytile, deferred, ratio, polytile_plain,
-      polytile_triplanar, deferred_plain, deferred_triplanar, shade_timestamps;
+      polytile_triplanar, deferred_plain, deferred_triplanar, shade_timestamps, gbuffer_parts,
+      shade_parts;
   for (auto _ : state) {
     plain.push_back(frameMs(renderer, ShadingMode::Plain, mipmaps));
     triplanar.push_back(frameMs(renderer, ShadingMode::Triplanar, mipmaps));
     polytile.push_back(frameMs(renderer, ShadingMode::Polytile, mipmaps));
-    double shade_timestamp_ms = 0;
-    deferred.push_back(deferredFrameMs(renderer, mapper, mipmaps, shade_timestamp_ms));
-    shade_timestamps.push_back(shade_timestamp_ms);
+    DeferredParts parts;
+    deferred.push_back(deferredFrameMs(renderer, mapper, mipmaps, parts));
+    shade_timestamps.push_back(parts.shade_timestamp_ms);
+    gbuffer_parts.push_back(parts.gbuffer_ms);
+    shade_parts.push_back(parts.shade_ms);
     ratio.push_back(triplanar.back() / plain.back());
     polytile_plain.push_back(polytile.back() / plain.back());
     polytile_triplanar.push_back(polytile.back() / triplanar.back());
@@ -119,7 +129,9 @@ void compareModes(benchmark::State& state, Renderer& renderer, GpuPolycellMapper
          median(polytile_plain),
          median(polytile_triplanar),
          median(deferred_plain),
-         median(deferred_triplanar)};
+         median(deferred_triplanar),
+         median(gbuffer_parts),
+         median(shade_parts)};
   state.counters["plain_gpu_ms"] = out.plain_ms;
   state.counters["triplanar_gpu_ms"] = out.triplanar_ms;
   state.counters["polytile_gpu_ms"] = out.polytile_ms;
@@ -128,6 +140,10 @@ void compareModes(benchmark::State& state, Renderer& renderer, GpuPolycellMapper
   state.counters["polytile/triplanar"] = out.polytile_triplanar;
   state.counters["deferred_ms"] = out.deferred_ms;
   state.counters["deferred_shade_timestamp_ms"] = median(shade_timestamps);
+  // The two passes apart: the G-buffer pass is what any deferred renderer pays; the shade is
+  // the include's own cost there.
+  state.counters["deferred_gbuffer_ms"] = out.gbuffer_ms;
+  state.counters["deferred_shade_ms"] = out.shade_ms;
   state.counters["deferred/plain"] = out.deferred_plain;
   state.counters["deferred/triplanar"] = out.deferred_triplanar;
 }
@@ -173,13 +189,15 @@ int main(int argc, char** argv) {
       if (result.plain_ms > 0)
         std::printf(
             "spot 1280x720 %s on %s: plain %.2f ms, triplanar %.2f ms, polytile %.2f ms forward, "
-            "%.2f ms deferred (G-buffer GPU + shade submission, median); triplanar / plain "
+            "%.2f ms deferred (G-buffer GPU %.2f + shade submission %.2f, medians); triplanar / "
+            "plain "
             "%.2f, polytile / plain %.2f "
             "forward, "
             "%.2f deferred, polytile / triplanar %.2f forward, %.2f deferred\n",
             name, device.c_str(), result.plain_ms, result.triplanar_ms, result.polytile_ms,
-            result.deferred_ms, result.ratio, result.polytile_plain, result.deferred_plain,
-            result.polytile_triplanar, result.deferred_triplanar);
+            result.deferred_ms, result.gbuffer_ms, result.shade_ms, result.ratio,
+            result.polytile_plain, result.deferred_plain, result.polytile_triplanar,
+            result.deferred_triplanar);
   } catch (const std::exception& error) {
     std::fprintf(stderr, "bench_render: %s\n", error.what());
     return 1;
