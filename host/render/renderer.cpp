@@ -114,7 +114,7 @@ gpu::UniqueRenderPass createRenderPass(VkDevice device, Pass pass, VkSampleCount
     attachment.storeOp = store;
     attachment.stencilLoadOp = VK_ATTACHMENT_LOAD_OP_DONT_CARE;
     attachment.stencilStoreOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
-    attachment.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;  // every pass clears or resolves
+    attachment.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;  // cleared, resolved or overwritten
     attachment.finalLayout = final_layout;
     attachments.push_back(attachment);
     return uint32_t(attachments.size() - 1);
@@ -127,9 +127,13 @@ gpu::UniqueRenderPass createRenderPass(VkDevice device, Pass pass, VkSampleCount
         resolve ? VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL : VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
     colour_refs.push_back({colour, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL});
   } else {
-    for (VkFormat format : kGBufferFormats) {
+    // Only the position target is cleared (w = 0: uncovered); the others are zeroed where
+    // uncovered on read-back, which saves clearing three full-screen float targets a frame.
+    for (uint32_t t = 0; t < gpu::kGBufferTargetCount; ++t) {
       const uint32_t target =
-          add(format, VK_SAMPLE_COUNT_1_BIT, VK_ATTACHMENT_LOAD_OP_CLEAR,
+          add(kGBufferFormats[t], VK_SAMPLE_COUNT_1_BIT,
+              t == gpu::kGBufferPositionLocation ? VK_ATTACHMENT_LOAD_OP_CLEAR
+                                                 : VK_ATTACHMENT_LOAD_OP_DONT_CARE,
               VK_ATTACHMENT_STORE_OP_STORE, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
       colour_refs.push_back({target, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL});
     }
@@ -821,7 +825,10 @@ GBuffer Renderer::renderGBuffer(const RenderOptions& options) {
     result.normal[i] = glm::unpackHalf4x16(packed);
   }
   result.coverage.resize(pixels);
-  for (size_t i = 0; i < pixels; ++i) result.coverage[i] = result.position[i].w > 0.5f ? 1 : 0;
+  for (size_t i = 0; i < pixels; ++i) {
+    result.coverage[i] = result.position[i].w > 0.5f ? 1 : 0;
+    if (!result.coverage[i]) result.ddx[i] = result.ddy[i] = result.normal[i] = glm::vec4(0.0f);
+  }
   return result;
 }
 
