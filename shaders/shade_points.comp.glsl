@@ -1,6 +1,7 @@
-// The deferred path's compute pass (DESIGN §4): every G-buffer pixel's object-space position
-// and screen derivatives through the polycell include, sampled with textureGrad exactly as
-// the forward shader does, then lit like render_polytile.frag.
+// The deferred path's compute pass (DESIGN §4): every covered G-buffer pixel's object-space
+// position and screen derivatives (packed by GpuPolycellMapper::shade) through the polycell
+// include, sampled with textureGrad exactly as the forward shader does, then lit like
+// render_polytile.frag.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
@@ -10,7 +11,7 @@
 
 layout(local_size_x = 64) in;
 
-layout(std430, set = 0, binding = 0) readonly buffer Positions { vec4 positions[]; };  // w = 1: covered
+layout(std430, set = 0, binding = 0) readonly buffer Positions { vec4 positions[]; };
 layout(std430, set = 0, binding = 1) readonly buffer Ddx { vec4 ddx[]; };
 layout(std430, set = 0, binding = 2) readonly buffer Ddy { vec4 ddy[]; };
 layout(std430, set = 0, binding = 3) readonly buffer Normals { vec4 normals[]; };
@@ -28,10 +29,6 @@ layout(push_constant) uniform Shade {
 void main() {
   const uint i = shade.first + gl_GlobalInvocationID.x;
   if (i >= shade.count) return;
-  if (positions[i].w < 0.5) {
-    colours[i] = vec4(0.0);
-    return;
-  }
   const vec3 p = positions[i].xyz;
   PolytileMapping m = polytileMapOriented(p, normals[i].xyz, ddx[i].xyz, ddy[i].xyz);
   // Level 0 only: a zero footprint samples level 0 bilinearly, as textureLod(..., 0) would, with

@@ -23,7 +23,7 @@ class Context;
 class PolycellResources {
  public:
   // Uploads `tables` and the asset's tiles. `stages` may use the set. Throws polytile::Error
-  // when the device's limits (storage buffer range, array layers, image size) cannot hold
+  // when the device's limits (texel buffer elements, array layers, image size) cannot hold
   // them, naming the limit; VulkanError when the device fails.
   PolycellResources(gpu::Context& context, const PolycellTables& tables, const PolytileAsset& asset,
                     VkShaderStageFlags stages = VK_SHADER_STAGE_FRAGMENT_BIT |
