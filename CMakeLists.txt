@@ -29,6 +29,7 @@ find_package(tinyobjloader REQUIRED)
 find_package(TinyGLTF REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(ZLIB REQUIRED)
 find_path(STB_INCLUDE_DIR stb_image.h PATH_SUFFIXES stb REQUIRED)
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
 
@@ -54,7 +55,8 @@ target_include_directories(polytile
   PRIVATE ${STB_INCLUDE_DIR})
 target_link_libraries(polytile
   PUBLIC Vulkan::Vulkan glm::glm Threads::Threads
-  PRIVATE polytile_shaders tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json)
+  PRIVATE polytile_shaders tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json
+          ZLIB::ZLIB)
 target_compile_definitions(polytile PRIVATE POLYTILE_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 polytile_set_warnings(polytile)
 

@@ -4,7 +4,7 @@
 POLYTILE_PACKAGES=(
   cmake ninja-build g++ pkg-config
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-validationlayers-dev
-  glslang-tools libglm-dev libtinygltf-dev libstb-dev libtinyobjloader-dev
+  glslang-tools libglm-dev libtinygltf-dev libstb-dev libtinyobjloader-dev zlib1g-dev
   nlohmann-json3-dev libcli11-dev libgtest-dev libbenchmark-dev libboost-graph-dev
   libglfw3-dev libimgui-dev xvfb
 )
