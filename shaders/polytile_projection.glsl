@@ -147,36 +147,37 @@ int polytileFaceletOctant(uint pattern, int k, vec3 point, float tolerance) {
 
 // Where the line q + mu v meets a facelet of `pattern`: of the points where it meets the
 // planes q[k] = 0, the one inside the cell between a solid and an empty octant (nearest to q
-// if several, which happens only where they coincide, on a facelet edge). A candidate that
-// qualifies only within the tolerance (rounding put it just off its facelet or the cell) is
-// taken only when none qualifies exactly: otherwise a point a rounding away from a facelet
+// if several, which happens only where they coincide, on a facelet edge). Candidates that
+// qualify only within the tolerance (rounding put them just off their facelet or the cell) are
+// tried only when none qualifies exactly: otherwise a point a rounding away from a facelet
 // edge could take the facelet across it, far from the reference's crossing where the lines
-// run nearly parallel to the facelets (Stair6b near its axis).
+// run nearly parallel to the facelets (Stair6b near its axis). The second, tolerant round is
+// a loop iteration, not a branch: a CPU device runs both sides of a branch, but a loop only
+// as long as one of its lanes is still in it (the tolerance is assigned, not counted, so the
+// compiler cannot unroll the loop into a branch).
 PolytileProjection polytileCrossSurface(uint pattern, vec3 q, PolytileDirection d, vec3 tx,
                                         vec3 ty) {
   PolytileProjection result = polytileInvalidProjection(q);
-  float best_mu = 0.0;
-  bool best_tolerated = true;
-  for (int k = 0; k < 3; ++k) {
-    if (d.v[k] == 0.0) continue;
-    const float mu = -q[k] / d.v[k];
-    vec3 point = q + mu * d.v;
-    point[k] = 0.0;
-    const float extent = max(abs(point.x), max(abs(point.y), abs(point.z)));
-    int solid_octant = extent <= 0.5 ? polytileFaceletOctant(pattern, k, point, 0.0) : -1;
-    const bool tolerated = solid_octant < 0;
-    if (tolerated && extent <= 0.5 + polytileProjectionTolerance)
-      solid_octant = polytileFaceletOctant(pattern, k, point, polytileProjectionTolerance);
-    if (solid_octant < 0) continue;
-    if (result.valid && ((tolerated && !best_tolerated) ||
-                         (tolerated == best_tolerated && abs(mu) >= best_mu)))
-      continue;
-    best_mu = abs(mu);
-    best_tolerated = tolerated;
-    result.valid = true;
-    result.axis = k;
-    result.octant = solid_octant;
-    result.point = clamp(point, vec3(-0.5), vec3(0.5));
+  float tolerance = 0.0;
+  while (true) {
+    float best_mu = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      if (d.v[k] == 0.0) continue;
+      const float mu = -q[k] / d.v[k];
+      vec3 point = q + mu * d.v;
+      point[k] = 0.0;
+      const float extent = max(abs(point.x), max(abs(point.y), abs(point.z)));
+      const int solid_octant =
+          extent <= 0.5 + tolerance ? polytileFaceletOctant(pattern, k, point, tolerance) : -1;
+      if (solid_octant < 0 || (result.valid && abs(mu) >= best_mu)) continue;
+      best_mu = abs(mu);
+      result.valid = true;
+      result.axis = k;
+      result.octant = solid_octant;
+      result.point = clamp(point, vec3(-0.5), vec3(0.5));
+    }
+    if (result.valid || tolerance > 0.0) break;
+    tolerance = polytileProjectionTolerance;
   }
   if (!result.valid) return result;
   // Once, for the crossing chosen: P = q + mu(q) v(q) with mu = -q_k / v_k, so
