@@ -5,7 +5,9 @@
 // side by side, with trilinear filtering and with level 0 only, and the deferred path (G-buffer
 // pass + compute mapping and shading of every covered pixel: the pass's GPU time plus the compute
 // submission's host time, since lavapipe's timestamps do not cover compute work; the
-// timestamps' own figure is reported beside it); the summary lines give the ratios.
+// timestamps' own figure is reported beside it), against forward plain and triplanar and, like
+// for like, against the baselines' own deferred path (the same G-buffer pass + a compute shade
+// with their lookup, Renderer::shadeGBuffer); the summary lines give the ratios.
 #include <algorithm>
 #include <cstdio>
 #include <string>
@@ -93,11 +95,33 @@ double deferredFrameMs(Renderer& renderer, GpuPolycellMapper& mapper, bool mipma
   return median(frames);
 }
 
+// The baselines' deferred path (Renderer::shadeGBuffer): the same G-buffer pass plus a compute
+// shade with the forward shader's lookup, timed as the polytile deferred path is; median of
+// kDeferredFrames frames after one warm-up.
+double deferredBaselineMs(Renderer& renderer, ShadingMode mode, bool mipmaps) {
+  RenderOptions options;
+  options.width = 1280;
+  options.height = 720;
+  options.mode = mode;
+  options.lit = false;
+  options.mipmaps = mipmaps;
+  std::vector<double> frames;
+  for (int frame = 0; frame <= kDeferredFrames; ++frame) {
+    const GBuffer gbuffer = renderer.renderGBuffer(options);
+    renderer.shadeGBuffer(gbuffer, options);
+    if (frame > 0) frames.push_back(gbuffer.gpu_ms + renderer.lastShadeSubmitMs());
+  }
+  return median(frames);
+}
+
 struct Comparison {
   double plain_ms = 0, triplanar_ms = 0, polytile_ms = 0, deferred_ms = 0;  // medians over rounds
   double ratio = 0, polytile_plain = 0, polytile_triplanar = 0, deferred_plain = 0,
          deferred_triplanar = 0;
   double gbuffer_ms = 0, shade_ms = 0;  // the deferred path's two passes
+  // The baselines deferred, and the polytile deferred path against them (like for like).
+  double deferred_plain_ms = 0, deferred_triplanar_ms = 0;
+  double deferred_vs_deferred_plain = 0, deferred_vs_deferred_triplanar = 0;
 };
 
 // One iteration = one round; the counters are the medians over all rounds.
@@ -105,7 +129,7 @@ void compareModes(benchmark::State& state, Renderer& renderer, GpuPolycellMapper
                   bool mipmaps, Comparison& out) {
   std::vector<double> plain, triplanar, polytile, deferred, ratio, polytile_plain,
       polytile_triplanar, deferred_plain, deferred_triplanar, shade_timestamps, gbuffer_parts,
-      shade_parts;
+      shade_parts, baseline_plain, baseline_triplanar, like_plain, like_triplanar;
   for (auto _ : state) {
     plain.push_back(frameMs(renderer, ShadingMode::Plain, mipmaps));
     triplanar.push_back(frameMs(renderer, ShadingMode::Triplanar, mipmaps));
@@ -120,6 +144,10 @@ void compareModes(benchmark::State& state, Renderer& renderer, GpuPolycellMapper
     polytile_triplanar.push_back(polytile.back() / triplanar.back());
     deferred_plain.push_back(deferred.back() / plain.back());
     deferred_triplanar.push_back(deferred.back() / triplanar.back());
+    baseline_plain.push_back(deferredBaselineMs(renderer, ShadingMode::Plain, mipmaps));
+    baseline_triplanar.push_back(deferredBaselineMs(renderer, ShadingMode::Triplanar, mipmaps));
+    like_plain.push_back(deferred.back() / baseline_plain.back());
+    like_triplanar.push_back(deferred.back() / baseline_triplanar.back());
   }
   out = {median(plain),
          median(triplanar),
@@ -131,7 +159,11 @@ void compareModes(benchmark::State& state, Renderer& renderer, GpuPolycellMapper
          median(deferred_plain),
          median(deferred_triplanar),
          median(gbuffer_parts),
-         median(shade_parts)};
+         median(shade_parts),
+         median(baseline_plain),
+         median(baseline_triplanar),
+         median(like_plain),
+         median(like_triplanar)};
   state.counters["plain_gpu_ms"] = out.plain_ms;
   state.counters["triplanar_gpu_ms"] = out.triplanar_ms;
   state.counters["polytile_gpu_ms"] = out.polytile_ms;
@@ -146,6 +178,10 @@ void compareModes(benchmark::State& state, Renderer& renderer, GpuPolycellMapper
   state.counters["deferred_shade_ms"] = out.shade_ms;
   state.counters["deferred/plain"] = out.deferred_plain;
   state.counters["deferred/triplanar"] = out.deferred_triplanar;
+  state.counters["deferred_plain_ms"] = out.deferred_plain_ms;
+  state.counters["deferred_triplanar_ms"] = out.deferred_triplanar_ms;
+  state.counters["deferred/deferred_plain"] = out.deferred_vs_deferred_plain;
+  state.counters["deferred/deferred_triplanar"] = out.deferred_vs_deferred_triplanar;
 }
 
 }  // namespace
@@ -198,6 +234,14 @@ int main(int argc, char** argv) {
             result.deferred_ms, result.gbuffer_ms, result.shade_ms, result.ratio,
             result.polytile_plain, result.deferred_plain, result.polytile_triplanar,
             result.deferred_triplanar);
+    for (const auto& [name, result] :
+         {std::pair{"trilinear", trilinear}, std::pair{"mip 0", level0}})
+      if (result.plain_ms > 0)
+        std::printf(
+            "spot 1280x720 %s, deferred like for like: plain %.2f ms, triplanar %.2f ms, polytile "
+            "%.2f ms; polytile / plain %.2f, polytile / triplanar %.2f\n",
+            name, result.deferred_plain_ms, result.deferred_triplanar_ms, result.deferred_ms,
+            result.deferred_vs_deferred_plain, result.deferred_vs_deferred_triplanar);
   } catch (const std::exception& error) {
     std::fprintf(stderr, "bench_render: %s\n", error.what());
     return 1;

@@ -495,6 +495,73 @@ TEST_F(Render, GBufferDerivativesMatchFiniteDifferences) {
   EXPECT_LT(errors[errors.size() / 2], 0.02);
 }
 
+// The baselines' deferred path (the like-for-like comparison of the polytile deferred path's
+// cost): the G-buffer shaded in compute gives the forward image, lit and unlit, trilinear
+// and level 0 (measured: mean 0.04-0.07 of 255, no byte off by more than 4). The forward
+// shaders differentiate uv implicitly, the shade takes the G-buffer's fine derivatives through
+// textureGrad, so the filter may differ slightly.
+TEST_F(Render, DeferredBaselinesMatchForward) {
+  Renderer& renderer = bunnyRenderer();
+  for (ShadingMode mode : {ShadingMode::Plain, ShadingMode::Triplanar})
+    for (bool lit : {false, true})
+      for (bool mipmaps : {true, false}) {
+        RenderOptions options = smallOptions(mode, lit);
+        options.mipmaps = mipmaps;
+        const Image forward = renderer.render(options).image;
+        const GBuffer gbuffer = renderer.renderGBuffer(options);
+        const std::vector<glm::vec4> colours = renderer.shadeGBuffer(gbuffer, options);
+        ASSERT_EQ(colours.size(), size_t(kWidth * kHeight));
+        size_t covered = 0, over = 0;
+        double total = 0.0;
+        for (size_t i = 0; i < colours.size(); ++i) {
+          if (!gbuffer.coverage[i]) {
+            EXPECT_EQ(colours[i], glm::vec4(0.0f)) << "uncovered pixel " << i;
+            continue;
+          }
+          ++covered;
+          EXPECT_EQ(colours[i].a, 1.0f);
+          for (int c = 0; c < 3; ++c) {
+            const int difference =
+                std::abs(int(encodeSrgb8(colours[i][c])) - int(forward.rgba[i * 4 + size_t(c)]));
+            total += difference;
+            over += difference > 4;
+          }
+        }
+        ASSERT_GT(covered, size_t(kWidth * kHeight / 10));
+        const double mean = total / double(3 * covered);
+        std::printf(
+            "%s lit %d mipmaps %d: deferred vs forward mean %.4f, %zu of %zu bytes over 4\n",
+            mode == ShadingMode::Plain ? "plain" : "triplanar", int(lit), int(mipmaps), mean, over,
+            3 * covered);
+        EXPECT_LT(mean, 0.15);
+        EXPECT_LT(double(over), 1e-3 * double(3 * covered));
+      }
+}
+
+TEST_F(Render, DeferredBaselinesRejectWhatTheyCannotShade) {
+  Renderer& renderer = bunnyRenderer();
+  RenderOptions options = smallOptions(ShadingMode::Plain, false);
+  const GBuffer gbuffer = renderer.renderGBuffer(options);
+  options.mode = ShadingMode::Polytile;
+  EXPECT_NE(
+      errorMessage([&] { renderer.shadeGBuffer(gbuffer, options); }).find("Plain or Triplanar"),
+      std::string::npos);
+  options.mode = ShadingMode::Plain;
+  GBuffer ragged = gbuffer;
+  ragged.ddx.pop_back();
+  EXPECT_NE(errorMessage([&] { renderer.shadeGBuffer(ragged, options); }).find("differ in size"),
+            std::string::npos);
+  Renderer untextured(test::sharedContext(), bunny(), Image{});
+  EXPECT_NE(errorMessage([&] { untextured.shadeGBuffer(gbuffer, options); }).find("without one"),
+            std::string::npos);
+  Renderer attributed(test::sharedContext(), bunny(), stoneTexture());
+  attributed.setPolytilePositions(bunny().positions);
+  EXPECT_NE(errorMessage([&] {
+              attributed.shadeGBuffer(gbuffer, options);
+            }).find("object-space positions"),
+            std::string::npos);
+}
+
 TEST_F(Render, MipChainAveragesInLinearLight) {
   // 2 x 2 black and white checks: one level down is their linear mean, sRGB 188, not 128.
   const Image checks{2, 2, {0, 0, 0, 255, 255, 255, 255, 255, 255, 255, 255, 255, 0, 0, 0, 255}};

@@ -144,6 +144,18 @@ class Renderer {
   // The G-buffer pass for options.width x options.height with options.camera (the mode,
   // lighting, texture and frames are ignored; msaa must be 1). Throws like render().
   GBuffer renderGBuffer(const RenderOptions& options);
+  // The deferred path of the baselines (ShadingMode::Plain or Triplanar), the like-for-like
+  // comparison for the polytile deferred path: a compute pass over the covered pixels of
+  // `gbuffer` (from renderGBuffer of a Renderer without polytile positions, so it holds the
+  // object-space positions) with the forward shader's texture lookup, textureGrad from the
+  // G-buffer's derivatives, and its lighting, for options' mode, camera, lighting and
+  // mipmaps. Linear RGB per pixel, alpha 1 where covered, zeros elsewhere. Throws
+  // polytile::Error for another mode, without a texture, with polytile positions set, or for
+  // a G-buffer whose planes differ in size.
+  std::vector<glm::vec4> shadeGBuffer(const GBuffer& gbuffer, const RenderOptions& options);
+  // Host time of the last shadeGBuffer's submissions, submit to fence, in milliseconds: CPU
+  // devices' timestamps do not cover compute work (GpuPolycellMapper::lastShadeSubmitMs).
+  double lastShadeSubmitMs() const;
 
  private:
   struct Impl;

@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstddef>
 #include <cstring>
@@ -11,15 +12,16 @@
 
 #include <glm/gtc/packing.hpp>
 
+#include "mapping/polycell_gpu.h"
 #include "render/render.h"
 #include "render/render_setup.h"
 #include "render/render_vk.h"
-#include "mapping/polycell_gpu.h"
 #include "render_layout.h"
 #include "vk/buffer.h"
 #include "vk/check.h"
 #include "vk/context.h"
 #include "vk/gpu_timer.h"
+#include "vk/shaders.h"
 
 namespace polytile {
 namespace {
@@ -231,6 +233,13 @@ struct Renderer::Impl {
   // constant, as the view is: a CPU device runs every branch a shader has).
   std::map<std::tuple<Pass, ShadingMode, VkSampleCountFlagBits, bool>, gpu::UniquePipeline> pipelines;
   std::unique_ptr<Targets> targets;
+  // The baselines' deferred shade (shadeGBuffer, shaders/shade_baseline.comp.glsl): set 1 of
+  // storage buffers, the layout of set 0 + set 1, and a pipeline per mode, built on first use.
+  gpu::UniqueDescriptorSetLayout shade_set_layout;
+  gpu::UniquePipelineLayout shade_layout;
+  gpu::UniqueDescriptorPool shade_pool;
+  gpu::UniquePipeline shade_pipelines[2];  // plain, triplanar
+  double shade_submit_ms = 0.0;
 
   Impl(gpu::Context& context_in, const Mesh& mesh, const Image& texture_image);
   // Throws polytile::Error when the device cannot render `options` in `pass`.
@@ -255,6 +264,7 @@ struct Renderer::Impl {
     bool polycell_set = false;
   };
   ForwardFrame prepareForward(const RenderOptions& options, const char* what);
+  VkPipeline shadePipeline(bool triplanar);
 };
 
 Renderer::Impl::Impl(gpu::Context& context_in, const Mesh& mesh, const Image& texture_image)
@@ -347,7 +357,8 @@ Renderer::Impl::Impl(gpu::Context& context_in, const Mesh& mesh, const Image& te
     gpu::imageBarrier(command_buffer, texture.image(), VK_IMAGE_ASPECT_COLOR_BIT,
                       VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
                       VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_TRANSFER_BIT,
-                      VK_ACCESS_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT,
+                      VK_ACCESS_TRANSFER_WRITE_BIT,
+                      VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
                       VK_ACCESS_SHADER_READ_BIT);
     // Later submissions draw from these buffers.
     gpu::memoryBarrier(command_buffer, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
@@ -375,9 +386,10 @@ Renderer::Impl::Impl(gpu::Context& context_in, const Mesh& mesh, const Image& te
 
   const VkDescriptorSetLayoutBinding bindings[] = {
       {gpu::kRenderUniformsBinding, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 1,
-       VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, nullptr},
+       VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT | VK_SHADER_STAGE_COMPUTE_BIT,
+       nullptr},
       {gpu::kRenderTextureBinding, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 1,
-       VK_SHADER_STAGE_FRAGMENT_BIT, nullptr}};
+       VK_SHADER_STAGE_FRAGMENT_BIT | VK_SHADER_STAGE_COMPUTE_BIT, nullptr}};
   auto set_info = gpu::makeInfo<VkDescriptorSetLayoutCreateInfo>(
       VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO);
   set_info.bindingCount = 2;
@@ -835,6 +847,174 @@ GBuffer Renderer::renderGBuffer(const RenderOptions& options) {
 RenderResult renderMesh(gpu::Context& context, const Mesh& mesh, const Image& texture,
                         const RenderOptions& options) {
   return Renderer(context, mesh, texture).render(options);
+}
+
+namespace {
+constexpr uint32_t kShadeGroupSize = 64;         // shade_baseline.comp's local size
+constexpr uint32_t kShadeStorageBuffers = 5;     // positions, ddx, ddy, normals, colours
+constexpr size_t kShadeBatch = size_t(1) << 20;  // pixels per submission: 80 MiB of buffers
+struct ShadeBatch {
+  uint32_t first, count;
+};
+}  // namespace
+
+VkPipeline Renderer::Impl::shadePipeline(bool triplanar) {
+  const VkDevice device = context.device();
+  if (!shade_layout) {
+    VkDescriptorSetLayoutBinding bindings[kShadeStorageBuffers];
+    for (uint32_t i = 0; i < kShadeStorageBuffers; ++i)
+      bindings[i] = {i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+    auto set_info = gpu::makeInfo<VkDescriptorSetLayoutCreateInfo>(
+        VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO);
+    set_info.bindingCount = kShadeStorageBuffers;
+    set_info.pBindings = bindings;
+    VkDescriptorSetLayout raw_set_layout = VK_NULL_HANDLE;
+    VK_CHECK(vkCreateDescriptorSetLayout(device, &set_info, nullptr, &raw_set_layout));
+    shade_set_layout = gpu::UniqueDescriptorSetLayout(device, raw_set_layout);
+
+    const VkDescriptorSetLayout layouts[2] = {set_layout.get(), raw_set_layout};
+    const VkPushConstantRange push_range{VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(ShadeBatch)};
+    auto layout_info =
+        gpu::makeInfo<VkPipelineLayoutCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO);
+    layout_info.setLayoutCount = 2;
+    layout_info.pSetLayouts = layouts;
+    layout_info.pushConstantRangeCount = 1;
+    layout_info.pPushConstantRanges = &push_range;
+    VkPipelineLayout raw_layout = VK_NULL_HANDLE;
+    VK_CHECK(vkCreatePipelineLayout(device, &layout_info, nullptr, &raw_layout));
+    shade_layout = gpu::UniquePipelineLayout(device, raw_layout);
+
+    const VkDescriptorPoolSize pool_size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kShadeStorageBuffers};
+    auto pool_info =
+        gpu::makeInfo<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
+    pool_info.flags = VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT;
+    pool_info.maxSets = 1;
+    pool_info.poolSizeCount = 1;
+    pool_info.pPoolSizes = &pool_size;
+    VkDescriptorPool raw_pool = VK_NULL_HANDLE;
+    VK_CHECK(vkCreateDescriptorPool(device, &pool_info, nullptr, &raw_pool));
+    shade_pool = gpu::UniqueDescriptorPool(device, raw_pool);
+  }
+  gpu::UniquePipeline& made = shade_pipelines[triplanar ? 1 : 0];
+  if (made) return made.get();
+  const std::span<const uint32_t> code = embeddedShader("shade_baseline.comp");
+  auto module_info =
+      gpu::makeInfo<VkShaderModuleCreateInfo>(VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO);
+  module_info.codeSize = code.size_bytes();
+  module_info.pCode = code.data();
+  VkShaderModule module = VK_NULL_HANDLE;
+  VK_CHECK(vkCreateShaderModule(device, &module_info, nullptr, &module));
+  const gpu::UniqueShaderModule shader(device, module);  // only needed until the pipeline exists
+  const VkBool32 triplanar_value = triplanar ? VK_TRUE : VK_FALSE;
+  const VkSpecializationMapEntry entry{0, 0, sizeof(VkBool32)};
+  const VkSpecializationInfo specialization{1, &entry, sizeof(triplanar_value), &triplanar_value};
+  auto pipeline_info =
+      gpu::makeInfo<VkComputePipelineCreateInfo>(VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO);
+  pipeline_info.stage = gpu::makeInfo<VkPipelineShaderStageCreateInfo>(
+      VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO);
+  pipeline_info.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
+  pipeline_info.stage.module = module;
+  pipeline_info.stage.pName = "main";
+  pipeline_info.stage.pSpecializationInfo = &specialization;
+  pipeline_info.layout = shade_layout.get();
+  VkPipeline raw_pipeline = VK_NULL_HANDLE;
+  VK_CHECK(vkCreateComputePipelines(device, context.pipelineCache(), 1, &pipeline_info, nullptr,
+                                    &raw_pipeline));
+  made = gpu::UniquePipeline(device, raw_pipeline);
+  return made.get();
+}
+
+std::vector<glm::vec4> Renderer::shadeGBuffer(const GBuffer& gbuffer,
+                                              const RenderOptions& options) {
+  if (options.mode != ShadingMode::Plain && options.mode != ShadingMode::Triplanar)
+    throw Error(std::string("shadeGBuffer: ShadingMode::") + modeName(options.mode) +
+                " has no baseline shade here (Plain or Triplanar; the polytile modes shade "
+                "through GpuPolycellMapper::shade)");
+  if (!impl_->has_texture)
+    throw Error(std::string("shadeGBuffer: ShadingMode::") + modeName(options.mode) +
+                " samples a texture, and this Renderer was made without one");
+  if (impl_->polytile_positions.get() != VK_NULL_HANDLE)
+    throw Error(
+        "shadeGBuffer: this Renderer's G-buffer holds the polytile positions "
+        "(setPolytilePositions), not the object-space positions the baselines shade");
+  const size_t pixels = gbuffer.position.size();
+  if (gbuffer.ddx.size() != pixels || gbuffer.ddy.size() != pixels ||
+      gbuffer.normal.size() != pixels)
+    throw Error("shadeGBuffer: the G-buffer's planes differ in size");
+  gpu::Context& context = impl_->context;
+  const VkDevice device = context.device();
+  const VkPipeline pipeline = impl_->shadePipeline(options.mode == ShadingMode::Triplanar);
+  impl_->writeUniforms(options);
+  const VkDescriptorSet render_set = options.mipmaps ? impl_->mip_set : impl_->level0_set;
+  impl_->shade_submit_ms = 0.0;
+
+  // Only the covered pixels go to the device, packed, as GpuPolycellMapper::shade sends them.
+  std::vector<uint32_t> covered;
+  for (size_t i = 0; i < pixels; ++i)
+    if (gbuffer.position[i].w >= 0.5f) covered.push_back(uint32_t(i));
+  std::vector<glm::vec4> colours(pixels, glm::vec4(0.0f));
+  const uint32_t max_groups = context.limits().maxComputeWorkGroupCount[0];
+  for (size_t start = 0; start < covered.size(); start += kShadeBatch) {
+    const uint32_t count = uint32_t(std::min(kShadeBatch, covered.size() - start));
+    const VkDeviceSize bytes = VkDeviceSize(count) * sizeof(glm::vec4);
+    std::vector<gpu::Buffer> buffers;
+    for (const std::vector<glm::vec4>* plane :
+         {&gbuffer.position, &gbuffer.ddx, &gbuffer.ddy, &gbuffer.normal}) {
+      buffers.emplace_back(context, bytes, gpu::MemoryDomain::Upload);
+      auto* packed = reinterpret_cast<glm::vec4*>(buffers.back().mapped());
+      for (uint32_t k = 0; k < count; ++k) packed[k] = (*plane)[covered[start + k]];
+    }
+    buffers.emplace_back(context, bytes, gpu::MemoryDomain::Readback);
+
+    auto allocate =
+        gpu::makeInfo<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
+    allocate.descriptorPool = impl_->shade_pool.get();
+    allocate.descriptorSetCount = 1;
+    const VkDescriptorSetLayout raw_set_layout = impl_->shade_set_layout.get();
+    allocate.pSetLayouts = &raw_set_layout;
+    VkDescriptorSet storage_set = VK_NULL_HANDLE;
+    VK_CHECK(vkAllocateDescriptorSets(device, &allocate, &storage_set));
+    VkDescriptorBufferInfo infos[kShadeStorageBuffers];
+    VkWriteDescriptorSet writes[kShadeStorageBuffers];
+    for (uint32_t i = 0; i < kShadeStorageBuffers; ++i) {
+      infos[i] = {buffers[i].get(), 0, VK_WHOLE_SIZE};
+      writes[i] = gpu::makeInfo<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);
+      writes[i].dstSet = storage_set;
+      writes[i].dstBinding = i;
+      writes[i].descriptorCount = 1;
+      writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+      writes[i].pBufferInfo = &infos[i];
+    }
+    vkUpdateDescriptorSets(device, kShadeStorageBuffers, writes, 0, nullptr);
+    const auto submitted = std::chrono::steady_clock::now();
+    context.submitAndWait([&](VkCommandBuffer command_buffer) {
+      vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline);
+      const VkDescriptorSet sets[2] = {render_set, storage_set};
+      vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE,
+                              impl_->shade_layout.get(), 0, 2, sets, 0, nullptr);
+      const uint32_t groups = (count + kShadeGroupSize - 1) / kShadeGroupSize;
+      for (uint32_t group = 0; group < groups; group += max_groups) {
+        const ShadeBatch batch{group * kShadeGroupSize, count};
+        vkCmdPushConstants(command_buffer, impl_->shade_layout.get(), VK_SHADER_STAGE_COMPUTE_BIT,
+                           0, sizeof(batch), &batch);
+        vkCmdDispatch(command_buffer, std::min(max_groups, groups - group), 1, 1);
+      }
+      gpu::memoryBarrier(command_buffer, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                         VK_ACCESS_SHADER_WRITE_BIT, VK_PIPELINE_STAGE_HOST_BIT,
+                         VK_ACCESS_HOST_READ_BIT);
+    });
+    impl_->shade_submit_ms +=
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - submitted)
+            .count();
+    VK_CHECK(vkFreeDescriptorSets(device, impl_->shade_pool.get(), 1, &storage_set));
+    const auto* shaded = reinterpret_cast<const glm::vec4*>(buffers.back().mapped());
+    for (uint32_t k = 0; k < count; ++k) colours[covered[start + k]] = shaded[k];
+  }
+  return colours;
+}
+
+double Renderer::lastShadeSubmitMs() const {
+  return impl_->shade_submit_ms;
 }
 
 GBuffer renderGBuffer(gpu::Context& context, const Mesh& mesh, const RenderOptions& options) {
