@@ -10,6 +10,7 @@
 #include "vk/check.h"
 #include "vk/context.h"
 #include "vk/gpu_timer.h"
+#include "vk/pipeline.h"
 #include "vk/shaders.h"
 
 namespace polytile {
@@ -71,54 +72,11 @@ struct PointPipeline {
                 uint32_t buffer_count, uint32_t push_bytes)
       : timer(context), buffers(buffer_count) {
     const VkDevice device = context.device();
-    std::vector<VkDescriptorSetLayoutBinding> bindings(buffer_count);
-    for (uint32_t i = 0; i < buffer_count; ++i)
-      bindings[i] = {i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
-    auto set_info = gpu::makeInfo<VkDescriptorSetLayoutCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO);
-    set_info.bindingCount = buffer_count;
-    set_info.pBindings = bindings.data();
-    VkDescriptorSetLayout raw_set_layout = VK_NULL_HANDLE;
-    VK_CHECK(vkCreateDescriptorSetLayout(device, &set_info, nullptr, &raw_set_layout));
-    set_layout = gpu::UniqueDescriptorSetLayout(device, raw_set_layout);
-
-    const VkDescriptorSetLayout set_layouts[2] = {raw_set_layout, polycell_layout};
-    const VkPushConstantRange push_range{VK_SHADER_STAGE_COMPUTE_BIT, 0, push_bytes};
-    auto layout_info = gpu::makeInfo<VkPipelineLayoutCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO);
-    layout_info.setLayoutCount = 2;
-    layout_info.pSetLayouts = set_layouts;
-    layout_info.pushConstantRangeCount = 1;
-    layout_info.pPushConstantRanges = &push_range;
-    VkPipelineLayout raw_layout = VK_NULL_HANDLE;
-    VK_CHECK(vkCreatePipelineLayout(device, &layout_info, nullptr, &raw_layout));
-    layout = gpu::UniquePipelineLayout(device, raw_layout);
-
-    const std::span<const uint32_t> code = embeddedShader(shader_id);
-    auto module_info = gpu::makeInfo<VkShaderModuleCreateInfo>(VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO);
-    module_info.codeSize = code.size_bytes();
-    module_info.pCode = code.data();
-    VkShaderModule module = VK_NULL_HANDLE;
-    VK_CHECK(vkCreateShaderModule(device, &module_info, nullptr, &module));
-    const gpu::UniqueShaderModule shader(device, module);
-    auto pipeline_info = gpu::makeInfo<VkComputePipelineCreateInfo>(VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO);
-    pipeline_info.stage =
-        gpu::makeInfo<VkPipelineShaderStageCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO);
-    pipeline_info.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
-    pipeline_info.stage.module = module;
-    pipeline_info.stage.pName = "main";
-    pipeline_info.layout = raw_layout;
-    VkPipeline raw_pipeline = VK_NULL_HANDLE;
-    VK_CHECK(vkCreateComputePipelines(device, context.pipelineCache(), 1, &pipeline_info, nullptr, &raw_pipeline));
-    pipeline = gpu::UniquePipeline(device, raw_pipeline);
-
-    const VkDescriptorPoolSize pool_size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, buffer_count};
-    auto pool_info = gpu::makeInfo<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
-    pool_info.flags = VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT;
-    pool_info.maxSets = 1;
-    pool_info.poolSizeCount = 1;
-    pool_info.pPoolSizes = &pool_size;
-    VkDescriptorPool raw_pool = VK_NULL_HANDLE;
-    VK_CHECK(vkCreateDescriptorPool(device, &pool_info, nullptr, &raw_pool));
-    pool = gpu::UniqueDescriptorPool(device, raw_pool);
+    set_layout = gpu::storageBufferSetLayout(device, buffer_count);
+    const VkDescriptorSetLayout set_layouts[2] = {set_layout.get(), polycell_layout};
+    layout = gpu::computePipelineLayout(device, set_layouts, push_bytes);
+    pipeline = gpu::createComputePipeline(context, shader_id, layout.get());
+    pool = gpu::storageBufferPool(device, 1, buffer_count, true);
   }
 
   // What one submission took, milliseconds: the dispatches' GPU time (0 without timestamps)
@@ -140,18 +98,9 @@ struct PointPipeline {
     allocate.pSetLayouts = &raw_set_layout;
     VkDescriptorSet set = VK_NULL_HANDLE;
     VK_CHECK(vkAllocateDescriptorSets(device, &allocate, &set));
-    std::vector<VkDescriptorBufferInfo> infos(storage.size());
-    std::vector<VkWriteDescriptorSet> writes(storage.size());
-    for (size_t i = 0; i < storage.size(); ++i) {
-      infos[i] = {storage[i]->get(), 0, VK_WHOLE_SIZE};
-      writes[i] = gpu::makeInfo<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);
-      writes[i].dstSet = set;
-      writes[i].dstBinding = uint32_t(i);
-      writes[i].descriptorCount = 1;
-      writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-      writes[i].pBufferInfo = &infos[i];
-    }
-    vkUpdateDescriptorSets(device, uint32_t(writes.size()), writes.data(), 0, nullptr);
+    std::vector<gpu::BufferBinding> bindings;
+    for (const gpu::Buffer* buffer : storage) bindings.push_back({buffer->get()});
+    gpu::writeStorageBuffers(device, set, bindings);
     const uint32_t max_groups = context.limits().maxComputeWorkGroupCount[0];
     std::vector<std::byte> push(sizeof(MapBatch) + extra.size());
     if (!extra.empty()) std::memcpy(push.data() + sizeof(MapBatch), extra.data(), extra.size());

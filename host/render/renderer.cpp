@@ -21,6 +21,7 @@
 #include "vk/check.h"
 #include "vk/context.h"
 #include "vk/gpu_timer.h"
+#include "vk/pipeline.h"
 #include "vk/shaders.h"
 
 namespace polytile {
@@ -861,66 +862,18 @@ struct ShadeBatch {
 VkPipeline Renderer::Impl::shadePipeline(bool triplanar) {
   const VkDevice device = context.device();
   if (!shade_layout) {
-    VkDescriptorSetLayoutBinding bindings[kShadeStorageBuffers];
-    for (uint32_t i = 0; i < kShadeStorageBuffers; ++i)
-      bindings[i] = {i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
-    auto set_info = gpu::makeInfo<VkDescriptorSetLayoutCreateInfo>(
-        VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO);
-    set_info.bindingCount = kShadeStorageBuffers;
-    set_info.pBindings = bindings;
-    VkDescriptorSetLayout raw_set_layout = VK_NULL_HANDLE;
-    VK_CHECK(vkCreateDescriptorSetLayout(device, &set_info, nullptr, &raw_set_layout));
-    shade_set_layout = gpu::UniqueDescriptorSetLayout(device, raw_set_layout);
-
-    const VkDescriptorSetLayout layouts[2] = {set_layout.get(), raw_set_layout};
-    const VkPushConstantRange push_range{VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(ShadeBatch)};
-    auto layout_info =
-        gpu::makeInfo<VkPipelineLayoutCreateInfo>(VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO);
-    layout_info.setLayoutCount = 2;
-    layout_info.pSetLayouts = layouts;
-    layout_info.pushConstantRangeCount = 1;
-    layout_info.pPushConstantRanges = &push_range;
-    VkPipelineLayout raw_layout = VK_NULL_HANDLE;
-    VK_CHECK(vkCreatePipelineLayout(device, &layout_info, nullptr, &raw_layout));
-    shade_layout = gpu::UniquePipelineLayout(device, raw_layout);
-
-    const VkDescriptorPoolSize pool_size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, kShadeStorageBuffers};
-    auto pool_info =
-        gpu::makeInfo<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
-    pool_info.flags = VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT;
-    pool_info.maxSets = 1;
-    pool_info.poolSizeCount = 1;
-    pool_info.pPoolSizes = &pool_size;
-    VkDescriptorPool raw_pool = VK_NULL_HANDLE;
-    VK_CHECK(vkCreateDescriptorPool(device, &pool_info, nullptr, &raw_pool));
-    shade_pool = gpu::UniqueDescriptorPool(device, raw_pool);
+    shade_set_layout = gpu::storageBufferSetLayout(device, kShadeStorageBuffers);
+    const VkDescriptorSetLayout layouts[2] = {set_layout.get(), shade_set_layout.get()};
+    shade_layout = gpu::computePipelineLayout(device, layouts, sizeof(ShadeBatch));
+    shade_pool = gpu::storageBufferPool(device, 1, kShadeStorageBuffers, true);
   }
   gpu::UniquePipeline& made = shade_pipelines[triplanar ? 1 : 0];
   if (made) return made.get();
-  const std::span<const uint32_t> code = embeddedShader("shade_baseline.comp");
-  auto module_info =
-      gpu::makeInfo<VkShaderModuleCreateInfo>(VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO);
-  module_info.codeSize = code.size_bytes();
-  module_info.pCode = code.data();
-  VkShaderModule module = VK_NULL_HANDLE;
-  VK_CHECK(vkCreateShaderModule(device, &module_info, nullptr, &module));
-  const gpu::UniqueShaderModule shader(device, module);  // only needed until the pipeline exists
   const VkBool32 triplanar_value = triplanar ? VK_TRUE : VK_FALSE;
   const VkSpecializationMapEntry entry{0, 0, sizeof(VkBool32)};
   const VkSpecializationInfo specialization{1, &entry, sizeof(triplanar_value), &triplanar_value};
-  auto pipeline_info =
-      gpu::makeInfo<VkComputePipelineCreateInfo>(VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO);
-  pipeline_info.stage = gpu::makeInfo<VkPipelineShaderStageCreateInfo>(
-      VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO);
-  pipeline_info.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
-  pipeline_info.stage.module = module;
-  pipeline_info.stage.pName = "main";
-  pipeline_info.stage.pSpecializationInfo = &specialization;
-  pipeline_info.layout = shade_layout.get();
-  VkPipeline raw_pipeline = VK_NULL_HANDLE;
-  VK_CHECK(vkCreateComputePipelines(device, context.pipelineCache(), 1, &pipeline_info, nullptr,
-                                    &raw_pipeline));
-  made = gpu::UniquePipeline(device, raw_pipeline);
+  made = gpu::createComputePipeline(context, "shade_baseline.comp", shade_layout.get(),
+                                    &specialization);
   return made.get();
 }
 
@@ -974,18 +927,9 @@ std::vector<glm::vec4> Renderer::shadeGBuffer(const GBuffer& gbuffer,
     allocate.pSetLayouts = &raw_set_layout;
     VkDescriptorSet storage_set = VK_NULL_HANDLE;
     VK_CHECK(vkAllocateDescriptorSets(device, &allocate, &storage_set));
-    VkDescriptorBufferInfo infos[kShadeStorageBuffers];
-    VkWriteDescriptorSet writes[kShadeStorageBuffers];
-    for (uint32_t i = 0; i < kShadeStorageBuffers; ++i) {
-      infos[i] = {buffers[i].get(), 0, VK_WHOLE_SIZE};
-      writes[i] = gpu::makeInfo<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);
-      writes[i].dstSet = storage_set;
-      writes[i].dstBinding = i;
-      writes[i].descriptorCount = 1;
-      writes[i].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-      writes[i].pBufferInfo = &infos[i];
-    }
-    vkUpdateDescriptorSets(device, kShadeStorageBuffers, writes, 0, nullptr);
+    std::vector<gpu::BufferBinding> bindings;
+    for (const gpu::Buffer& buffer : buffers) bindings.push_back({buffer.get()});
+    gpu::writeStorageBuffers(device, storage_set, bindings);
     const auto submitted = std::chrono::steady_clock::now();
     context.submitAndWait([&](VkCommandBuffer command_buffer) {
       vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline);

@@ -12,6 +12,35 @@
 
 namespace polytile::gpu {
 
+// A storage buffer range for one binding; size VK_WHOLE_SIZE = to the end of the buffer.
+struct BufferBinding {
+  VkBuffer buffer = VK_NULL_HANDLE;
+  VkDeviceSize offset = 0;
+  VkDeviceSize size = VK_WHOLE_SIZE;
+};
+
+// The pieces compute passes are made of, for passes whose sets are not all storage buffers
+// (ComputePipeline below is the common case built from them).
+// A set layout of `count` storage buffers at bindings 0..count-1, for the compute stage.
+UniqueDescriptorSetLayout storageBufferSetLayout(VkDevice device, uint32_t count);
+// A compute pipeline layout: `set_layouts` as sets 0, 1, ..., and `push_constant_bytes` at
+// offset 0 (0: none).
+UniquePipelineLayout computePipelineLayout(VkDevice device,
+                                           std::span<const VkDescriptorSetLayout> set_layouts,
+                                           uint32_t push_constant_bytes);
+// A pool of up to `max_sets` sets holding `max_storage_buffers` storage buffers in all; with
+// `free_sets`, sets can be freed one by one (vkFreeDescriptorSets).
+UniqueDescriptorPool storageBufferPool(VkDevice device, uint32_t max_sets,
+                                       uint32_t max_storage_buffers, bool free_sets);
+// Embedded shader `shader_id` ("name.comp") built with `layout` through the context's
+// pipeline cache, with its specialization constants (none when null).
+UniquePipeline createComputePipeline(const Context& context, std::string_view shader_id,
+                                     VkPipelineLayout layout,
+                                     const VkSpecializationInfo* specialization = nullptr);
+// Points bindings 0..N-1 of `set` at `buffers`.
+void writeStorageBuffers(VkDevice device, VkDescriptorSet set,
+                         std::span<const BufferBinding> buffers);
+
 class ComputePipeline {
  public:
   // Builds embedded shader `shader_id` ("name.comp") through the context's pipeline cache.
@@ -43,13 +72,6 @@ class ComputePipeline {
   UniquePipeline pipeline_;
   uint32_t storage_buffers_ = 0;
   uint32_t push_constant_bytes_ = 0;
-};
-
-// A storage buffer range for one binding; size VK_WHOLE_SIZE = to the end of the buffer.
-struct BufferBinding {
-  VkBuffer buffer = VK_NULL_HANDLE;
-  VkDeviceSize offset = 0;
-  VkDeviceSize size = VK_WHOLE_SIZE;
 };
 
 // Descriptor sets for ComputePipelines; all are freed with the pool. Move-only.
