@@ -551,6 +551,10 @@ TEST_F(Render, DeferredBaselinesRejectWhatTheyCannotShade) {
   ragged.ddx.pop_back();
   EXPECT_NE(errorMessage([&] { renderer.shadeGBuffer(ragged, options); }).find("differ in size"),
             std::string::npos);
+  RenderOptions wider = options;
+  wider.width = kWidth + 2;
+  EXPECT_NE(errorMessage([&] { renderer.shadeGBuffer(gbuffer, wider); }).find("rendered with"),
+            std::string::npos);
   Renderer untextured(test::sharedContext(), bunny(), Image{});
   EXPECT_NE(errorMessage([&] { untextured.shadeGBuffer(gbuffer, options); }).find("without one"),
             std::string::npos);

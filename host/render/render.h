@@ -151,7 +151,7 @@ class Renderer {
   // G-buffer's derivatives, and its lighting, for options' mode, camera, lighting and
   // mipmaps. Linear RGB per pixel, alpha 1 where covered, zeros elsewhere. Throws
   // polytile::Error for another mode, without a texture, with polytile positions set, or for
-  // a G-buffer whose planes differ in size.
+  // a G-buffer whose planes differ in size or whose size is not options'.
   std::vector<glm::vec4> shadeGBuffer(const GBuffer& gbuffer, const RenderOptions& options);
   // Host time of the last shadeGBuffer's submissions, submit to fence, in milliseconds: CPU
   // devices' timestamps do not cover compute work (GpuPolycellMapper::lastShadeSubmitMs).

@@ -894,6 +894,12 @@ std::vector<glm::vec4> Renderer::shadeGBuffer(const GBuffer& gbuffer,
   if (gbuffer.ddx.size() != pixels || gbuffer.ddy.size() != pixels ||
       gbuffer.normal.size() != pixels)
     throw Error("shadeGBuffer: the G-buffer's planes differ in size");
+  if (uint64_t(gbuffer.width) * uint64_t(std::max(gbuffer.height, 0)) != pixels ||
+      gbuffer.width != options.width || gbuffer.height != options.height)
+    throw Error("shadeGBuffer: the G-buffer holds " + std::to_string(pixels) + " pixels as " +
+                std::to_string(gbuffer.width) + " x " + std::to_string(gbuffer.height) +
+                "; shading it needs the options it was rendered with (" +
+                std::to_string(options.width) + " x " + std::to_string(options.height) + ")");
   gpu::Context& context = impl_->context;
   const VkDevice device = context.device();
   const VkPipeline pipeline = impl_->shadePipeline(options.mode == ShadingMode::Triplanar);
