@@ -154,7 +154,7 @@ int polytileFaceletOctant(uint pattern, int k, vec3 point, float tolerance) {
 // run nearly parallel to the facelets (Stair6b near its axis). The second, tolerant round is
 // a loop iteration, not a branch: a CPU device runs both sides of a branch, but a loop only
 // as long as one of its lanes is still in it (the tolerance is assigned, not counted, so the
-// compiler cannot unroll the loop into a branch).
+// compiler does not unroll the loop into a branch).
 PolytileProjection polytileCrossSurface(uint pattern, vec3 q, PolytileDirection d, vec3 tx,
                                         vec3 ty) {
   PolytileProjection result = polytileInvalidProjection(q);

@@ -1,6 +1,7 @@
 #pragma once
 // Texture input and PNG output. Decoding is stb_image's, limited to PNG, JPEG, TGA and BMP,
-// behind size checks so a hostile file cannot make it allocate without bound.
+// behind size checks so a hostile file cannot make it allocate without bound; encoding is
+// stb_image_write's with zlib's deflate.
 #include <cstdint>
 #include <filesystem>
 #include <vector>
