@@ -1,8 +1,8 @@
 // The deferred path of the baselines (DESIGN §6): every covered G-buffer pixel's object-space
-// position, its screen derivatives and normal (packed by Renderer::shadeGBuffer) shaded as
-// render_plain.frag (kTriplanar false) or render_triplanar.frag (true) do, with textureGrad
-// from the G-buffer's derivatives where the forward shaders differentiate implicitly. The
-// mode is a specialization constant: a CPU device runs both sides of a branch.
+// position, its screen derivatives and normal (packed by Renderer::shadeGBuffer as texels)
+// shaded as render_plain.frag (kTriplanar false) or render_triplanar.frag (true) do, with
+// textureGrad from the G-buffer's derivatives where the forward shaders differentiate
+// implicitly. The mode is a specialization constant: a CPU device runs both sides of a branch.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
@@ -17,11 +17,8 @@ layout(std140, set = kRenderSet, binding = kRenderUniformsBinding) uniform Unifo
 };
 layout(set = kRenderSet, binding = kRenderTextureBinding) uniform sampler2D albedo_texture;
 
-layout(std430, set = 1, binding = 0) readonly buffer Positions { vec4 positions[]; };
-layout(std430, set = 1, binding = 1) readonly buffer Ddx { vec4 ddx[]; };
-layout(std430, set = 1, binding = 2) readonly buffer Ddy { vec4 ddy[]; };
-layout(std430, set = 1, binding = 3) readonly buffer Normals { vec4 normals[]; };
-layout(std430, set = 1, binding = 4) writeonly buffer Colours { vec4 colours[]; };  // linear RGB
+layout(set = 1, binding = 0) uniform samplerBuffer shade_input;  // unpackShadeInput
+layout(std430, set = 1, binding = 1) writeonly buffer Colours { vec4 colours[]; };  // linear RGB
 
 layout(push_constant) uniform Shade {
   uint first;
@@ -34,9 +31,10 @@ vec3 fetch(vec2 uv, vec2 duv_dx, vec2 duv_dy) { return textureGrad(albedo_textur
 void main() {
   const uint i = shade.first + gl_GlobalInvocationID.x;
   if (i >= shade.count) return;
-  const vec3 p = positions[i].xyz, dx = ddx[i].xyz, dy = ddy[i].xyz;
-  const float length_n = length(normals[i].xyz);
-  const vec3 n = length_n > 0.0 ? normals[i].xyz / length_n : vec3(0.0, 1.0, 0.0);
+  vec3 p, dx, dy, normal;
+  unpackShadeInput(shade_input, i, p, dx, dy, normal);
+  const float length_n = length(normal);
+  const vec3 n = length_n > 0.0 ? normal / length_n : vec3(0.0, 1.0, 0.0);
   const float frequency = u.texture_params.x;
   vec3 albedo;
   if (kTriplanar) {

@@ -1,7 +1,7 @@
 // The deferred path's compute pass (DESIGN §4): every covered G-buffer pixel's object-space
-// position and screen derivatives (packed by GpuPolycellMapper::shade) through the polycell
-// include, sampled with textureGrad exactly as the forward shader does, then lit like
-// render_polytile.frag.
+// position, screen derivatives and normal (packed by GpuPolycellMapper::shade as texels)
+// through the polycell include, sampled with textureGrad exactly as the forward shader does,
+// then lit like render_polytile.frag.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
@@ -11,11 +11,8 @@
 
 layout(local_size_x = 64) in;
 
-layout(std430, set = 0, binding = 0) readonly buffer Positions { vec4 positions[]; };
-layout(std430, set = 0, binding = 1) readonly buffer Ddx { vec4 ddx[]; };
-layout(std430, set = 0, binding = 2) readonly buffer Ddy { vec4 ddy[]; };
-layout(std430, set = 0, binding = 3) readonly buffer Normals { vec4 normals[]; };
-layout(std430, set = 0, binding = 4) writeonly buffer Colours { vec4 colours[]; };  // linear RGB
+layout(set = 0, binding = 0) uniform samplerBuffer shade_input;  // unpackShadeInput
+layout(std430, set = 0, binding = 1) writeonly buffer Colours { vec4 colours[]; };  // linear RGB
 
 layout(push_constant) uniform Shade {
   uint first;
@@ -29,8 +26,9 @@ layout(push_constant) uniform Shade {
 void main() {
   const uint i = shade.first + gl_GlobalInvocationID.x;
   if (i >= shade.count) return;
-  const vec3 p = positions[i].xyz;
-  PolytileMapping m = polytileMapOriented(p, normals[i].xyz, ddx[i].xyz, ddy[i].xyz);
+  vec3 p, dx, dy, normal;
+  unpackShadeInput(shade_input, i, p, dx, dy, normal);
+  PolytileMapping m = polytileMapOriented(p, normal, dx, dy);
   // Level 0 only: a zero footprint samples level 0 bilinearly, as textureLod(..., 0) would, with
   // one texture instruction rather than two (a CPU device runs both sides of a branch).
   if (shade.mip0 != 0u) {
@@ -38,8 +36,8 @@ void main() {
     m.duv_dy = vec2(0.0);
   }
   const vec3 albedo = polytileSample(m).rgb;  // magenta where unmapped
-  const float length_n = length(normals[i].xyz);
-  const vec3 n = length_n > 0.0 ? normals[i].xyz / length_n : vec3(0.0, 1.0, 0.0);
+  const float length_n = length(normal);
+  const vec3 n = length_n > 0.0 ? normal / length_n : vec3(0.0, 1.0, 0.0);
   colours[i] = vec4(renderLight(albedo, n, shade.camera_position.xyz - p, shade.light_direction.xyz, shade.lit != 0u),
                     1.0);
 }

@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "core/error.h"
+#include "render_layout.h"
 #include "runtime/device_upload.h"
 #include "vk/buffer.h"
 #include "vk/check.h"
@@ -58,25 +59,25 @@ struct MapBatch {
 };
 }  // namespace
 
-// A compute pipeline whose set 0 holds `buffers` storage buffers and whose set 1 is the
-// polycell include's, with `push_bytes` of push constants.
+// A compute pipeline whose set 0 holds one descriptor of each of `types` (storage buffers,
+// optionally after a uniform texel buffer at binding 0) and whose set 1 is the polycell
+// include's, with `push_bytes` of push constants.
 struct PointPipeline {
   gpu::UniqueDescriptorSetLayout set_layout;
   gpu::UniquePipelineLayout layout;
   gpu::UniquePipeline pipeline;
   gpu::UniqueDescriptorPool pool;
   gpu::GpuTimer timer;
-  uint32_t buffers = 0;
 
   PointPipeline(gpu::Context& context, VkDescriptorSetLayout polycell_layout, const char* shader_id,
-                uint32_t buffer_count, uint32_t push_bytes)
-      : timer(context), buffers(buffer_count) {
+                std::span<const VkDescriptorType> types, uint32_t push_bytes)
+      : timer(context) {
     const VkDevice device = context.device();
-    set_layout = gpu::storageBufferSetLayout(device, buffer_count);
+    set_layout = gpu::computeSetLayout(device, types);
     const VkDescriptorSetLayout set_layouts[2] = {set_layout.get(), polycell_layout};
     layout = gpu::computePipelineLayout(device, set_layouts, push_bytes);
     pipeline = gpu::createComputePipeline(context, shader_id, layout.get());
-    pool = gpu::storageBufferPool(device, 1, buffer_count, true);
+    pool = gpu::computeSetPool(device, 1, types);
   }
 
   // What one submission took, milliseconds: the dispatches' GPU time (0 without timestamps)
@@ -86,10 +87,12 @@ struct PointPipeline {
     double submit_ms = 0.0;
   };
 
-  // One submission: binds `storage` as set 0 and the polycell set as set 1, then dispatches
-  // `count` invocations in groups of kMapGroupSize, pushing {first, count} + `extra`.
-  RunTimes run(gpu::Context& context, VkDescriptorSet polycell_set, std::span<const gpu::Buffer* const> storage,
-           uint32_t count, std::span<const std::byte> extra) {
+  // One submission: binds set 0 (`texels` at binding 0 when given, then `storage`) and the
+  // polycell set as set 1, then dispatches `count` invocations in groups of kMapGroupSize,
+  // pushing {first, count} + `extra`.
+  RunTimes run(gpu::Context& context, VkDescriptorSet polycell_set, VkBufferView texels,
+               std::span<const gpu::Buffer* const> storage, uint32_t count,
+               std::span<const std::byte> extra) {
     const VkDevice device = context.device();
     auto allocate = gpu::makeInfo<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
     allocate.descriptorPool = pool.get();
@@ -100,7 +103,8 @@ struct PointPipeline {
     VK_CHECK(vkAllocateDescriptorSets(device, &allocate, &set));
     std::vector<gpu::BufferBinding> bindings;
     for (const gpu::Buffer* buffer : storage) bindings.push_back({buffer->get()});
-    gpu::writeStorageBuffers(device, set, bindings);
+    if (texels != VK_NULL_HANDLE) gpu::writeUniformTexelBuffer(device, set, 0, texels);
+    gpu::writeStorageBuffers(device, set, bindings, texels != VK_NULL_HANDLE ? 1 : 0);
     const uint32_t max_groups = context.limits().maxComputeWorkGroupCount[0];
     std::vector<std::byte> push(sizeof(MapBatch) + extra.size());
     if (!extra.empty()) std::memcpy(push.data() + sizeof(MapBatch), extra.data(), extra.size());
@@ -145,8 +149,16 @@ struct GpuPolycellMapper::Impl {
   Impl(gpu::Context& c, const PolycellResources& resources)
       : context(c),
         polycell_set(resources.set()),
-        map_pipeline(c, resources.setLayout(), "map_points.comp", 3, sizeof(MapBatch)),
-        shade_pipeline(c, resources.setLayout(), "shade_points.comp", 5, sizeof(MapBatch) + sizeof(ShadeConstants)) {}
+        map_pipeline(c, resources.setLayout(), "map_points.comp", kMapSet, sizeof(MapBatch)),
+        shade_pipeline(c, resources.setLayout(), "shade_points.comp", kShadeSet,
+                       sizeof(MapBatch) + sizeof(ShadeConstants)) {}
+  // Set 0 of map_points.comp (points, ids, values) and of shade_points.comp (the packed
+  // G-buffer pixels, colours).
+  static constexpr VkDescriptorType kMapSet[3] = {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                                                  VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                                                  VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
+  static constexpr VkDescriptorType kShadeSet[2] = {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+                                                    VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
 };
 
 GpuPolycellMapper::GpuPolycellMapper(gpu::Context& context, const PolycellResources& resources)
@@ -166,7 +178,7 @@ std::vector<GpuPolycellPoint> GpuPolycellMapper::map(std::span<const glm::vec3> 
     for (uint32_t i = 0; i < count; ++i) packed[i] = glm::vec4(positions[start + i], 1.0f);
 
     const gpu::Buffer* storage[3] = {&points, &ids, &values};
-    impl_->map_pipeline.run(context, impl_->polycell_set, storage, count, {});
+    impl_->map_pipeline.run(context, impl_->polycell_set, VK_NULL_HANDLE, storage, count, {});
 
     const auto* id_words = reinterpret_cast<const glm::uvec4*>(ids.mapped());
     const auto* value_words = reinterpret_cast<const glm::vec4*>(values.mapped());
@@ -206,19 +218,25 @@ std::vector<glm::vec4> GpuPolycellMapper::shade(const ShadeInput& input) {
   std::vector<uint32_t> covered;
   for (size_t i = 0; i < pixels; ++i)
     if (input.positions[i].w >= 0.5f) covered.push_back(uint32_t(i));
-  for (size_t start = 0; start < covered.size(); start += kMapBatch) {
-    const uint32_t count = uint32_t(std::min<size_t>(kMapBatch, covered.size() - start));
-    const VkDeviceSize bytes = VkDeviceSize(count) * sizeof(glm::vec4);
-    std::vector<gpu::Buffer> planes;
-    for (std::span<const glm::vec4> plane : {input.positions, input.ddx, input.ddy, input.normals}) {
-      planes.emplace_back(context, bytes, gpu::MemoryDomain::Upload);
-      auto* packed = reinterpret_cast<glm::vec4*>(planes.back().mapped());
-      for (uint32_t k = 0; k < count; ++k) packed[k] = plane[covered[start + k]];
-    }
-    const gpu::Buffer out(context, bytes, gpu::MemoryDomain::Readback);
-    const gpu::Buffer* storage[5] = {&planes[0], &planes[1], &planes[2], &planes[3], &out};
-    const auto times =
-        impl_->shade_pipeline.run(context, impl_->polycell_set, storage, count, std::as_bytes(std::span(&constants, 1)));
+  // The packed pixels are texels of one view: within the device's texel limit per submission.
+  const size_t batch = std::min<size_t>(
+      kMapBatch, context.limits().maxTexelBufferElements / gpu::kShadeTexelsPerPixel);
+  for (size_t start = 0; start < covered.size(); start += batch) {
+    const uint32_t count = uint32_t(std::min(batch, covered.size() - start));
+    const VkDeviceSize input_bytes =
+        VkDeviceSize(count) * gpu::kShadeTexelsPerPixel * sizeof(glm::vec4);
+    const gpu::Buffer input_texels(context, input_bytes, gpu::MemoryDomain::Upload,
+                                   VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
+    gpu::packShadeInput(input.positions.data(), input.ddx.data(), input.ddy.data(),
+                        input.normals.data(), covered.data() + start, count,
+                        reinterpret_cast<glm::vec4*>(input_texels.mapped()));
+    const gpu::UniqueBufferView view = gpu::texelBufferView(
+        context.device(), input_texels.get(), VK_FORMAT_R32G32B32A32_SFLOAT, input_bytes);
+    const gpu::Buffer out(context, VkDeviceSize(count) * sizeof(glm::vec4),
+                          gpu::MemoryDomain::Readback);
+    const gpu::Buffer* storage[1] = {&out};
+    const auto times = impl_->shade_pipeline.run(context, impl_->polycell_set, view.get(), storage,
+                                                 count, std::as_bytes(std::span(&constants, 1)));
     impl_->shade_gpu_ms += times.gpu_ms;
     impl_->shade_submit_ms += times.submit_ms;
     const auto* shaded = reinterpret_cast<const glm::vec4*>(out.mapped());

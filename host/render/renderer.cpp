@@ -852,8 +852,10 @@ RenderResult renderMesh(gpu::Context& context, const Mesh& mesh, const Image& te
 
 namespace {
 constexpr uint32_t kShadeGroupSize = 64;         // shade_baseline.comp's local size
-constexpr uint32_t kShadeStorageBuffers = 5;     // positions, ddx, ddy, normals, colours
-constexpr size_t kShadeBatch = size_t(1) << 20;  // pixels per submission: 80 MiB of buffers
+// Set 1 of shade_baseline.comp: the packed G-buffer pixels, colours.
+constexpr VkDescriptorType kShadeSet[2] = {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+                                           VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
+constexpr size_t kShadeBatch = size_t(1) << 20;  // pixels per submission: 64 MiB of buffers
 struct ShadeBatch {
   uint32_t first, count;
 };
@@ -862,10 +864,10 @@ struct ShadeBatch {
 VkPipeline Renderer::Impl::shadePipeline(bool triplanar) {
   const VkDevice device = context.device();
   if (!shade_layout) {
-    shade_set_layout = gpu::storageBufferSetLayout(device, kShadeStorageBuffers);
+    shade_set_layout = gpu::computeSetLayout(device, kShadeSet);
     const VkDescriptorSetLayout layouts[2] = {set_layout.get(), shade_set_layout.get()};
     shade_layout = gpu::computePipelineLayout(device, layouts, sizeof(ShadeBatch));
-    shade_pool = gpu::storageBufferPool(device, 1, kShadeStorageBuffers, true);
+    shade_pool = gpu::computeSetPool(device, 1, kShadeSet);
   }
   gpu::UniquePipeline& made = shade_pipelines[triplanar ? 1 : 0];
   if (made) return made.get();
@@ -913,17 +915,22 @@ std::vector<glm::vec4> Renderer::shadeGBuffer(const GBuffer& gbuffer,
     if (gbuffer.position[i].w >= 0.5f) covered.push_back(uint32_t(i));
   std::vector<glm::vec4> colours(pixels, glm::vec4(0.0f));
   const uint32_t max_groups = context.limits().maxComputeWorkGroupCount[0];
-  for (size_t start = 0; start < covered.size(); start += kShadeBatch) {
-    const uint32_t count = uint32_t(std::min(kShadeBatch, covered.size() - start));
-    const VkDeviceSize bytes = VkDeviceSize(count) * sizeof(glm::vec4);
-    std::vector<gpu::Buffer> buffers;
-    for (const std::vector<glm::vec4>* plane :
-         {&gbuffer.position, &gbuffer.ddx, &gbuffer.ddy, &gbuffer.normal}) {
-      buffers.emplace_back(context, bytes, gpu::MemoryDomain::Upload);
-      auto* packed = reinterpret_cast<glm::vec4*>(buffers.back().mapped());
-      for (uint32_t k = 0; k < count; ++k) packed[k] = (*plane)[covered[start + k]];
-    }
-    buffers.emplace_back(context, bytes, gpu::MemoryDomain::Readback);
+  // The packed pixels are texels of one view: within the device's texel limit per submission.
+  const size_t per_submission = std::min<size_t>(
+      kShadeBatch, context.limits().maxTexelBufferElements / gpu::kShadeTexelsPerPixel);
+  for (size_t start = 0; start < covered.size(); start += per_submission) {
+    const uint32_t count = uint32_t(std::min(per_submission, covered.size() - start));
+    const VkDeviceSize input_bytes =
+        VkDeviceSize(count) * gpu::kShadeTexelsPerPixel * sizeof(glm::vec4);
+    const gpu::Buffer input(context, input_bytes, gpu::MemoryDomain::Upload,
+                            VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
+    gpu::packShadeInput(gbuffer.position.data(), gbuffer.ddx.data(), gbuffer.ddy.data(),
+                        gbuffer.normal.data(), covered.data() + start, count,
+                        reinterpret_cast<glm::vec4*>(input.mapped()));
+    const gpu::UniqueBufferView view =
+        gpu::texelBufferView(device, input.get(), VK_FORMAT_R32G32B32A32_SFLOAT, input_bytes);
+    const gpu::Buffer out(context, VkDeviceSize(count) * sizeof(glm::vec4),
+                          gpu::MemoryDomain::Readback);
 
     auto allocate =
         gpu::makeInfo<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
@@ -933,9 +940,9 @@ std::vector<glm::vec4> Renderer::shadeGBuffer(const GBuffer& gbuffer,
     allocate.pSetLayouts = &raw_set_layout;
     VkDescriptorSet storage_set = VK_NULL_HANDLE;
     VK_CHECK(vkAllocateDescriptorSets(device, &allocate, &storage_set));
-    std::vector<gpu::BufferBinding> bindings;
-    for (const gpu::Buffer& buffer : buffers) bindings.push_back({buffer.get()});
-    gpu::writeStorageBuffers(device, storage_set, bindings);
+    gpu::writeUniformTexelBuffer(device, storage_set, 0, view.get());
+    const gpu::BufferBinding colours_binding{out.get()};
+    gpu::writeStorageBuffers(device, storage_set, std::span(&colours_binding, 1), 1);
     const auto submitted = std::chrono::steady_clock::now();
     context.submitAndWait([&](VkCommandBuffer command_buffer) {
       vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline);
@@ -957,7 +964,7 @@ std::vector<glm::vec4> Renderer::shadeGBuffer(const GBuffer& gbuffer,
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - submitted)
             .count();
     VK_CHECK(vkFreeDescriptorSets(device, impl_->shade_pool.get(), 1, &storage_set));
-    const auto* shaded = reinterpret_cast<const glm::vec4*>(buffers.back().mapped());
+    const auto* shaded = reinterpret_cast<const glm::vec4*>(out.mapped());
     for (uint32_t k = 0; k < count; ++k) colours[covered[start + k]] = shaded[k];
   }
   return colours;

@@ -89,6 +89,7 @@ class RootHandle {
 using UniqueInstance = RootHandle<VkInstance, vkDestroyInstance>;
 using UniqueDevice = RootHandle<VkDevice, vkDestroyDevice>;
 using UniqueBuffer = DeviceHandle<VkBuffer, vkDestroyBuffer>;
+using UniqueBufferView = DeviceHandle<VkBufferView, vkDestroyBufferView>;
 using UniqueMemory = DeviceHandle<VkDeviceMemory, vkFreeMemory>;
 using UniqueFence = DeviceHandle<VkFence, vkDestroyFence>;
 using UniqueCommandPool = DeviceHandle<VkCommandPool, vkDestroyCommandPool>;

@@ -8,17 +8,23 @@
 
 namespace polytile::gpu {
 
-UniqueDescriptorSetLayout storageBufferSetLayout(VkDevice device, uint32_t count) {
-  std::vector<VkDescriptorSetLayoutBinding> bindings(count);
-  for (uint32_t i = 0; i < count; ++i)
-    bindings[i] = {i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+UniqueDescriptorSetLayout computeSetLayout(VkDevice device,
+                                           std::span<const VkDescriptorType> types) {
+  std::vector<VkDescriptorSetLayoutBinding> bindings(types.size());
+  for (uint32_t i = 0; i < types.size(); ++i)
+    bindings[i] = {i, types[i], 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
   auto info = makeInfo<VkDescriptorSetLayoutCreateInfo>(
       VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO);
-  info.bindingCount = count;
+  info.bindingCount = uint32_t(bindings.size());
   info.pBindings = bindings.data();
   VkDescriptorSetLayout set_layout = VK_NULL_HANDLE;
   VK_CHECK(vkCreateDescriptorSetLayout(device, &info, nullptr, &set_layout));
   return UniqueDescriptorSetLayout(device, set_layout);
+}
+
+UniqueDescriptorSetLayout storageBufferSetLayout(VkDevice device, uint32_t count) {
+  const std::vector<VkDescriptorType> types(count, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER);
+  return computeSetLayout(device, types);
 }
 
 UniquePipelineLayout computePipelineLayout(VkDevice device,
@@ -35,18 +41,40 @@ UniquePipelineLayout computePipelineLayout(VkDevice device,
   return UniquePipelineLayout(device, layout);
 }
 
+namespace {
+UniqueDescriptorPool descriptorPool(VkDevice device, uint32_t max_sets,
+                                    std::span<const VkDescriptorPoolSize> sizes, bool free_sets) {
+  auto info = makeInfo<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
+  info.flags = free_sets ? VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT : 0;
+  info.maxSets = std::max(max_sets, 1u);
+  info.poolSizeCount = uint32_t(sizes.size());
+  info.pPoolSizes = sizes.data();
+  VkDescriptorPool pool = VK_NULL_HANDLE;
+  VK_CHECK(vkCreateDescriptorPool(device, &info, nullptr, &pool));
+  return UniqueDescriptorPool(device, pool);
+}
+}  // namespace
+
 UniqueDescriptorPool storageBufferPool(VkDevice device, uint32_t max_sets,
                                        uint32_t max_storage_buffers, bool free_sets) {
   const VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
                                   std::max(max_storage_buffers, 1u)};
-  auto info = makeInfo<VkDescriptorPoolCreateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO);
-  info.flags = free_sets ? VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT : 0;
-  info.maxSets = std::max(max_sets, 1u);
-  info.poolSizeCount = 1;
-  info.pPoolSizes = &size;
-  VkDescriptorPool pool = VK_NULL_HANDLE;
-  VK_CHECK(vkCreateDescriptorPool(device, &info, nullptr, &pool));
-  return UniqueDescriptorPool(device, pool);
+  return descriptorPool(device, max_sets, std::span(&size, 1), free_sets);
+}
+
+UniqueDescriptorPool computeSetPool(VkDevice device, uint32_t max_sets,
+                                    std::span<const VkDescriptorType> types) {
+  std::vector<VkDescriptorPoolSize> sizes;
+  for (const VkDescriptorType type : types) {
+    const auto same =
+        std::find_if(sizes.begin(), sizes.end(),
+                     [&](const VkDescriptorPoolSize& size) { return size.type == type; });
+    if (same != sizes.end())
+      same->descriptorCount += std::max(max_sets, 1u);
+    else
+      sizes.push_back({type, std::max(max_sets, 1u)});
+  }
+  return descriptorPool(device, max_sets, sizes, true);
 }
 
 UniquePipeline createComputePipeline(const Context& context, std::string_view shader_id,
@@ -78,7 +106,7 @@ UniquePipeline createComputePipeline(const Context& context, std::string_view sh
 }
 
 void writeStorageBuffers(VkDevice device, VkDescriptorSet set,
-                         std::span<const BufferBinding> buffers) {
+                         std::span<const BufferBinding> buffers, uint32_t first_binding) {
   std::vector<VkDescriptorBufferInfo> infos;
   std::vector<VkWriteDescriptorSet> writes;
   infos.reserve(buffers.size());
@@ -86,13 +114,36 @@ void writeStorageBuffers(VkDevice device, VkDescriptorSet set,
     infos.push_back({buffers[i].buffer, buffers[i].offset, buffers[i].size});
     auto write = makeInfo<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);
     write.dstSet = set;
-    write.dstBinding = i;
+    write.dstBinding = first_binding + i;
     write.descriptorCount = 1;
     write.descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
     write.pBufferInfo = &infos.back();
     writes.push_back(write);
   }
   vkUpdateDescriptorSets(device, uint32_t(writes.size()), writes.data(), 0, nullptr);
+}
+
+UniqueBufferView texelBufferView(VkDevice device, VkBuffer buffer, VkFormat format,
+                                 VkDeviceSize size) {
+  auto info = makeInfo<VkBufferViewCreateInfo>(VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO);
+  info.buffer = buffer;
+  info.format = format;
+  info.offset = 0;
+  info.range = size;
+  VkBufferView view = VK_NULL_HANDLE;
+  VK_CHECK(vkCreateBufferView(device, &info, nullptr, &view));
+  return UniqueBufferView(device, view);
+}
+
+void writeUniformTexelBuffer(VkDevice device, VkDescriptorSet set, uint32_t binding,
+                             VkBufferView view) {
+  auto write = makeInfo<VkWriteDescriptorSet>(VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET);
+  write.dstSet = set;
+  write.dstBinding = binding;
+  write.descriptorCount = 1;
+  write.descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+  write.pTexelBufferView = &view;
+  vkUpdateDescriptorSets(device, 1, &write, 0, nullptr);
 }
 
 ComputePipeline::ComputePipeline(const Context& context, std::string_view shader_id,

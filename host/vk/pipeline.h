@@ -21,6 +21,9 @@ struct BufferBinding {
 
 // The pieces compute passes are made of, for passes whose sets are not all storage buffers
 // (ComputePipeline below is the common case built from them).
+// A set layout for the compute stage with one descriptor of type types[i] at binding i.
+UniqueDescriptorSetLayout computeSetLayout(VkDevice device,
+                                           std::span<const VkDescriptorType> types);
 // A set layout of `count` storage buffers at bindings 0..count-1, for the compute stage.
 UniqueDescriptorSetLayout storageBufferSetLayout(VkDevice device, uint32_t count);
 // A compute pipeline layout: `set_layouts` as sets 0, 1, ..., and `push_constant_bytes` at
@@ -32,14 +35,23 @@ UniquePipelineLayout computePipelineLayout(VkDevice device,
 // `free_sets`, sets can be freed one by one (vkFreeDescriptorSets).
 UniqueDescriptorPool storageBufferPool(VkDevice device, uint32_t max_sets,
                                        uint32_t max_storage_buffers, bool free_sets);
+// A pool of up to `max_sets` sets of the computeSetLayout of `types`, freed one by one.
+UniqueDescriptorPool computeSetPool(VkDevice device, uint32_t max_sets,
+                                    std::span<const VkDescriptorType> types);
 // Embedded shader `shader_id` ("name.comp") built with `layout` through the context's
 // pipeline cache, with its specialization constants (none when null).
 UniquePipeline createComputePipeline(const Context& context, std::string_view shader_id,
                                      VkPipelineLayout layout,
                                      const VkSpecializationInfo* specialization = nullptr);
-// Points bindings 0..N-1 of `set` at `buffers`.
+// Points bindings first_binding.. of `set` at `buffers` (storage buffers).
 void writeStorageBuffers(VkDevice device, VkDescriptorSet set,
-                         std::span<const BufferBinding> buffers);
+                         std::span<const BufferBinding> buffers, uint32_t first_binding = 0);
+// A view of `size` bytes of `buffer` from its start as `format` texels.
+UniqueBufferView texelBufferView(VkDevice device, VkBuffer buffer, VkFormat format,
+                                 VkDeviceSize size);
+// Points binding `binding` of `set` (a uniform texel buffer) at `view`.
+void writeUniformTexelBuffer(VkDevice device, VkDescriptorSet set, uint32_t binding,
+                             VkBufferView view);
 
 class ComputePipeline {
  public:

@@ -8,6 +8,7 @@
 #define POLYTILE_RENDER_LAYOUT_H
 
 #ifdef __cplusplus
+#include <cstddef>
 #include <cstdint>
 
 #include <glm/glm.hpp>
@@ -60,9 +61,38 @@ struct RenderUniforms {
   vec4 plain_v;          // Plain: v = dot(plain_v.xyz, p) * texture_params.x
 };
 
+// The deferred shades' input (shade_points.comp, shade_baseline.comp): per covered G-buffer
+// pixel three RGBA32F texels of a uniform texel buffer, (p.xyz, dx.x), (dx.yz, dy.xy),
+// (dy.z, n.xyz) with p the mapped position, dx and dy its screen derivatives and n the normal.
+// A texel buffer rather than a storage buffer: CPU devices read a storage buffer one lane at a
+// time, texels with one gather per channel.
+POLYTILE_CONSTANT uint kShadeTexelsPerPixel = 3u;
+
 #ifdef __cplusplus
+// Packs `pixels` (indices into the planes) in the shade input layout, kShadeTexelsPerPixel
+// texels each, into `texels`.
+inline void packShadeInput(const vec4* positions, const vec4* ddx, const vec4* ddy,
+                           const vec4* normals, const uint* pixels, std::size_t count, vec4* texels) {
+  for (std::size_t k = 0; k < count; ++k) {
+    const vec4 &p = positions[pixels[k]], &dx = ddx[pixels[k]], &dy = ddy[pixels[k]],
+               &n = normals[pixels[k]];
+    texels[3 * k + 0] = vec4(p.x, p.y, p.z, dx.x);
+    texels[3 * k + 1] = vec4(dx.y, dx.z, dy.x, dy.y);
+    texels[3 * k + 2] = vec4(dy.z, n.x, n.y, n.z);
+  }
+}
 }  // namespace polytile::gpu
 #else
+// The shade input of packed pixel i (kShadeTexelsPerPixel texels from texel 3i).
+void unpackShadeInput(samplerBuffer texels, uint i, out vec3 p, out vec3 dx, out vec3 dy, out vec3 n) {
+  const vec4 a = texelFetch(texels, int(3u * i)), b = texelFetch(texels, int(3u * i + 1u)),
+             c = texelFetch(texels, int(3u * i + 2u));
+  p = a.xyz;
+  dx = vec3(a.w, b.xy);
+  dy = vec3(b.zw, c.x);
+  n = c.yzw;
+}
+
 // Helpers shared by the render_*.frag shaders (GLSL only).
 
 // Lambert + ambient, applied after texturing when `lit`. `n` (unit) is turned towards the
