@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "core/error.h"
+#include "render/deferred_shade.h"
 #include "render_layout.h"
 #include "runtime/device_upload.h"
 #include "vk/buffer.h"
@@ -91,7 +92,7 @@ struct PointPipeline {
   // polycell set as set 1, then dispatches `count` invocations in groups of kMapGroupSize,
   // pushing {first, count} + `extra`.
   RunTimes run(gpu::Context& context, VkDescriptorSet polycell_set, VkBufferView texels,
-               std::span<const gpu::Buffer* const> storage, uint32_t count,
+               std::span<const VkBuffer> storage, uint32_t count,
                std::span<const std::byte> extra) {
     const VkDevice device = context.device();
     auto allocate = gpu::makeInfo<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
@@ -102,7 +103,7 @@ struct PointPipeline {
     VkDescriptorSet set = VK_NULL_HANDLE;
     VK_CHECK(vkAllocateDescriptorSets(device, &allocate, &set));
     std::vector<gpu::BufferBinding> bindings;
-    for (const gpu::Buffer* buffer : storage) bindings.push_back({buffer->get()});
+    for (const VkBuffer buffer : storage) bindings.push_back({buffer});
     if (texels != VK_NULL_HANDLE) gpu::writeUniformTexelBuffer(device, set, 0, texels);
     gpu::writeStorageBuffers(device, set, bindings, texels != VK_NULL_HANDLE ? 1 : 0);
     const uint32_t max_groups = context.limits().maxComputeWorkGroupCount[0];
@@ -177,7 +178,7 @@ std::vector<GpuPolycellPoint> GpuPolycellMapper::map(std::span<const glm::vec3> 
     auto* packed = reinterpret_cast<glm::vec4*>(points.mapped());
     for (uint32_t i = 0; i < count; ++i) packed[i] = glm::vec4(positions[start + i], 1.0f);
 
-    const gpu::Buffer* storage[3] = {&points, &ids, &values};
+    const VkBuffer storage[3] = {points.get(), ids.get(), values.get()};
     impl_->map_pipeline.run(context, impl_->polycell_set, VK_NULL_HANDLE, storage, count, {});
 
     const auto* id_words = reinterpret_cast<const glm::uvec4*>(ids.mapped());
@@ -208,41 +209,19 @@ std::vector<glm::vec4> GpuPolycellMapper::shade(const ShadeInput& input) {
   const size_t pixels = input.positions.size();
   if (input.ddx.size() != pixels || input.ddy.size() != pixels || input.normals.size() != pixels)
     throw Error("GpuPolycellMapper::shade: the G-buffer's planes differ in size");
-  std::vector<glm::vec4> colours(pixels);
   impl_->shade_gpu_ms = 0.0;
   impl_->shade_submit_ms = 0.0;
   const ShadeConstants constants{input.lit ? 1u : 0u, input.mip0 ? 1u : 0u, glm::vec4(input.camera_position, 1.0f),
                                  glm::vec4(input.light_direction, 0.0f)};
-  // Only the covered pixels go to the device, packed: the pass's cost follows the mesh's
-  // pixels, as the forward shader's does, not the image's.
-  std::vector<uint32_t> covered;
-  for (size_t i = 0; i < pixels; ++i)
-    if (input.positions[i].w >= 0.5f) covered.push_back(uint32_t(i));
-  // The packed pixels are texels of one view: within the device's texel limit per submission.
-  const size_t batch = std::min<size_t>(
-      kMapBatch, context.limits().maxTexelBufferElements / gpu::kShadeTexelsPerPixel);
-  for (size_t start = 0; start < covered.size(); start += batch) {
-    const uint32_t count = uint32_t(std::min(batch, covered.size() - start));
-    const VkDeviceSize input_bytes =
-        VkDeviceSize(count) * gpu::kShadeTexelsPerPixel * sizeof(glm::vec4);
-    const gpu::Buffer input_texels(context, input_bytes, gpu::MemoryDomain::Upload,
-                                   VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
-    gpu::packShadeInput(input.positions.data(), input.ddx.data(), input.ddy.data(),
-                        input.normals.data(), covered.data() + start, count,
-                        reinterpret_cast<glm::vec4*>(input_texels.mapped()));
-    const gpu::UniqueBufferView view = gpu::texelBufferView(
-        context.device(), input_texels.get(), VK_FORMAT_R32G32B32A32_SFLOAT, input_bytes);
-    const gpu::Buffer out(context, VkDeviceSize(count) * sizeof(glm::vec4),
-                          gpu::MemoryDomain::Readback);
-    const gpu::Buffer* storage[1] = {&out};
-    const auto times = impl_->shade_pipeline.run(context, impl_->polycell_set, view.get(), storage,
-                                                 count, std::as_bytes(std::span(&constants, 1)));
-    impl_->shade_gpu_ms += times.gpu_ms;
-    impl_->shade_submit_ms += times.submit_ms;
-    const auto* shaded = reinterpret_cast<const glm::vec4*>(out.mapped());
-    for (uint32_t k = 0; k < count; ++k) colours[covered[start + k]] = shaded[k];
-  }
-  return colours;
+  return shadeCoveredPixels(context, input.positions, input.ddx, input.ddy, input.normals,
+                            kMapBatch, [&](const ShadeSubmission& batch) {
+                              const auto times = impl_->shade_pipeline.run(
+                                  context, impl_->polycell_set, batch.input,
+                                  std::span(&batch.colours, 1), batch.count,
+                                  std::as_bytes(std::span(&constants, 1)));
+                              impl_->shade_gpu_ms += times.gpu_ms;
+                              impl_->shade_submit_ms += times.submit_ms;
+                            });
 }
 
 }  // namespace polytile

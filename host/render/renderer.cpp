@@ -13,6 +13,7 @@
 #include <glm/gtc/packing.hpp>
 
 #include "mapping/polycell_gpu.h"
+#include "render/deferred_shade.h"
 #include "render/render.h"
 #include "render/render_setup.h"
 #include "render/render_vk.h"
@@ -909,65 +910,43 @@ std::vector<glm::vec4> Renderer::shadeGBuffer(const GBuffer& gbuffer,
   const VkDescriptorSet render_set = options.mipmaps ? impl_->mip_set : impl_->level0_set;
   impl_->shade_submit_ms = 0.0;
 
-  // Only the covered pixels go to the device, packed, as GpuPolycellMapper::shade sends them.
-  std::vector<uint32_t> covered;
-  for (size_t i = 0; i < pixels; ++i)
-    if (gbuffer.position[i].w >= 0.5f) covered.push_back(uint32_t(i));
-  std::vector<glm::vec4> colours(pixels, glm::vec4(0.0f));
   const uint32_t max_groups = context.limits().maxComputeWorkGroupCount[0];
-  // The packed pixels are texels of one view: within the device's texel limit per submission.
-  const size_t per_submission = std::min<size_t>(
-      kShadeBatch, context.limits().maxTexelBufferElements / gpu::kShadeTexelsPerPixel);
-  for (size_t start = 0; start < covered.size(); start += per_submission) {
-    const uint32_t count = uint32_t(std::min(per_submission, covered.size() - start));
-    const VkDeviceSize input_bytes =
-        VkDeviceSize(count) * gpu::kShadeTexelsPerPixel * sizeof(glm::vec4);
-    const gpu::Buffer input(context, input_bytes, gpu::MemoryDomain::Upload,
-                            VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
-    gpu::packShadeInput(gbuffer.position.data(), gbuffer.ddx.data(), gbuffer.ddy.data(),
-                        gbuffer.normal.data(), covered.data() + start, count,
-                        reinterpret_cast<glm::vec4*>(input.mapped()));
-    const gpu::UniqueBufferView view =
-        gpu::texelBufferView(device, input.get(), VK_FORMAT_R32G32B32A32_SFLOAT, input_bytes);
-    const gpu::Buffer out(context, VkDeviceSize(count) * sizeof(glm::vec4),
-                          gpu::MemoryDomain::Readback);
-
-    auto allocate =
-        gpu::makeInfo<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
-    allocate.descriptorPool = impl_->shade_pool.get();
-    allocate.descriptorSetCount = 1;
-    const VkDescriptorSetLayout raw_set_layout = impl_->shade_set_layout.get();
-    allocate.pSetLayouts = &raw_set_layout;
-    VkDescriptorSet storage_set = VK_NULL_HANDLE;
-    VK_CHECK(vkAllocateDescriptorSets(device, &allocate, &storage_set));
-    gpu::writeUniformTexelBuffer(device, storage_set, 0, view.get());
-    const gpu::BufferBinding colours_binding{out.get()};
-    gpu::writeStorageBuffers(device, storage_set, std::span(&colours_binding, 1), 1);
-    const auto submitted = std::chrono::steady_clock::now();
-    context.submitAndWait([&](VkCommandBuffer command_buffer) {
-      vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline);
-      const VkDescriptorSet sets[2] = {render_set, storage_set};
-      vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE,
-                              impl_->shade_layout.get(), 0, 2, sets, 0, nullptr);
-      const uint32_t groups = (count + kShadeGroupSize - 1) / kShadeGroupSize;
-      for (uint32_t group = 0; group < groups; group += max_groups) {
-        const ShadeBatch batch{group * kShadeGroupSize, count};
-        vkCmdPushConstants(command_buffer, impl_->shade_layout.get(), VK_SHADER_STAGE_COMPUTE_BIT,
-                           0, sizeof(batch), &batch);
-        vkCmdDispatch(command_buffer, std::min(max_groups, groups - group), 1, 1);
-      }
-      gpu::memoryBarrier(command_buffer, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
-                         VK_ACCESS_SHADER_WRITE_BIT, VK_PIPELINE_STAGE_HOST_BIT,
-                         VK_ACCESS_HOST_READ_BIT);
-    });
-    impl_->shade_submit_ms +=
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - submitted)
-            .count();
-    VK_CHECK(vkFreeDescriptorSets(device, impl_->shade_pool.get(), 1, &storage_set));
-    const auto* shaded = reinterpret_cast<const glm::vec4*>(out.mapped());
-    for (uint32_t k = 0; k < count; ++k) colours[covered[start + k]] = shaded[k];
-  }
-  return colours;
+  return shadeCoveredPixels(
+      context, gbuffer.position, gbuffer.ddx, gbuffer.ddy, gbuffer.normal, kShadeBatch,
+      [&](const ShadeSubmission& submission) {
+        auto allocate = gpu::makeInfo<VkDescriptorSetAllocateInfo>(
+            VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
+        allocate.descriptorPool = impl_->shade_pool.get();
+        allocate.descriptorSetCount = 1;
+        const VkDescriptorSetLayout raw_set_layout = impl_->shade_set_layout.get();
+        allocate.pSetLayouts = &raw_set_layout;
+        VkDescriptorSet storage_set = VK_NULL_HANDLE;
+        VK_CHECK(vkAllocateDescriptorSets(device, &allocate, &storage_set));
+        gpu::writeUniformTexelBuffer(device, storage_set, 0, submission.input);
+        const gpu::BufferBinding colours_binding{submission.colours};
+        gpu::writeStorageBuffers(device, storage_set, std::span(&colours_binding, 1), 1);
+        const auto submitted = std::chrono::steady_clock::now();
+        context.submitAndWait([&](VkCommandBuffer command_buffer) {
+          vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline);
+          const VkDescriptorSet sets[2] = {render_set, storage_set};
+          vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE,
+                                  impl_->shade_layout.get(), 0, 2, sets, 0, nullptr);
+          const uint32_t groups = (submission.count + kShadeGroupSize - 1) / kShadeGroupSize;
+          for (uint32_t group = 0; group < groups; group += max_groups) {
+            const ShadeBatch batch{group * kShadeGroupSize, submission.count};
+            vkCmdPushConstants(command_buffer, impl_->shade_layout.get(),
+                               VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(batch), &batch);
+            vkCmdDispatch(command_buffer, std::min(max_groups, groups - group), 1, 1);
+          }
+          gpu::memoryBarrier(command_buffer, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                             VK_ACCESS_SHADER_WRITE_BIT, VK_PIPELINE_STAGE_HOST_BIT,
+                             VK_ACCESS_HOST_READ_BIT);
+        });
+        impl_->shade_submit_ms +=
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - submitted)
+                .count();
+        VK_CHECK(vkFreeDescriptorSets(device, impl_->shade_pool.get(), 1, &storage_set));
+      });
 }
 
 double Renderer::lastShadeSubmitMs() const {

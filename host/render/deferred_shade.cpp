@@ -1,0 +1,46 @@
+#include "render/deferred_shade.h"
+
+#include <algorithm>
+
+#include "render_layout.h"
+#include "vk/buffer.h"
+#include "vk/pipeline.h"
+
+namespace polytile {
+
+std::vector<glm::vec4> shadeCoveredPixels(
+    const gpu::Context& context, std::span<const glm::vec4> positions,
+    std::span<const glm::vec4> ddx, std::span<const glm::vec4> ddy,
+    std::span<const glm::vec4> normals, size_t max_pixels,
+    const std::function<void(const ShadeSubmission&)>& submit) {
+  // Only the covered pixels, packed: the pass's cost follows the mesh's pixels, as the forward
+  // shader's does, not the image's.
+  std::vector<uint32_t> covered;
+  for (size_t i = 0; i < positions.size(); ++i)
+    if (positions[i].w >= 0.5f) covered.push_back(uint32_t(i));
+  std::vector<glm::vec4> colours(positions.size(), glm::vec4(0.0f));
+  // The packed pixels are the texels of one view: within the device's texel limit.
+  const size_t per_submission =
+      std::max<size_t>(1, std::min<size_t>(max_pixels, context.limits().maxTexelBufferElements /
+                                                           gpu::kShadeTexelsPerPixel));
+  for (size_t start = 0; start < covered.size(); start += per_submission) {
+    const uint32_t count = uint32_t(std::min(per_submission, covered.size() - start));
+    const VkDeviceSize input_bytes =
+        VkDeviceSize(count) * gpu::kShadeTexelsPerPixel * sizeof(glm::vec4);
+    const gpu::Buffer input(context, input_bytes, gpu::MemoryDomain::Upload,
+                            VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
+    gpu::packShadeInput(positions.data(), ddx.data(), ddy.data(), normals.data(),
+                        covered.data() + start, count,
+                        reinterpret_cast<glm::vec4*>(input.mapped()));
+    const gpu::UniqueBufferView view = gpu::texelBufferView(
+        context.device(), input.get(), VK_FORMAT_R32G32B32A32_SFLOAT, input_bytes);
+    const gpu::Buffer out(context, VkDeviceSize(count) * sizeof(glm::vec4),
+                          gpu::MemoryDomain::Readback);
+    submit({view.get(), out.get(), count});
+    const auto* shaded = reinterpret_cast<const glm::vec4*>(out.mapped());
+    for (uint32_t k = 0; k < count; ++k) colours[covered[start + k]] = shaded[k];
+  }
+  return colours;
+}
+
+}  // namespace polytile

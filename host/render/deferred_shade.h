@@ -1,0 +1,37 @@
+#pragma once
+// The input side of the deferred shades (shaders/shade_points.comp.glsl through
+// GpuPolycellMapper::shade, shaders/shade_baseline.comp.glsl through Renderer::shadeGBuffer):
+// only the covered pixels of a G-buffer go to the device, packed as the shade input texels
+// (render_layout.h, packShadeInput), in submissions that fit the device's texel buffers.
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <span>
+#include <vector>
+
+#include <vulkan/vulkan.h>
+#include <glm/glm.hpp>
+
+#include "vk/context.h"
+
+namespace polytile {
+
+// One submission's buffers: `count` packed pixels as kShadeTexelsPerPixel RGBA32F texels each
+// (a uniform texel buffer view), and room for their `count` vec4 colours (a storage buffer
+// the host reads back).
+struct ShadeSubmission {
+  VkBufferView input = VK_NULL_HANDLE;
+  VkBuffer colours = VK_NULL_HANDLE;
+  uint32_t count = 0;
+};
+
+// Shades the covered pixels (positions' w >= 0.5) of the G-buffer planes, which have one entry
+// per pixel, at most `max_pixels` per submission: `submit` records and runs each one and
+// returns when the colours are written. Returns the colours per pixel, zeros where uncovered.
+std::vector<glm::vec4> shadeCoveredPixels(
+    const gpu::Context& context, std::span<const glm::vec4> positions,
+    std::span<const glm::vec4> ddx, std::span<const glm::vec4> ddy,
+    std::span<const glm::vec4> normals, size_t max_pixels,
+    const std::function<void(const ShadeSubmission&)>& submit);
+
+}  // namespace polytile
