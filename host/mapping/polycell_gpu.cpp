@@ -1,8 +1,7 @@
 #include "mapping/polycell_gpu.h"
 
 #include <algorithm>
-#include <chrono>
-#include <cstring>
+#include <cstddef>
 
 #include "core/error.h"
 #include "render/deferred_shade.h"
@@ -11,9 +10,7 @@
 #include "vk/buffer.h"
 #include "vk/check.h"
 #include "vk/context.h"
-#include "vk/gpu_timer.h"
-#include "vk/pipeline.h"
-#include "vk/shaders.h"
+#include "vk/point_pass.h"
 
 namespace polytile {
 
@@ -52,107 +49,30 @@ VkShaderStageFlags PolycellResources::stages() const { return impl_->stages; }
 uint64_t PolycellResources::deviceBytes() const { return impl_->objects.device_bytes; }
 
 namespace {
-constexpr uint32_t kMapGroupSize = 64;
 constexpr uint32_t kMapBatch = 1u << 20;  // points per submission: 80 MiB of buffers at most
 constexpr VkDeviceSize kIdBytes = 16, kValueBytes = 48;
-struct MapBatch {
-  uint32_t first, count;
-};
 }  // namespace
-
-// A compute pipeline whose set 0 holds one descriptor of each of `types` (storage buffers,
-// optionally after a uniform texel buffer at binding 0) and whose set 1 is the polycell
-// include's, with `push_bytes` of push constants.
-struct PointPipeline {
-  gpu::UniqueDescriptorSetLayout set_layout;
-  gpu::UniquePipelineLayout layout;
-  gpu::UniquePipeline pipeline;
-  gpu::UniqueDescriptorPool pool;
-  gpu::GpuTimer timer;
-
-  PointPipeline(gpu::Context& context, VkDescriptorSetLayout polycell_layout, const char* shader_id,
-                std::span<const VkDescriptorType> types, uint32_t push_bytes)
-      : timer(context) {
-    const VkDevice device = context.device();
-    set_layout = gpu::computeSetLayout(device, types);
-    const VkDescriptorSetLayout set_layouts[2] = {set_layout.get(), polycell_layout};
-    layout = gpu::computePipelineLayout(device, set_layouts, push_bytes);
-    pipeline = gpu::createComputePipeline(context, shader_id, layout.get());
-    pool = gpu::computeSetPool(device, 1, types);
-  }
-
-  // What one submission took, milliseconds: the dispatches' GPU time (0 without timestamps)
-  // and the host time from submission to its fence.
-  struct RunTimes {
-    double gpu_ms = 0.0;
-    double submit_ms = 0.0;
-  };
-
-  // One submission: binds set 0 (`texels` at binding 0 when given, then `storage`) and the
-  // polycell set as set 1, then dispatches `count` invocations in groups of kMapGroupSize,
-  // pushing {first, count} + `extra`.
-  RunTimes run(gpu::Context& context, VkDescriptorSet polycell_set, VkBufferView texels,
-               std::span<const VkBuffer> storage, uint32_t count,
-               std::span<const std::byte> extra) {
-    const VkDevice device = context.device();
-    auto allocate = gpu::makeInfo<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
-    allocate.descriptorPool = pool.get();
-    allocate.descriptorSetCount = 1;
-    const VkDescriptorSetLayout raw_set_layout = set_layout.get();
-    allocate.pSetLayouts = &raw_set_layout;
-    VkDescriptorSet set = VK_NULL_HANDLE;
-    VK_CHECK(vkAllocateDescriptorSets(device, &allocate, &set));
-    std::vector<gpu::BufferBinding> bindings;
-    for (const VkBuffer buffer : storage) bindings.push_back({buffer});
-    if (texels != VK_NULL_HANDLE) gpu::writeUniformTexelBuffer(device, set, 0, texels);
-    gpu::writeStorageBuffers(device, set, bindings, texels != VK_NULL_HANDLE ? 1 : 0);
-    const uint32_t max_groups = context.limits().maxComputeWorkGroupCount[0];
-    std::vector<std::byte> push(sizeof(MapBatch) + extra.size());
-    if (!extra.empty()) std::memcpy(push.data() + sizeof(MapBatch), extra.data(), extra.size());
-    const auto submitted = std::chrono::steady_clock::now();
-    context.submitAndWait([&](VkCommandBuffer command_buffer) {
-      timer.begin(command_buffer);
-      vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline.get());
-      const VkDescriptorSet sets[2] = {set, polycell_set};
-      vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE, layout.get(), 0, 2, sets, 0, nullptr);
-      const uint32_t groups = (count + kMapGroupSize - 1) / kMapGroupSize;
-      for (uint32_t group = 0; group < groups; group += max_groups) {
-        const MapBatch batch{group * kMapGroupSize, count};
-        std::memcpy(push.data(), &batch, sizeof(batch));
-        vkCmdPushConstants(command_buffer, layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, uint32_t(push.size()),
-                           push.data());
-        vkCmdDispatch(command_buffer, std::min(max_groups, groups - group), 1, 1);
-      }
-      timer.end(command_buffer);
-      gpu::memoryBarrier(command_buffer, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
-                         VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
-    });
-    const double submit_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - submitted).count();
-    VK_CHECK(vkFreeDescriptorSets(device, pool.get(), 1, &set));
-    return {timer.milliseconds().value_or(0.0), submit_ms};
-  }
-};
 
 // Push constants of shade_points.comp after {first, count}.
 struct ShadeConstants {
   uint32_t lit, mip0;
   glm::vec4 camera_position, light_direction;
 };
-static_assert(sizeof(MapBatch) + sizeof(ShadeConstants) == 48 && offsetof(ShadeConstants, camera_position) == 8);
+// After the pass's {first, count}: offset 8 of the shader's push constants.
+static_assert(sizeof(ShadeConstants) == 40 && offsetof(ShadeConstants, camera_position) == 8);
 
 struct GpuPolycellMapper::Impl {
   gpu::Context& context;
   VkDescriptorSet polycell_set;
-  PointPipeline map_pipeline, shade_pipeline;
+  gpu::PointPass map_pass, shade_pass;  // the polycell include's set is their set 1
   double shade_gpu_ms = 0.0;     // of the last shade()
   double shade_submit_ms = 0.0;  // of the last shade()
   Impl(gpu::Context& c, const PolycellResources& resources)
       : context(c),
         polycell_set(resources.set()),
-        map_pipeline(c, resources.setLayout(), "map_points.comp", kMapSet, sizeof(MapBatch)),
-        shade_pipeline(c, resources.setLayout(), "shade_points.comp", kShadeSet,
-                       sizeof(MapBatch) + sizeof(ShadeConstants)) {}
+        map_pass(c, "map_points.comp", kMapSet, resources.setLayout(), 1, 0),
+        shade_pass(c, "shade_points.comp", kShadeSet, resources.setLayout(), 1,
+                   sizeof(ShadeConstants)) {}
   // Set 0 of map_points.comp (points, ids, values) and of shade_points.comp (the packed
   // G-buffer pixels, colours).
   static constexpr VkDescriptorType kMapSet[3] = {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
@@ -179,7 +99,7 @@ std::vector<GpuPolycellPoint> GpuPolycellMapper::map(std::span<const glm::vec3> 
     for (uint32_t i = 0; i < count; ++i) packed[i] = glm::vec4(positions[start + i], 1.0f);
 
     const VkBuffer storage[3] = {points.get(), ids.get(), values.get()};
-    impl_->map_pipeline.run(context, impl_->polycell_set, VK_NULL_HANDLE, storage, count, {});
+    impl_->map_pass.run(impl_->polycell_set, VK_NULL_HANDLE, storage, count);
 
     const auto* id_words = reinterpret_cast<const glm::uvec4*>(ids.mapped());
     const auto* value_words = reinterpret_cast<const glm::vec4*>(values.mapped());
@@ -215,10 +135,9 @@ std::vector<glm::vec4> GpuPolycellMapper::shade(const ShadeInput& input) {
                                  glm::vec4(input.light_direction, 0.0f)};
   return shadeCoveredPixels(context, input.positions, input.ddx, input.ddy, input.normals,
                             kMapBatch, [&](const ShadeSubmission& batch) {
-                              const auto times = impl_->shade_pipeline.run(
-                                  context, impl_->polycell_set, batch.input,
-                                  std::span(&batch.colours, 1), batch.count,
-                                  std::as_bytes(std::span(&constants, 1)));
+                              const auto times = impl_->shade_pass.run(
+                                  impl_->polycell_set, batch.input, std::span(&batch.colours, 1),
+                                  batch.count, std::as_bytes(std::span(&constants, 1)));
                               impl_->shade_gpu_ms += times.gpu_ms;
                               impl_->shade_submit_ms += times.submit_ms;
                             });

@@ -1,5 +1,4 @@
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstddef>
 #include <cstring>
@@ -22,8 +21,7 @@
 #include "vk/check.h"
 #include "vk/context.h"
 #include "vk/gpu_timer.h"
-#include "vk/pipeline.h"
-#include "vk/shaders.h"
+#include "vk/point_pass.h"
 
 namespace polytile {
 namespace {
@@ -235,12 +233,9 @@ struct Renderer::Impl {
   // constant, as the view is: a CPU device runs every branch a shader has).
   std::map<std::tuple<Pass, ShadingMode, VkSampleCountFlagBits, bool>, gpu::UniquePipeline> pipelines;
   std::unique_ptr<Targets> targets;
-  // The baselines' deferred shade (shadeGBuffer, shaders/shade_baseline.comp.glsl): set 1 of
-  // storage buffers, the layout of set 0 + set 1, and a pipeline per mode, built on first use.
-  gpu::UniqueDescriptorSetLayout shade_set_layout;
-  gpu::UniquePipelineLayout shade_layout;
-  gpu::UniqueDescriptorPool shade_pool;
-  gpu::UniquePipeline shade_pipelines[2];  // plain, triplanar
+  // The baselines' deferred shade (shadeGBuffer, shaders/shade_baseline.comp.glsl), a pass per
+  // mode (plain, triplanar) with the renderer's set as set 0, built on first use.
+  std::unique_ptr<gpu::PointPass> shade_passes[2];
   double shade_submit_ms = 0.0;
 
   Impl(gpu::Context& context_in, const Mesh& mesh, const Image& texture_image);
@@ -266,7 +261,7 @@ struct Renderer::Impl {
     bool polycell_set = false;
   };
   ForwardFrame prepareForward(const RenderOptions& options, const char* what);
-  VkPipeline shadePipeline(bool triplanar);
+  gpu::PointPass& shadePass(bool triplanar);
 };
 
 Renderer::Impl::Impl(gpu::Context& context_in, const Mesh& mesh, const Image& texture_image)
@@ -852,32 +847,21 @@ RenderResult renderMesh(gpu::Context& context, const Mesh& mesh, const Image& te
 }
 
 namespace {
-constexpr uint32_t kShadeGroupSize = 64;         // shade_baseline.comp's local size
-// Set 1 of shade_baseline.comp: the packed G-buffer pixels, colours.
+constexpr size_t kShadeBatch = size_t(1) << 20;  // pixels per submission: 64 MiB of buffers
+// The own set of shade_baseline.comp (its set 1): the packed G-buffer pixels, colours.
 constexpr VkDescriptorType kShadeSet[2] = {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
                                            VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
-constexpr size_t kShadeBatch = size_t(1) << 20;  // pixels per submission: 64 MiB of buffers
-struct ShadeBatch {
-  uint32_t first, count;
-};
 }  // namespace
 
-VkPipeline Renderer::Impl::shadePipeline(bool triplanar) {
-  const VkDevice device = context.device();
-  if (!shade_layout) {
-    shade_set_layout = gpu::computeSetLayout(device, kShadeSet);
-    const VkDescriptorSetLayout layouts[2] = {set_layout.get(), shade_set_layout.get()};
-    shade_layout = gpu::computePipelineLayout(device, layouts, sizeof(ShadeBatch));
-    shade_pool = gpu::computeSetPool(device, 1, kShadeSet);
-  }
-  gpu::UniquePipeline& made = shade_pipelines[triplanar ? 1 : 0];
-  if (made) return made.get();
+gpu::PointPass& Renderer::Impl::shadePass(bool triplanar) {
+  std::unique_ptr<gpu::PointPass>& made = shade_passes[triplanar ? 1 : 0];
+  if (made) return *made;
   const VkBool32 triplanar_value = triplanar ? VK_TRUE : VK_FALSE;
   const VkSpecializationMapEntry entry{0, 0, sizeof(VkBool32)};
   const VkSpecializationInfo specialization{1, &entry, sizeof(triplanar_value), &triplanar_value};
-  made = gpu::createComputePipeline(context, "shade_baseline.comp", shade_layout.get(),
-                                    &specialization);
-  return made.get();
+  made = std::make_unique<gpu::PointPass>(context, "shade_baseline.comp", kShadeSet,
+                                          set_layout.get(), gpu::kRenderSet, 0, &specialization);
+  return *made;
 }
 
 std::vector<glm::vec4> Renderer::shadeGBuffer(const GBuffer& gbuffer,
@@ -904,49 +888,17 @@ std::vector<glm::vec4> Renderer::shadeGBuffer(const GBuffer& gbuffer,
                 "; shading it needs the options it was rendered with (" +
                 std::to_string(options.width) + " x " + std::to_string(options.height) + ")");
   gpu::Context& context = impl_->context;
-  const VkDevice device = context.device();
-  const VkPipeline pipeline = impl_->shadePipeline(options.mode == ShadingMode::Triplanar);
+  gpu::PointPass& pass = impl_->shadePass(options.mode == ShadingMode::Triplanar);
   impl_->writeUniforms(options);
   const VkDescriptorSet render_set = options.mipmaps ? impl_->mip_set : impl_->level0_set;
   impl_->shade_submit_ms = 0.0;
-
-  const uint32_t max_groups = context.limits().maxComputeWorkGroupCount[0];
-  return shadeCoveredPixels(
-      context, gbuffer.position, gbuffer.ddx, gbuffer.ddy, gbuffer.normal, kShadeBatch,
-      [&](const ShadeSubmission& submission) {
-        auto allocate = gpu::makeInfo<VkDescriptorSetAllocateInfo>(
-            VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
-        allocate.descriptorPool = impl_->shade_pool.get();
-        allocate.descriptorSetCount = 1;
-        const VkDescriptorSetLayout raw_set_layout = impl_->shade_set_layout.get();
-        allocate.pSetLayouts = &raw_set_layout;
-        VkDescriptorSet storage_set = VK_NULL_HANDLE;
-        VK_CHECK(vkAllocateDescriptorSets(device, &allocate, &storage_set));
-        gpu::writeUniformTexelBuffer(device, storage_set, 0, submission.input);
-        const gpu::BufferBinding colours_binding{submission.colours};
-        gpu::writeStorageBuffers(device, storage_set, std::span(&colours_binding, 1), 1);
-        const auto submitted = std::chrono::steady_clock::now();
-        context.submitAndWait([&](VkCommandBuffer command_buffer) {
-          vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline);
-          const VkDescriptorSet sets[2] = {render_set, storage_set};
-          vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE,
-                                  impl_->shade_layout.get(), 0, 2, sets, 0, nullptr);
-          const uint32_t groups = (submission.count + kShadeGroupSize - 1) / kShadeGroupSize;
-          for (uint32_t group = 0; group < groups; group += max_groups) {
-            const ShadeBatch batch{group * kShadeGroupSize, submission.count};
-            vkCmdPushConstants(command_buffer, impl_->shade_layout.get(),
-                               VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(batch), &batch);
-            vkCmdDispatch(command_buffer, std::min(max_groups, groups - group), 1, 1);
-          }
-          gpu::memoryBarrier(command_buffer, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
-                             VK_ACCESS_SHADER_WRITE_BIT, VK_PIPELINE_STAGE_HOST_BIT,
-                             VK_ACCESS_HOST_READ_BIT);
-        });
-        impl_->shade_submit_ms +=
-            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - submitted)
-                .count();
-        VK_CHECK(vkFreeDescriptorSets(device, impl_->shade_pool.get(), 1, &storage_set));
-      });
+  return shadeCoveredPixels(context, gbuffer.position, gbuffer.ddx, gbuffer.ddy, gbuffer.normal,
+                            kShadeBatch, [&](const ShadeSubmission& submission) {
+                              impl_->shade_submit_ms +=
+                                  pass.run(render_set, submission.input,
+                                           std::span(&submission.colours, 1), submission.count)
+                                      .submit_ms;
+                            });
 }
 
 double Renderer::lastShadeSubmitMs() const {

@@ -55,13 +55,6 @@ UniqueDescriptorPool descriptorPool(VkDevice device, uint32_t max_sets,
 }
 }  // namespace
 
-UniqueDescriptorPool storageBufferPool(VkDevice device, uint32_t max_sets,
-                                       uint32_t max_storage_buffers, bool free_sets) {
-  const VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-                                  std::max(max_storage_buffers, 1u)};
-  return descriptorPool(device, max_sets, std::span(&size, 1), free_sets);
-}
-
 UniqueDescriptorPool computeSetPool(VkDevice device, uint32_t max_sets,
                                     std::span<const VkDescriptorType> types) {
   std::vector<VkDescriptorPoolSize> sizes;
@@ -175,8 +168,11 @@ void ComputePipeline::pushBytes(VkCommandBuffer command_buffer, const void* data
 
 DescriptorPool::DescriptorPool(const Context& context, uint32_t max_sets,
                                uint32_t max_storage_buffers)
-    : device_(context.device()),
-      pool_(storageBufferPool(device_, max_sets, max_storage_buffers, false)) {}
+    : device_(context.device()) {
+  const VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+                                  std::max(max_storage_buffers, 1u)};
+  pool_ = descriptorPool(device_, max_sets, std::span(&size, 1), false);
+}
 
 VkDescriptorSet DescriptorPool::allocate(const ComputePipeline& pipeline,
                                          std::span<const BufferBinding> buffers) {

@@ -19,8 +19,8 @@ struct BufferBinding {
   VkDeviceSize size = VK_WHOLE_SIZE;
 };
 
-// The pieces compute passes are made of, for passes whose sets are not all storage buffers
-// (ComputePipeline below is the common case built from them).
+// The pieces compute passes are made of (ComputePipeline below and gpu::PointPass in
+// vk/point_pass.h are built from them).
 // A set layout for the compute stage with one descriptor of type types[i] at binding i.
 UniqueDescriptorSetLayout computeSetLayout(VkDevice device,
                                            std::span<const VkDescriptorType> types);
@@ -31,10 +31,6 @@ UniqueDescriptorSetLayout storageBufferSetLayout(VkDevice device, uint32_t count
 UniquePipelineLayout computePipelineLayout(VkDevice device,
                                            std::span<const VkDescriptorSetLayout> set_layouts,
                                            uint32_t push_constant_bytes);
-// A pool of up to `max_sets` sets holding `max_storage_buffers` storage buffers in all; with
-// `free_sets`, sets can be freed one by one (vkFreeDescriptorSets).
-UniqueDescriptorPool storageBufferPool(VkDevice device, uint32_t max_sets,
-                                       uint32_t max_storage_buffers, bool free_sets);
 // A pool of up to `max_sets` sets of the computeSetLayout of `types`, freed one by one.
 UniqueDescriptorPool computeSetPool(VkDevice device, uint32_t max_sets,
                                     std::span<const VkDescriptorType> types);

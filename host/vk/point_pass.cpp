@@ -1,0 +1,86 @@
+#include "vk/point_pass.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <vector>
+
+#include "vk/buffer.h"
+#include "vk/check.h"
+#include "vk/pipeline.h"
+
+namespace polytile::gpu {
+namespace {
+struct PointBatch {
+  uint32_t first, count;
+};
+}  // namespace
+
+PointPass::PointPass(Context& context, std::string_view shader_id,
+                     std::span<const VkDescriptorType> types, VkDescriptorSetLayout shared_layout,
+                     uint32_t shared_index, uint32_t extra_push_bytes,
+                     const VkSpecializationInfo* specialization)
+    : context_(context),
+      shared_index_(shared_index),
+      extra_push_bytes_(extra_push_bytes),
+      timer_(context) {
+  const VkDevice device = context.device();
+  set_layout_ = computeSetLayout(device, types);
+  VkDescriptorSetLayout set_layouts[2];
+  set_layouts[shared_index_] = shared_layout;
+  set_layouts[1 - shared_index_] = set_layout_.get();
+  layout_ = computePipelineLayout(device, set_layouts, sizeof(PointBatch) + extra_push_bytes);
+  pipeline_ = createComputePipeline(context, shader_id, layout_.get(), specialization);
+  pool_ = computeSetPool(device, 1, types);
+}
+
+PointPass::Times PointPass::run(VkDescriptorSet shared_set, VkBufferView texels,
+                                std::span<const VkBuffer> storage, uint32_t count,
+                                std::span<const std::byte> extra) {
+  const VkDevice device = context_.device();
+  auto allocate =
+      makeInfo<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
+  allocate.descriptorPool = pool_.get();
+  allocate.descriptorSetCount = 1;
+  const VkDescriptorSetLayout raw_set_layout = set_layout_.get();
+  allocate.pSetLayouts = &raw_set_layout;
+  VkDescriptorSet own_set = VK_NULL_HANDLE;
+  VK_CHECK(vkAllocateDescriptorSets(device, &allocate, &own_set));
+  if (texels != VK_NULL_HANDLE) writeUniformTexelBuffer(device, own_set, 0, texels);
+  std::vector<BufferBinding> bindings;
+  for (const VkBuffer buffer : storage) bindings.push_back({buffer});
+  writeStorageBuffers(device, own_set, bindings, texels != VK_NULL_HANDLE ? 1 : 0);
+
+  std::vector<std::byte> push(sizeof(PointBatch) + extra_push_bytes_);
+  std::memcpy(push.data() + sizeof(PointBatch), extra.data(),
+              std::min<size_t>(extra.size(), extra_push_bytes_));
+  const uint32_t max_groups = context_.limits().maxComputeWorkGroupCount[0];
+  const auto submitted = std::chrono::steady_clock::now();
+  context_.submitAndWait([&](VkCommandBuffer command_buffer) {
+    timer_.begin(command_buffer);
+    vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_.get());
+    VkDescriptorSet sets[2];
+    sets[shared_index_] = shared_set;
+    sets[1 - shared_index_] = own_set;
+    vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE, layout_.get(), 0, 2,
+                            sets, 0, nullptr);
+    const uint32_t groups = (count + kPointGroupSize - 1) / kPointGroupSize;
+    for (uint32_t group = 0; group < groups; group += max_groups) {
+      const PointBatch batch{group * kPointGroupSize, count};
+      std::memcpy(push.data(), &batch, sizeof(batch));
+      vkCmdPushConstants(command_buffer, layout_.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0,
+                         uint32_t(push.size()), push.data());
+      vkCmdDispatch(command_buffer, std::min(max_groups, groups - group), 1, 1);
+    }
+    timer_.end(command_buffer);
+    memoryBarrier(command_buffer, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
+                  VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
+  });
+  const double submit_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - submitted)
+          .count();
+  VK_CHECK(vkFreeDescriptorSets(device, pool_.get(), 1, &own_set));
+  return {timer_.milliseconds().value_or(0.0), submit_ms};
+}
+
+}  // namespace polytile::gpu
