@@ -52,8 +52,9 @@ PointPass::Times PointPass::run(VkDescriptorSet shared_set, VkBufferView texels,
   writeStorageBuffers(device, own_set, bindings, texels != VK_NULL_HANDLE ? 1 : 0);
 
   std::vector<std::byte> push(sizeof(PointBatch) + extra_push_bytes_);
-  std::memcpy(push.data() + sizeof(PointBatch), extra.data(),
-              std::min<size_t>(extra.size(), extra_push_bytes_));
+  if (!extra.empty())  // memcpy from a null pointer is undefined even for 0 bytes
+    std::memcpy(push.data() + sizeof(PointBatch), extra.data(),
+                std::min<size_t>(extra.size(), extra_push_bytes_));
   const uint32_t max_groups = context_.limits().maxComputeWorkGroupCount[0];
   const auto submitted = std::chrono::steady_clock::now();
   context_.submitAndWait([&](VkCommandBuffer command_buffer) {
