@@ -477,17 +477,21 @@ TEST(RenderPolytile, PolytilePositionsAreMapped) {
 
 // Screen-space seams: the mean colour gradient on pixels where a tile edge passes (the pixel
 // and its right or lower neighbour map to different faces) over the mean elsewhere, near (the
-// texture magnified), at mip level >= 2 and far. Ours stays <= 1.15; the naive ablation shows
-// what a seam does to the same measure.
+// texture magnified), at mip level >= 2 and far. The naive ablation shows what a seam does to
+// the same measure.
 struct ScreenSeams {
   double ratio = 0.0;
   size_t edge_pixels = 0, other_pixels = 0;
 };
 
-ScreenSeams screenSeams(const PolytileAsset& asset, const Mesh& mesh, double distance_factor) {
+// `optimized`: render through the asset's polycube coordinates (what renderView does by
+// default) instead of the raw positions.
+ScreenSeams screenSeams(const PolytileAsset& asset, const Mesh& mesh, double distance_factor,
+                        bool optimized) {
   PolycellScene scene(asset, mesh);
   const PolycellTables& tables = scene.tables;
   Renderer& renderer = scene.renderer;
+  if (optimized) renderer.setPolytilePositions(asset.polycube_positions);
   RenderOptions options;
   options.width = 480;
   options.height = 360;
@@ -497,36 +501,42 @@ ScreenSeams screenSeams(const PolytileAsset& asset, const Mesh& mesh, double dis
   const double radius = 0.5 * glm::length(bounds.extent());
   options.camera.distance =
       distance_factor * radius / std::sin(glm::radians(0.5 * options.camera.fov_degrees));
-  const Image image = renderer.render(options).image;
-  const GBuffer gbuffer = renderer.renderGBuffer(options);
-  const int w = options.width, h = options.height;
-  std::vector<int64_t> face(size_t(w) * size_t(h), -1);
-  for (size_t i = 0; i < face.size(); ++i) {
-    if (!gbuffer.coverage[i]) continue;
-    const PolycellPoint point = mapPoint(tables, glm::dvec3(glm::vec3(gbuffer.position[i])),
-                                         glm::dvec3(glm::vec3(gbuffer.normal[i])));
-    if (point.kind == PolycellKind::Direct) face[i] = point.face;
-  }
-  auto colour = [&](size_t i) {
-    return glm::dvec3(image.rgba[i * 4], image.rgba[i * 4 + 1], image.rgba[i * 4 + 2]);
-  };
   double edge_sum = 0.0, other_sum = 0.0;
   ScreenSeams seams;
-  for (int y = 0; y + 1 < h; ++y)
-    for (int x = 0; x + 1 < w; ++x) {
-      const size_t i = size_t(y) * size_t(w) + size_t(x), right = i + 1, down = i + size_t(w);
-      if (face[i] < 0 || face[right] < 0 || face[down] < 0) continue;
-      const glm::dvec3 d1 = glm::abs(colour(i) - colour(right)),
-                       d2 = glm::abs(colour(i) - colour(down));
-      const double gradient = (d1.x + d1.y + d1.z + d2.x + d2.y + d2.z) / 6.0;
-      if (face[i] != face[right] || face[i] != face[down]) {
-        edge_sum += gradient;
-        ++seams.edge_pixels;
-      } else {
-        other_sum += gradient;
-        ++seams.other_pixels;
-      }
+  // Four views around the model: one view's few hundred far edge pixels sit where that view
+  // happens to put them (a single far view measures 0.9 to 1.5 for the same tiles).
+  for (int view = 0; view < 4; ++view) {
+    options.camera.yaw_degrees = 30.0 + 90.0 * view;
+    const Image image = renderer.render(options).image;
+    // The G-buffer holds the position the shader maps: the attribute when there is one.
+    const GBuffer gbuffer = renderer.renderGBuffer(options);
+    const int w = options.width, h = options.height;
+    std::vector<int64_t> face(size_t(w) * size_t(h), -1);
+    for (size_t i = 0; i < face.size(); ++i) {
+      if (!gbuffer.coverage[i]) continue;
+      const PolycellPoint point = mapPoint(tables, glm::dvec3(glm::vec3(gbuffer.position[i])),
+                                           glm::dvec3(glm::vec3(gbuffer.normal[i])));
+      if (point.kind == PolycellKind::Direct) face[i] = point.face;
     }
+    auto colour = [&](size_t i) {
+      return glm::dvec3(image.rgba[i * 4], image.rgba[i * 4 + 1], image.rgba[i * 4 + 2]);
+    };
+    for (int y = 0; y + 1 < h; ++y)
+      for (int x = 0; x + 1 < w; ++x) {
+        const size_t i = size_t(y) * size_t(w) + size_t(x), right = i + 1, down = i + size_t(w);
+        if (face[i] < 0 || face[right] < 0 || face[down] < 0) continue;
+        const glm::dvec3 d1 = glm::abs(colour(i) - colour(right)),
+                         d2 = glm::abs(colour(i) - colour(down));
+        const double gradient = (d1.x + d1.y + d1.z + d2.x + d2.y + d2.z) / 6.0;
+        if (face[i] != face[right] || face[i] != face[down]) {
+          edge_sum += gradient;
+          ++seams.edge_pixels;
+        } else {
+          other_sum += gradient;
+          ++seams.other_pixels;
+        }
+      }
+  }
   seams.ratio = (edge_sum / double(seams.edge_pixels)) / (other_sum / double(seams.other_pixels));
   return seams;
 }
@@ -541,26 +551,29 @@ TEST(RenderPolytile, NoSeamsInScreenSpace) {
   options.tiles.tile_size = 32;
   const BuildReport report = runBuildPipeline(f.mesh, f.texture, options, nullptr);
   f.asset = makeAsset(f.mesh, report, options);
+  ASSERT_EQ(f.asset.polycube_positions.size(), f.mesh.positions.size());
   TileSetOptions naive_options = tileSetOptionsOf(f.asset);
   naive_options.colouring.naive = true;
   const PolytileAsset naive =
       withTileSet(f.asset, buildTileSet(f.asset.surface, f.texture, naive_options));
   // At distance factor 1 the 16-cube model spans ~512 texels over 360 pixels.
   for (double factor : {0.7, 3.0, 8.0}) {
-    const ScreenSeams ours = screenSeams(f.asset, f.mesh, factor);
-    const ScreenSeams ablation = screenSeams(naive, f.mesh, factor);
-    std::printf("distance x%.1f: ours %.3f (%zu edge pixels), naive %.3f\n", factor, ours.ratio,
-                ours.edge_pixels, ablation.ratio);
-    EXPECT_GT(ours.edge_pixels, 200u);
-    // Near, where texels are magnified and a seam is a seam, the goal holds and the measure
-    // sees the naive tiles' seams. Minified (x3: mip 2, x8) it no longer tells them apart:
-    // ours and naive measure alike (1.16 / 1.22 at x3, 1.51 / 0.75 at x8 on walnut; the naive
-    // tiles lower at x8 than ours), so what raises the pixels on tile edges there is not a
-    // seam but where they sit (polycube edges, where the map's Jacobian and so the mip level
-    // change). Those figures are reported, not asserted; the seam goal is held against each
-    // pair's seamless prediction in test_evaluate (EvaluationMeasures).
+    const ScreenSeams ours = screenSeams(f.asset, f.mesh, factor, true);
+    const ScreenSeams raw = screenSeams(f.asset, f.mesh, factor, false);
+    const ScreenSeams ablation = screenSeams(naive, f.mesh, factor, true);
+    std::printf("distance x%.1f: ours %.3f (%zu edge pixels), raw positions %.3f, naive %.3f\n",
+                factor, ours.ratio, ours.edge_pixels, raw.ratio, ablation.ratio);
+    EXPECT_GT(ours.edge_pixels, 1000u);
+    // Both the shipped render (optimized coordinates) and the raw positions hold the goal at
+    // every distance (walnut: 0.99 / 1.01 near, 1.08 / 1.12 at x3, 0.95 / 0.95 at x8).
+    EXPECT_LE(ours.ratio, 1.15) << "distance factor " << factor;
+    EXPECT_LE(raw.ratio, 1.15) << "distance factor " << factor << ", raw positions";
+    // Near, where texels are magnified and a seam is a seam, the measure sees the naive tiles'
+    // seams (1.48). Minified it tells them apart less and less (1.13 at x3, 1.02 at x8: at
+    // mip 3 the tiles' own variation hides a seam), so there it bounds ours but cannot prove
+    // the seams gone; the seam goal is held against each pair's seamless prediction in
+    // test_evaluate (EvaluationMeasures).
     if (factor < 1.0) {
-      EXPECT_LE(ours.ratio, 1.15) << "distance factor " << factor;
       EXPECT_GE(ablation.ratio, 1.3) << "the measure must see the naive tiles' seams";
     }
   }
