@@ -138,6 +138,40 @@ TEST_P(PolycellMapOnMesh, EverySampleMapsOntoItsFace) {
   RecordProperty("fallback_fraction", std::to_string(double(fallback) / double(samples.size())));
 }
 
+// The surface-only mapping (what the polycube coordinates' sweeps call) is mapPoint without
+// the face, tile and Jacobian: the same cell, target, point and facelet, bit for bit, also on
+// the thin parts' other side. Points off the surface too (the sweeps move vertices off it).
+TEST_P(PolycellMapOnMesh, SurfacePointIsMapPointsSurfacePoint) {
+  const auto& [name, resolution] = GetParam();
+  const Built& b = built(name, resolution);
+  const auto samples = sampleSurface(b.mesh, 20000, 11);
+  const double cube = 1.0 / double(b.tables.uniforms.origin.w);
+  size_t other_side = 0, mapped = 0;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    const SurfaceSample& sample = samples[i];
+    const double offset = (double(i % 7) - 3.0) * 0.1 * cube;
+    const glm::dvec3 position = sample.position + offset * sample.normal;
+    for (const glm::dvec3& normal : {glm::dvec3(0.0), sample.normal}) {
+      const PolycellPoint full = mapPoint(b.tables, position, normal);
+      const PolycellPoint surface = mapSurfacePoint(b.tables, position, normal);
+      ASSERT_EQ(surface.kind, full.kind) << "sample " << i;
+      if (!full.mapped()) continue;
+      ++mapped;
+      other_side += full.other_side;
+      EXPECT_EQ(surface.cell, full.cell);
+      EXPECT_EQ(surface.target, full.target);
+      EXPECT_EQ(surface.cell_class, full.cell_class);
+      EXPECT_EQ(surface.surface, full.surface);
+      EXPECT_EQ(surface.facelet_axis, full.facelet_axis);
+      EXPECT_EQ(surface.facelet_normal, full.facelet_normal);
+      EXPECT_EQ(surface.other_side, full.other_side);
+      if (::testing::Test::HasFailure()) return;
+    }
+  }
+  EXPECT_GT(mapped, samples.size());
+  RecordProperty("other_side", std::to_string(other_side));
+}
+
 // Points 1e-4 cube apart across a cell face whose four cubes are mixed map to the same surface
 // point. Where the two faces' rules disagree at a cell edge no projection can be continuous
 // (docs/projections.md): turning around the edge at distance d the image must travel ~0.7 cube

@@ -83,12 +83,14 @@ Direction tripodDirection(const glm::dvec3& q) {  // six chambers of the coordin
   return permuteBack(edgePairDirection({q[index[0]], q[index[1]], q[index[2]]}), index);
 }
 
-// v / |v| and its Jacobian; false when v = 0 (q on the congruence's own lines).
-bool normalize(const glm::dvec3& v, const glm::dmat3& jv, glm::dvec3& n, glm::dmat3& jn) {
+// v / |v| and, with `derivatives`, its Jacobian; false when v = 0 (q on the congruence's own
+// lines).
+bool normalize(const glm::dvec3& v, const glm::dmat3& jv, bool derivatives, glm::dvec3& n,
+               glm::dmat3& jn) {
   const double length = glm::length(v);
   if (!(length > 0.0)) return false;
   n = v / length;
-  jn = (glm::dmat3(1.0) - glm::outerProduct(n, n)) * jv / length;
+  if (derivatives) jn = (glm::dmat3(1.0) - glm::outerProduct(n, n)) * jv / length;
   return true;
 }
 
@@ -100,7 +102,7 @@ bool normalize(const glm::dvec3& v, const glm::dmat3& jv, glm::dvec3& n, glm::dm
 // construction can turn between the two families continuously; the blend can. Known weakness:
 // near the segment (1/2, 0, -1/2) - (-1/2, 0, 1/2), which symmetry sends to the centre, the lines
 // run nearly parallel to the y = 0 facelets and |J| grows like 1/distance.
-Direction stairDirection(const glm::dvec3& q) {
+Direction stairDirection(const glm::dvec3& q, bool derivatives) {
   const double x = q.x, y = q.y, z = q.z;
   Direction d;
   const double h = 1.0 - std::fabs(x - z);
@@ -117,23 +119,27 @@ Direction stairDirection(const glm::dvec3& q) {
       fromRows({0.5 + y, 0.5 + x, 0.0}, {0.0, 2.0 * y, 0.0}, {0.0, 0.5 + z, -(0.5 - y)});
   glm::dvec3 n1(0.0), n3(0.0);
   glm::dmat3 jn1(0.0), jn3(0.0);
-  const bool ok1 = normalize(d1, j1, n1, jn1), ok3 = normalize(d3, j3, n3, jn3);
+  const bool ok1 = normalize(d1, j1, derivatives, n1, jn1),
+             ok3 = normalize(d3, j3, derivatives, n3, jn3);
   // d1 vanishes only on e1, e11 (where w = 1), d3 only on e3, e12 (w = 0): singular edges.
   if ((w > 0.0 && !ok1) || (w < 1.0 && !ok3)) return d;
   d.v = w * n1 + (1.0 - w) * n3;
-  d.jv = glm::outerProduct(n1 - n3, grad_w) + w * jn1 + (1.0 - w) * jn3;
+  if (derivatives) d.jv = glm::outerProduct(n1 - n3, grad_w) + w * jn1 + (1.0 - w) * jn3;
   d.ok = true;
   return d;
 }
 
-Direction canonicalDirection(CellClass cell_class, const glm::dvec3& q) {
+// Without `derivatives` the direction's Jacobian may be left zero (only the Stair6b blend's is
+// worth skipping).
+Direction canonicalDirection(CellClass cell_class, const glm::dvec3& q, bool derivatives) {
   switch (cell_class) {
     case CellClass::Corner3: return cornerDirection(q);
     case CellClass::Edge4a: return edgeDirection(q);
     case CellClass::Flat4b: return flatDirection();
     case CellClass::L5: return lDirection(q);
     case CellClass::Tripod6a: return tripodDirection(q);
-    case CellClass::Stair6b: return stairDirection(q);
+    case CellClass::Stair6b:
+      return stairDirection(q, derivatives);
     default: return {};
   }
 }
@@ -142,7 +148,8 @@ Direction canonicalDirection(CellClass cell_class, const glm::dvec3& q) {
 // meets the planes q[k] = 0, the one inside the cell whose two adjacent octants are one solid,
 // one empty. Each class's line meets the surface exactly once inside the cell, so at most one
 // candidate qualifies (several only where they coincide, on a facelet edge).
-CellProjection crossSurface(uint8_t pattern, const glm::dvec3& q, const Direction& d) {
+CellProjection crossSurface(uint8_t pattern, const glm::dvec3& q, const Direction& d,
+                            bool derivatives) {
   CellProjection result;
   double best_mu = 0.0;
   for (int k = 0; k < 3; ++k) {
@@ -176,6 +183,7 @@ CellProjection crossSurface(uint8_t pattern, const glm::dvec3& q, const Directio
     result.axis = k;
     result.octant = solid_octant;
     result.point = glm::clamp(point, glm::dvec3(-0.5), glm::dvec3(0.5));
+    if (!derivatives) continue;
     // P = q + mu(q) v(q) with mu = -q_k / v_k: dP/dq = I + v (grad mu)^T + mu dv/dq.
     glm::dvec3 grad_mu(0.0);
     for (int j = 0; j < 3; ++j)
@@ -199,28 +207,32 @@ bool isManifoldClass(CellClass cell_class) {
 
 }  // namespace
 
-CellProjection projectCanonical(CellClass cell_class, const glm::dvec3& q) {
+CellProjection projectCanonical(CellClass cell_class, const glm::dvec3& q,
+                                ProjectionJacobian jacobian) {
   if (!isManifoldClass(cell_class)) return invalidProjection(q);
-  const Direction d = canonicalDirection(cell_class, q);
+  const bool derivatives = jacobian == ProjectionJacobian::Compute;
+  const Direction d = canonicalDirection(cell_class, q, derivatives);
   if (!d.ok || d.v == glm::dvec3(0.0)) return invalidProjection(q);
-  CellProjection result = crossSurface(canonicalPattern(cell_class), q, d);
+  CellProjection result = crossSurface(canonicalPattern(cell_class), q, d, derivatives);
   if (!result.valid) return invalidProjection(q);
   return result;
 }
 
-CellProjection projectInCell(uint8_t pattern, const glm::dvec3& q) {
+CellProjection projectInCell(uint8_t pattern, const glm::dvec3& q, ProjectionJacobian jacobian) {
   const CellConfig& config = cellConfig(pattern);
   if (!isManifoldClass(config.cell_class)) return invalidProjection(q);
   // The symmetry maps canonical-frame offsets to cell-frame offsets; it is a signed permutation,
   // so its inverse is its transpose and every transform below is exact.
   const glm::mat<3, 3, int>& symmetry = cubeSymmetries()[config.symmetry].matrix;
   const glm::dmat3 to_cell(symmetry);
-  CellProjection canonical = projectCanonical(config.cell_class, glm::transpose(to_cell) * q);
+  CellProjection canonical =
+      projectCanonical(config.cell_class, glm::transpose(to_cell) * q, jacobian);
   if (!canonical.valid) return invalidProjection(q);
   CellProjection result;
   result.valid = true;
   result.point = to_cell * canonical.point;
-  result.jacobian = to_cell * canonical.jacobian * glm::transpose(to_cell);
+  if (jacobian == ProjectionJacobian::Compute)
+    result.jacobian = to_cell * canonical.jacobian * glm::transpose(to_cell);
   for (int row = 0; row < 3; ++row)
     if (symmetry[canonical.axis][row] != 0) result.axis = row;
   const glm::dvec3 offset((canonical.octant & 1) ? 1.0 : -1.0, (canonical.octant & 2) ? 1.0 : -1.0,

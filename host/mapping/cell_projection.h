@@ -27,6 +27,10 @@ struct CellProjection {
                              // piece that was selected; zero if !valid
 };
 
+// Whether a projection computes its Jacobian (Skip: `jacobian` stays zero, for callers that
+// need the point alone; the point, octant and axis are the same either way).
+enum class ProjectionJacobian : bool { Skip, Compute };
+
 // Projects `q` (cell-local, inside the closed cell) onto the surface of the cell whose 8-cube
 // occupancy is `pattern`, for all 126 manifold patterns. Guarantees (tested exhaustively in
 // tests/test_cell_projection.cpp):
@@ -40,10 +44,12 @@ struct CellProjection {
 //    the cell centre) onto the centre, with |J| ~ 1/distance there too (docs/projections.md);
 //  - equivariant under the 48 cube symmetries and solid/empty complement.
 // Trivial and non-manifold patterns return valid = false.
-CellProjection projectInCell(uint8_t pattern, const glm::dvec3& q);
+CellProjection projectInCell(uint8_t pattern, const glm::dvec3& q,
+                             ProjectionJacobian jacobian = ProjectionJacobian::Compute);
 
 // The same projection in the canonical frame of `cell_class` (canonicalPattern(cell_class) is
 // the solid set): `q`, the result point, axis, octant and Jacobian are all canonical-frame.
-CellProjection projectCanonical(CellClass cell_class, const glm::dvec3& q);
+CellProjection projectCanonical(CellClass cell_class, const glm::dvec3& q,
+                                ProjectionJacobian jacobian = ProjectionJacobian::Compute);
 
 }  // namespace polytile

@@ -259,8 +259,10 @@ namespace {
 
 // The mapping of grid point g through the record of lattice vertex v (normally round(g)). With
 // `outside`, g may lie outside v's cell: the coordinates are clamped into it, as for the
-// nearest-cell fallback.
-PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, const glm::ivec3& v, bool outside) {
+// nearest-cell fallback. Without `full`, only the surface point and its facelet (no face, tile
+// or Jacobian).
+PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, const glm::ivec3& v,
+                             bool outside, bool full) {
   const gpu::PolytileUniforms& u = tables.uniforms;
   const std::vector<uint32_t>& w = tables.words;
   PolycellPoint result;
@@ -298,13 +300,22 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
   }
   q = glm::clamp(q, glm::dvec3(-0.5), glm::dvec3(0.5));
 
-  const CellProjection projection = projectInCell(pattern, q);
+  const CellProjection projection =
+      projectInCell(pattern, q, full ? ProjectionJacobian::Compute : ProjectionJacobian::Skip);
   if (!projection.valid) return result;
   const int axis = projection.axis, octant = projection.octant;
   result.surface = glm::dvec3(target) + projection.point;
   result.facelet_axis = axis;
   result.facelet_normal = glm::dvec3(0.0);
   result.facelet_normal[axis] = ((octant >> axis) & 1) ? -1.0 : 1.0;  // out of the solid cube
+  const PolycellKind mapped_kind = kind == gpu::kPolytileKindDirect ? PolycellKind::Direct
+                                   : kind == gpu::kPolytileKindRectangular
+                                       ? PolycellKind::Rectangular
+                                       : PolycellKind::Nearest;
+  if (!full) {
+    result.kind = mapped_kind;
+    return result;
+  }
 
   // The facelet's surface face.
   const int lower = axis == 0 ? 1 : 0, higher = axis == 2 ? 1 : 2;
@@ -342,22 +353,19 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
   glm::dvec2 t = result.face_uv;
   for (uint32_t r = 0; r < result.rotation; ++r) t = glm::dvec2(1.0 - t.y, t.x);
   result.tile_uv = t;
-  result.kind = kind == gpu::kPolytileKindDirect        ? PolycellKind::Direct
-                : kind == gpu::kPolytileKindRectangular ? PolycellKind::Rectangular
-                                                        : PolycellKind::Nearest;
+  result.kind = mapped_kind;
   return result;
 }
 
-}  // namespace
-
-PolycellPoint mapPoint(const PolycellTables& tables, const glm::dvec3& object_position, const glm::dvec3& normal) {
+PolycellPoint mapPointThrough(const PolycellTables& tables, const glm::dvec3& object_position,
+                              const glm::dvec3& normal, bool full) {
   const gpu::PolytileUniforms& u = tables.uniforms;
   const glm::dvec3 g = (object_position - glm::dvec3(u.origin)) * double(u.origin.w);
   const glm::dvec3 rounded = glm::floor(g + 0.5);
   if (!(glm::all(glm::greaterThanEqual(rounded, glm::dvec3(0.0))) &&
         glm::all(glm::lessThan(rounded, glm::dvec3(glm::ivec3(u.lattice))))))
     return {};
-  PolycellPoint point = mapThroughCell(tables, g, glm::ivec3(rounded), false);
+  PolycellPoint point = mapThroughCell(tables, g, glm::ivec3(rounded), false, full);
   if (!point.mapped() || normal == glm::dvec3(0.0)) return point;
   // Thin parts: both sides of a part thinner than a cube share cells, and the side facing
   // away from its facelet takes the cell across the facelet's plane instead, whose surface
@@ -366,12 +374,24 @@ PolycellPoint mapPoint(const PolycellTables& tables, const glm::dvec3& object_po
   if (glm::dot(point.facelet_normal, normal) >= kPolytileFacingAway * glm::length(normal)) return point;
   glm::ivec3 across = point.cell;
   across[axis] += normal[axis] > 0.0 ? 1 : -1;
-  PolycellPoint other = mapThroughCell(tables, g, across, true);
+  PolycellPoint other = mapThroughCell(tables, g, across, true, full);
   if (other.mapped() && glm::dot(other.facelet_normal, normal) > 0.0) {
     other.other_side = true;
     return other;
   }
   return point;
+}
+
+}  // namespace
+
+PolycellPoint mapPoint(const PolycellTables& tables, const glm::dvec3& object_position,
+                       const glm::dvec3& normal) {
+  return mapPointThrough(tables, object_position, normal, true);
+}
+
+PolycellPoint mapSurfacePoint(const PolycellTables& tables, const glm::dvec3& object_position,
+                              const glm::dvec3& normal) {
+  return mapPointThrough(tables, object_position, normal, false);
 }
 
 }  // namespace polytile

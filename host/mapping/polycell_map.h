@@ -78,6 +78,11 @@ inline constexpr double kPolytileFacingAway = -0.5;
 PolycellPoint mapPoint(const PolycellTables& tables, const glm::dvec3& object_position,
                        const glm::dvec3& normal = glm::dvec3(0.0));
 
+// mapPoint's kind, cells, class, surface point and facelet (axis, normal, other_side) alone:
+// no face, tile or Jacobian, for moving points over the surface (polycube coordinates).
+PolycellPoint mapSurfacePoint(const PolycellTables& tables, const glm::dvec3& object_position,
+                              const glm::dvec3& normal = glm::dvec3(0.0));
+
 // Texture coordinate in the stored tile image (gutters included) of stored tile coordinates,
 // pinned to the circle of gpu::kPolytileCornerRadius texels around a tile corner within it
 // (polytileStoredTexcoord).

@@ -1,6 +1,7 @@
 #include "mapping/polycube_coordinates.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -63,22 +64,20 @@ glm::dmat2x3 closestSimilarity(const glm::dmat2x3& j, const glm::dvec3& referenc
     if (!(r > 0.0)) return j;
     normal = reference / r;
   }
-  // An orthonormal frame (a, b) of the plane with a x b = normal.
-  glm::dvec3 a = j[0] - glm::dot(j[0], normal) * normal;
-  if (!(glm::dot(a, a) > 1e-24 * glm::dot(j[0], j[0]) + 1e-300)) {
-    a = std::fabs(normal.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
-    a -= glm::dot(a, normal) * normal;
+  // The similarities of the plane are the pairs (c, normal x c), c in the plane; the closest
+  // to (j0, j1) has c = (in-plane part of j0 - normal x j1) / 2 (normal x is a quarter turn,
+  // an isometry of the plane), and its scale is |c|.
+  glm::dvec3 c = 0.5 * (j[0] - glm::dot(j[0], normal) * normal - glm::cross(normal, j[1]));
+  const double scale_squared = glm::dot(c, c);
+  if (scale_squared > 1e-24 * (glm::dot(j[0], j[0]) + glm::dot(j[1], j[1])) + 1e-300) {
+    const double scale = std::sqrt(scale_squared);
+    c *= std::clamp(scale, low, high) / scale;
+  } else {
+    // No conformal part (a collapsed or reflected image): any direction, at the lowest scale.
+    c = std::fabs(normal.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
+    c = low * glm::normalize(c - glm::dot(c, normal) * normal);
   }
-  a = glm::normalize(a);
-  const glm::dvec3 b = glm::cross(normal, a);
-  // In that frame J is [[m00, m01], [m10, m11]]; its conformal part is |q| times a rotation.
-  const double m00 = glm::dot(a, j[0]), m01 = glm::dot(a, j[1]);
-  const double m10 = glm::dot(b, j[0]), m11 = glm::dot(b, j[1]);
-  const double qx = 0.5 * (m00 + m11), qy = 0.5 * (m10 - m01);
-  const double q = std::hypot(qx, qy);
-  const double cosine = q > 0.0 ? qx / q : 1.0, sine = q > 0.0 ? qy / q : 0.0;
-  const double scale = std::clamp(q, low, high);
-  return glm::dmat2x3(scale * (cosine * a + sine * b), scale * (-sine * a + cosine * b));
+  return glm::dmat2x3(c, glm::cross(normal, c));
 }
 
 // Area-weighted vertex normals (as the renderer interpolates them): mapPoint's side choice on
@@ -122,7 +121,7 @@ std::vector<glm::vec3> optimizePolycubeCoordinates(const Mesh& mesh, const Polyc
   std::vector<uint8_t> mapped(count, 0);
   uint64_t unmapped = 0;
   for (size_t v = 0; v < count; ++v) {
-    const PolycellPoint point = mapPoint(tables, glm::dvec3(mesh.positions[v]), normals[v]);
+    const PolycellPoint point = mapSurfacePoint(tables, glm::dvec3(mesh.positions[v]), normals[v]);
     mapped[v] = point.mapped();
     image[v] = point.mapped() ? toObject(point.surface) : glm::dvec3(mesh.positions[v]);
     facelet[v] = point.mapped() ? point.facelet_normal : normals[v];
@@ -186,31 +185,52 @@ std::vector<glm::vec3> optimizePolycubeCoordinates(const Mesh& mesh, const Polyc
   // minimizer of its triangles' energy (a 3D point; the Hessian is a multiple of the identity,
   // so within a flat face its projection is the constrained minimizer) and back onto the
   // surface through its cell. Sequential: deterministic.
-  std::vector<glm::dmat2x3> targets(triangles, glm::dmat2x3(0.0));
+  //
+  // Vertex v's gradient is sum over its corners (t, c) of area_t (J_t - T_t) g_c, and
+  // J_t g_c = sum_i x_i (g_i . g_c): so each corner keeps the weights area_t (g_i . g_c) of its
+  // triangle's three images (a cotangent Laplacian row) and, per sweep, area_t T_t g_c; the
+  // Hessian, sum of area_t |g_c|^2, is fixed.
+  struct Corner {
+    std::array<uint32_t, 3> vertices{};
+    std::array<double, 3> weights{};
+  };
+  std::vector<Corner> corner_rows(corners.size());  // in `corners` order (by vertex)
+  std::vector<double> hessians(count, 0.0);
+  for (size_t v = 0; v < count; ++v)
+    for (uint32_t k = first[v]; k < first[v + 1]; ++k) {
+      const uint32_t t = corners[k] / 3, c = corners[k] % 3;
+      const TriangleFrame& f = frames[t];
+      if (!(f.area > 0.0)) continue;
+      for (int i = 0; i < 3; ++i) {
+        corner_rows[k].vertices[i] = mesh.triangles[t][i];
+        corner_rows[k].weights[i] = f.area * glm::dot(f.gradient[i], f.gradient[c]);
+      }
+      hessians[v] += corner_rows[k].weights[c];
+    }
+  std::vector<glm::dvec3> target_terms(3 * triangles, glm::dvec3(0.0));  // area_t T_t g_c
   int sweeps = 0;
   for (; sweeps < options.iterations; ++sweeps) {
     for (size_t t = 0; t < triangles; ++t) {
-      if (!(frames[t].area > 0.0)) continue;
+      const TriangleFrame& f = frames[t];
+      if (!(f.area > 0.0)) continue;
       const glm::uvec3 tri = mesh.triangles[t];
       const glm::dvec3 reference = facelet[tri.x] + facelet[tri.y] + facelet[tri.z];
-      targets[t] = closestSimilarity(jacobian(t), reference, low, high);
+      const glm::dmat2x3 target = closestSimilarity(jacobian(t), reference, low, high);
+      for (int c = 0; c < 3; ++c)
+        target_terms[3 * t + c] =
+            f.area * (target[0] * f.gradient[c].x + target[1] * f.gradient[c].y);
     }
     for (size_t v = 0; v < count; ++v) {
-      if (!mapped[v] || fixed[v]) continue;
+      if (!mapped[v] || fixed[v] || !(hessians[v] > 0.0)) continue;
       glm::dvec3 gradient(0.0);
-      double hessian = 0.0;
       for (uint32_t k = first[v]; k < first[v + 1]; ++k) {
-        const uint32_t t = corners[k] / 3, c = corners[k] % 3;
-        const TriangleFrame& f = frames[t];
-        if (!(f.area > 0.0)) continue;
-        const glm::dmat2x3 residual = jacobian(t) - targets[t];
-        const glm::dvec2 g = f.gradient[c];
-        gradient += f.area * (residual[0] * g.x + residual[1] * g.y);
-        hessian += f.area * glm::dot(g, g);
+        const Corner& row = corner_rows[k];
+        gradient += row.weights[0] * image[row.vertices[0]] +
+                    row.weights[1] * image[row.vertices[1]] +
+                    row.weights[2] * image[row.vertices[2]] - target_terms[corners[k]];
       }
-      if (!(hessian > 0.0)) continue;
-      const glm::dvec3 moved = image[v] - options.step * gradient / hessian;
-      const PolycellPoint point = mapPoint(tables, moved, normals[v]);
+      const glm::dvec3 moved = image[v] - options.step * gradient / hessians[v];
+      const PolycellPoint point = mapSurfacePoint(tables, moved, normals[v]);
       if (point.kind != PolycellKind::Direct) continue;
       image[v] = toObject(point.surface);
       facelet[v] = point.facelet_normal;

@@ -1,0 +1,88 @@
+// Polycube coordinates (the relaxation of `polytile build --optimize relax`) against the tile
+// synthesis of the same build, side by side in one run: each iteration runs both on the same
+// polycube and times each, and the counters are their medians and the ratio of the medians
+// (goal: optimization <= synthesis on the teapot and on spot). Synthesis uses all cores, as a
+// build does; the relaxation is sequential (deterministic sweeps).
+#include <algorithm>
+#include <chrono>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+#include "io/image_io.h"
+#include "io/mesh_io.h"
+#include "mapping/polycube_coordinates.h"
+#include "pipeline/build_pipeline.h"
+
+namespace {
+
+using namespace polytile;
+
+double median(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  return values.empty() ? 0.0 : values[values.size() / 2];
+}
+
+double millisecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+      .count();
+}
+
+void coordinatesAgainstSynthesis(benchmark::State& state, const std::string& name, int resolution) {
+  const std::string assets = POLYTILE_SHARED_ASSETS;
+  const Mesh mesh = loadMesh(assets + "/meshes/" + name + ".obj");
+  const Image texture = loadImage(assets + "/textures/gimp-walnut.png");
+  BuildOptions options;
+  options.polycube.grid.resolution = resolution;
+  options.polycube.voxelizer = Voxelizer::Cpu;
+  const PolycubeReport polycube = runPolycubePipeline(mesh, options.polycube, nullptr);
+  PolytileAsset geometry;  // the tables need the polycube only, as in runBuildPipeline
+  geometry.grid = polycube.polycube.grid;
+  geometry.occupancy = polycube.polycube.occupancy;
+  geometry.surface = polycube.polycube.surface;
+  geometry.faces.assign(geometry.surface.faces.size(), AssetFace{});
+  const PolycellTables tables = buildPolycellTables(geometry, &mesh);
+
+  std::vector<double> optimization_ms, synthesis_ms;
+  PolycubeCoordinatesStats stats;
+  for (auto _ : state) {
+    auto start = std::chrono::steady_clock::now();
+    const TileSet tiles = buildTileSet(geometry.surface, texture, options.tiles);
+    synthesis_ms.push_back(millisecondsSince(start));
+    benchmark::DoNotOptimize(tiles.tiles.data());
+    start = std::chrono::steady_clock::now();
+    const std::vector<glm::vec3> positions =
+        optimizePolycubeCoordinates(mesh, tables, options.coordinates, &stats);
+    optimization_ms.push_back(millisecondsSince(start));
+    benchmark::DoNotOptimize(positions.data());
+  }
+  const double optimization = median(optimization_ms), synthesis = median(synthesis_ms);
+  state.counters["optimization_ms"] = optimization;
+  state.counters["synthesis_ms"] = synthesis;
+  state.counters["optimization/synthesis"] = optimization / synthesis;
+  state.counters["vertices"] = double(stats.vertices);
+  state.counters["sweeps"] = double(stats.iterations);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::pair<const char*, int> cases[] = {
+      {"teapot", 32}, {"spot", 32}, {"spot", 64}, {"bunny", 32}};
+  for (const auto& [name, resolution] : cases) {
+    const std::string label =
+        std::string("CoordinatesVsSynthesis/") + name + "/" + std::to_string(resolution);
+    benchmark::RegisterBenchmark(label.c_str(), coordinatesAgainstSynthesis, std::string(name),
+                                 resolution)
+        ->Unit(benchmark::kMillisecond)
+        ->Iterations(11)
+        ->UseRealTime();
+  }
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
