@@ -4,7 +4,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
-#include <map>
+#include <cstdint>
 #include <string>
 
 #include "core/error.h"
@@ -161,12 +161,20 @@ std::vector<glm::vec3> optimizePolycubeCoordinates(const Mesh& mesh, const Polyc
   // would slide inwards.
   std::vector<uint8_t> fixed(count, 0);
   {
-    std::map<std::pair<uint32_t, uint32_t>, int> edge_count;
+    std::vector<uint64_t> edges;  // (lower, higher) vertex, one per triangle side
+    edges.reserve(3 * triangles);
     for (const glm::uvec3& t : mesh.triangles)
-      for (int c = 0; c < 3; ++c)
-        ++edge_count[{std::min(t[c], t[(c + 1) % 3]), std::max(t[c], t[(c + 1) % 3])}];
-    for (const auto& [edge, n] : edge_count)
-      if (n != 2) fixed[edge.first] = fixed[edge.second] = 1;
+      for (int c = 0; c < 3; ++c) {
+        const uint32_t a = t[c], b = t[(c + 1) % 3];
+        edges.push_back(uint64_t(std::min(a, b)) << 32 | std::max(a, b));
+      }
+    std::sort(edges.begin(), edges.end());
+    for (size_t i = 0; i < edges.size();) {
+      size_t j = i;
+      while (j < edges.size() && edges[j] == edges[i]) ++j;
+      if (j - i != 2) fixed[edges[i] >> 32] = fixed[edges[i] & 0xFFFFFFFFu] = 1;
+      i = j;
+    }
   }
 
   // The polycube's area against the mesh's sets the scale of an ideal map; each triangle's
