@@ -80,6 +80,12 @@ TEST_P(PolycubeCoordinates, OnTheSurfaceAndLessDistorted) {
   ASSERT_EQ(positions.size(), mesh.positions.size());
   EXPECT_EQ(stats.unmapped_vertices, 0u);
   EXPECT_EQ(positions, optimizePolycubeCoordinates(mesh, tables)) << "deterministic";
+  for (int threads : {1, 3}) {
+    PolycubeCoordinatesOptions options;
+    options.threads = threads;
+    EXPECT_EQ(positions, optimizePolycubeCoordinates(mesh, tables, options))
+        << "the same on " << threads << " threads";
+  }
   // Without the blend towards raw positions on coarse parts, each vertex lies on the polycube
   // surface: its own cell projection moves it by float rounding only.
   PolycubeCoordinatesOptions unblended;

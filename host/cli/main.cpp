@@ -148,6 +148,7 @@ BuildOptions buildOptions(const PolycubeCommand& polycube, const BuildCommand& c
   options.tiles.synthesis.gradient_normalized = command.gradient_normalized;
   options.tiles.synthesis.threads = command.threads;
   options.optimization = parseOptimization(command.optimize);
+  options.coordinates.threads = command.threads;
   return options;
 }
 

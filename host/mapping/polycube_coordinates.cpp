@@ -8,6 +8,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "core/worker_team.h"
 
 namespace polytile {
 
@@ -96,17 +97,18 @@ std::vector<glm::dvec3> vertexNormals(const Mesh& mesh) {
   return sums;
 }
 
-}  // namespace
-
-std::vector<glm::vec3> optimizePolycubeCoordinates(const Mesh& mesh, const PolycellTables& tables,
-                                                   const PolycubeCoordinatesOptions& options,
-                                                   PolycubeCoordinatesStats* stats) {
-  const auto start = std::chrono::steady_clock::now();
+// The optimization of a mesh whose vertices are in Morton order (spatially coherent index
+// ranges).
+std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& tables,
+                                       const PolycubeCoordinatesOptions& options,
+                                       PolycubeCoordinatesStats* stats) {
   if (options.iterations < 0 || options.iterations > 10000)
     throw Error("relaxation iterations must be in [0, 10000], not " +
                 std::to_string(options.iterations));
   if (!(options.step > 0.0 && options.step <= 1.0))
     throw Error("relaxation step must be in (0, 1], not " + std::to_string(options.step));
+  if (options.threads < 0)
+    throw Error("relaxation threads must be >= 0, not " + std::to_string(options.threads));
   if (!(options.min_scale > 0.0 && options.min_scale <= 1.0 && options.max_scale >= 1.0))
     throw Error("relaxation scale bounds must satisfy 0 < min_scale <= 1 <= max_scale");
   const glm::dvec3 origin(tables.uniforms.origin);
@@ -216,33 +218,61 @@ std::vector<glm::vec3> optimizePolycubeCoordinates(const Mesh& mesh, const Polyc
       hessians[v] += corner_rows[k].weights[c];
     }
   std::vector<glm::dvec3> target_terms(3 * triangles, glm::dvec3(0.0));  // area_t T_t g_c
-  int sweeps = 0;
-  for (; sweeps < options.iterations; ++sweeps) {
-    for (size_t t = 0; t < triangles; ++t) {
-      const TriangleFrame& f = frames[t];
-      if (!(f.area > 0.0)) continue;
-      const glm::uvec3 tri = mesh.triangles[t];
-      const glm::dvec3 reference = facelet[tri.x] + facelet[tri.y] + facelet[tri.z];
-      const glm::dmat2x3 target = closestSimilarity(jacobian(t), reference, low, high);
-      for (int c = 0; c < 3; ++c)
-        target_terms[3 * t + c] =
-            f.area * (target[0] * f.gradient[c].x + target[1] * f.gradient[c].y);
-    }
+
+  // The global step in parallel, the same whatever the thread count: the vertices (in Morton
+  // order, see optimizePolycubeCoordinates) fall into kBlocks index ranges, compact patches of
+  // the surface; a vertex whose neighbours all lie in its own block (interior) reads and is
+  // read by its block only, so the blocks' interiors sweep concurrently; the vertices next to
+  // another block (interface) then sweep on one thread.
+  constexpr size_t kBlocks = 8;
+  std::vector<std::vector<uint32_t>> interiors(kBlocks);
+  std::vector<uint32_t> interface;
+  {
+    auto blockOf = [&](size_t v) { return v * kBlocks / count; };
     for (size_t v = 0; v < count; ++v) {
       if (!mapped[v] || fixed[v] || !(hessians[v] > 0.0)) continue;
-      glm::dvec3 gradient(0.0);
-      for (uint32_t k = first[v]; k < first[v + 1]; ++k) {
-        const Corner& row = corner_rows[k];
-        gradient += row.weights[0] * image[row.vertices[0]] +
-                    row.weights[1] * image[row.vertices[1]] +
-                    row.weights[2] * image[row.vertices[2]] - target_terms[corners[k]];
-      }
-      const glm::dvec3 moved = image[v] - options.step * gradient / hessians[v];
-      const PolycellPoint point = mapSurfacePoint(tables, moved, normals[v]);
-      if (point.kind != PolycellKind::Direct) continue;
-      image[v] = toObject(point.surface);
-      facelet[v] = point.facelet_normal;
+      bool inside = true;
+      for (uint32_t k = first[v]; k < first[v + 1] && inside; ++k)
+        for (const uint32_t u : corner_rows[k].vertices)
+          inside = inside && blockOf(u) == blockOf(v);
+      (inside ? interiors[blockOf(v)] : interface).push_back(uint32_t(v));
     }
+  }
+  auto sweepVertex = [&](uint32_t v) {
+    glm::dvec3 gradient(0.0);
+    for (uint32_t k = first[v]; k < first[v + 1]; ++k) {
+      const Corner& row = corner_rows[k];
+      gradient += row.weights[0] * image[row.vertices[0]] +
+                  row.weights[1] * image[row.vertices[1]] +
+                  row.weights[2] * image[row.vertices[2]] - target_terms[corners[k]];
+    }
+    const glm::dvec3 moved = image[v] - options.step * gradient / hessians[v];
+    const PolycellPoint point = mapSurfacePoint(tables, moved, normals[v]);
+    if (point.kind != PolycellKind::Direct) return;
+    image[v] = toObject(point.surface);
+    facelet[v] = point.facelet_normal;
+  };
+
+  WorkerTeam team(options.threads);
+  int sweeps = 0;
+  for (; sweeps < options.iterations; ++sweeps) {
+    team.run(triangles, [&](size_t begin, size_t end) {
+      for (size_t t = begin; t < end; ++t) {
+        const TriangleFrame& f = frames[t];
+        if (!(f.area > 0.0)) continue;
+        const glm::uvec3 tri = mesh.triangles[t];
+        const glm::dvec3 reference = facelet[tri.x] + facelet[tri.y] + facelet[tri.z];
+        const glm::dmat2x3 target = closestSimilarity(jacobian(t), reference, low, high);
+        for (int c = 0; c < 3; ++c)
+          target_terms[3 * t + c] =
+              f.area * (target[0] * f.gradient[c].x + target[1] * f.gradient[c].y);
+      }
+    });
+    team.run(kBlocks, [&](size_t begin, size_t end) {
+      for (size_t b = begin; b < end; ++b)
+        for (const uint32_t v : interiors[b]) sweepVertex(v);
+    });
+    for (const uint32_t v : interface) sweepVertex(v);
   }
 
   // Where the mesh is coarse against the cubes, a triangle's interpolated attribute cuts deep
@@ -269,9 +299,64 @@ std::vector<glm::vec3> optimizePolycubeCoordinates(const Mesh& mesh, const Polyc
     stats->vertices = count;
     stats->unmapped_vertices = unmapped;
     stats->iterations = sweeps;
+  }
+  return positions;
+}
+
+// Vertex order by the Morton code of the position (10 bits an axis over the bounding box),
+// ties by index.
+std::vector<uint32_t> mortonOrder(const Mesh& mesh) {
+  std::vector<uint32_t> order(mesh.positions.size());
+  for (size_t v = 0; v < order.size(); ++v) order[v] = uint32_t(v);
+  if (mesh.triangles.empty()) return order;
+  const Bounds bounds = meshBounds(mesh);
+  const glm::dvec3 extent = glm::max(bounds.extent(), glm::dvec3(1e-300));
+  auto spread = [](uint64_t x) {  // bit i of 10 to bit 3i
+    x &= 0x3FF;
+    x = (x | (x << 16)) & 0x30000FF;
+    x = (x | (x << 8)) & 0x300F00F;
+    x = (x | (x << 4)) & 0x30C30C3;
+    return (x | (x << 2)) & 0x9249249;
+  };
+  std::vector<std::pair<uint64_t, uint32_t>> keyed(mesh.positions.size());
+  for (size_t v = 0; v < keyed.size(); ++v) {
+    const glm::dvec3 unit = (glm::dvec3(mesh.positions[v]) - bounds.min) / extent;
+    const glm::u64vec3 cell(glm::clamp(unit * 1024.0, glm::dvec3(0.0), glm::dvec3(1023.0)));
+    keyed[v] = {spread(cell.x) | spread(cell.y) << 1 | spread(cell.z) << 2, uint32_t(v)};
+  }
+  std::sort(keyed.begin(), keyed.end());
+  for (size_t i = 0; i < keyed.size(); ++i) order[i] = keyed[i].second;
+  return order;
+}
+
+}  // namespace
+
+std::vector<glm::vec3> optimizePolycubeCoordinates(const Mesh& mesh, const PolycellTables& tables,
+                                                   const PolycubeCoordinatesOptions& options,
+                                                   PolycubeCoordinatesStats* stats) {
+  const auto start = std::chrono::steady_clock::now();
+  // The work runs on a copy renumbered in Morton order: neighbours near in memory, and index
+  // ranges that are compact patches (the parallel blocks). Triangles follow their first
+  // vertex. The result does not depend on the thread count, only on this order.
+  const std::vector<uint32_t> order = mortonOrder(mesh);
+  std::vector<uint32_t> renumber(order.size());
+  for (size_t i = 0; i < order.size(); ++i) renumber[order[i]] = uint32_t(i);
+  Mesh sorted;
+  sorted.positions.resize(order.size());
+  for (size_t i = 0; i < order.size(); ++i) sorted.positions[i] = mesh.positions[order[i]];
+  sorted.triangles.reserve(mesh.triangles.size());
+  for (const glm::uvec3& t : mesh.triangles)
+    sorted.triangles.emplace_back(renumber[t.x], renumber[t.y], renumber[t.z]);
+  std::stable_sort(sorted.triangles.begin(), sorted.triangles.end(),
+                   [](const glm::uvec3& a, const glm::uvec3& b) {
+                     return std::min({a.x, a.y, a.z}) < std::min({b.x, b.y, b.z});
+                   });
+  const std::vector<glm::vec3> sorted_positions = optimizeOrdered(sorted, tables, options, stats);
+  std::vector<glm::vec3> positions(order.size());
+  for (size_t i = 0; i < order.size(); ++i) positions[order[i]] = sorted_positions[i];
+  if (stats)
     stats->milliseconds =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-  }
   return positions;
 }
 

@@ -34,6 +34,7 @@ struct PolycubeCoordinatesOptions {
   // coarse_edge and beyond the raw one; linear in between (see optimizePolycubeCoordinates).
   double fine_edge = 0.5;
   double coarse_edge = 1.5;
+  int threads = 0;  // worker threads; 0 = std::thread::hardware_concurrency (same result for any)
 };
 
 struct PolycubeCoordinatesStats {
