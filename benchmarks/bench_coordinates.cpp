@@ -1,8 +1,8 @@
 // Polycube coordinates (the relaxation of `polytile build --optimize relax`) against the tile
 // synthesis of the same build, side by side in one run: each iteration runs both on the same
 // polycube and times each, and the counters are their medians and the ratio of the medians
-// (goal: optimization <= synthesis on the teapot and on spot). Synthesis uses all cores, as a
-// build does; the relaxation is sequential (deterministic sweeps).
+// (goal: optimization <= synthesis on the teapot and on spot), and --optimize full beside them.
+// All use every core, as a build does.
 #include <algorithm>
 #include <chrono>
 #include <map>
@@ -45,7 +45,8 @@ void coordinatesAgainstSynthesis(benchmark::State& state, const std::string& nam
   geometry.faces.assign(geometry.surface.faces.size(), AssetFace{});
   const PolycellTables tables = buildPolycellTables(geometry, &mesh);
 
-  std::vector<double> optimization_ms, synthesis_ms;
+  std::vector<double> optimization_ms, synthesis_ms, full_ms;
+  const PolycubeCoordinatesOptions full = coordinatesOptionsFor(Optimization::Full);
   PolycubeCoordinatesStats stats;
   for (auto _ : state) {
     auto start = std::chrono::steady_clock::now();
@@ -57,11 +58,16 @@ void coordinatesAgainstSynthesis(benchmark::State& state, const std::string& nam
         optimizePolycubeCoordinates(mesh, tables, options.coordinates, &stats);
     optimization_ms.push_back(millisecondsSince(start));
     benchmark::DoNotOptimize(positions.data());
+    start = std::chrono::steady_clock::now();
+    benchmark::DoNotOptimize(optimizePolycubeCoordinates(mesh, tables, full).data());
+    full_ms.push_back(millisecondsSince(start));
   }
   const double optimization = median(optimization_ms), synthesis = median(synthesis_ms);
   state.counters["optimization_ms"] = optimization;
   state.counters["synthesis_ms"] = synthesis;
   state.counters["optimization/synthesis"] = optimization / synthesis;
+  state.counters["full_ms"] = median(full_ms);
+  state.counters["full/synthesis"] = median(full_ms) / synthesis;
   state.counters["vertices"] = double(stats.vertices);
   state.counters["sweeps"] = double(stats.iterations);
 }

@@ -211,7 +211,8 @@ TEST(Cli, BuildWritesAnAssetAndStats) {
   const std::string text((std::istreambuf_iterator<char>(json)), std::istreambuf_iterator<char>());
   for (const char* key : {"\"surface_faces\"", "\"distinct_tiles\"", "\"tile_size\": 48",
                           "\"gutter\": 8", "\"samples_per_axis\": 2", "\"synthesis\": \"quilt\"",
-                          "\"seed\": 1", "\"mean_seam_cost\"", "\"tile_synthesis\""})
+                          "\"seed\": 1", "\"mean_seam_cost\"", "\"tile_synthesis\"",
+                          "\"optimization\": \"relax\"", "\"optimization_refinement_sweeps\": 0"})
     EXPECT_NE(text.find(key), std::string::npos) << key;
 }
 
@@ -234,6 +235,10 @@ TEST(Cli, BuildIsDeterministicWhateverTheThreadCount) {
   EXPECT_EQ(one, two);
   EXPECT_EQ(two, again);
   EXPECT_NE(one, other_seed);
+  // The refinement of --optimize full too.
+  const std::string full_one = build("full_one.ptl", "--optimize full --threads 1");
+  EXPECT_EQ(full_one, build("full_two.ptl", "--optimize full --threads 2"));
+  EXPECT_NE(full_one, one);
 }
 
 TEST(Cli, BadTexturesAndTileSizesFailCleanly) {

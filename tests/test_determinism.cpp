@@ -54,6 +54,7 @@ BuildOptions buildOptions(int threads, uint64_t seed = 1) {
   options.tiles.tile_size = kTileSize;
   options.tiles.gutter = kGutter;
   options.tiles.synthesis.threads = threads;
+  options.coordinates.threads = threads;
   return options;
 }
 

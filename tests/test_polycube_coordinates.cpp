@@ -122,6 +122,45 @@ TEST_P(PolycubeCoordinates, OnTheSurfaceAndLessDistorted) {
   }
 }
 
+// --optimize full: the relaxation, then sweeps on the map the renderer applies. On spot at 32
+// it meets every distortion goal of the low-distortion mapping (measured: mean 1.26, p95
+// 1.65, compressed 0.04%, area scale 0.90..2.24); elsewhere it is no worse than relax at the
+// 95th percentile and in compressed area. The same on any thread count.
+TEST_P(PolycubeCoordinates, FullRefinementLowersTheRenderedDistortion) {
+  const auto& [name, resolution] = GetParam();
+  const Mesh mesh = test::loadSharedMesh(name);
+  const Image texture = loadImage(test::sharedAsset("textures/gimp-walnut.png"));
+  const PolytileAsset asset = test::buildTestAsset(mesh, texture, resolution);
+  const PolycellTables tables = buildPolycellTables(asset, &mesh);
+  const PolycubeCoordinatesOptions full = coordinatesOptionsFor(Optimization::Full);
+  EXPECT_EQ(full.refinement_sweeps, kFullRefinementSweeps);
+  EXPECT_EQ(coordinatesOptionsFor(Optimization::Relax, full).refinement_sweeps, 0);
+  PolycubeCoordinatesStats stats;
+  const std::vector<glm::vec3> refined = optimizePolycubeCoordinates(mesh, tables, full, &stats);
+  EXPECT_EQ(stats.refinement_sweeps, kFullRefinementSweeps);
+  PolycubeCoordinatesOptions one_thread = full;
+  one_thread.threads = 1;
+  EXPECT_EQ(refined, optimizePolycubeCoordinates(mesh, tables, one_thread)) << "thread count";
+  const Distortion relaxed =
+      measure(mesh, tables, optimizePolycubeCoordinates(mesh, tables), asset.grid.cube_size);
+  const Distortion d = measure(mesh, tables, refined, asset.grid.cube_size);
+  std::printf(
+      "%s %d full (%.1f ms): anisotropy mean %.3f -> %.3f, p95 %.3f -> %.3f; area scale "
+      "p05 %.3f, p95 %.3f; compressed %.4f -> %.4f\n",
+      name.c_str(), resolution, stats.milliseconds, relaxed.anisotropy_mean, d.anisotropy_mean,
+      relaxed.anisotropy_p95, d.anisotropy_p95, d.scale_p05, d.scale_p95, relaxed.compressed,
+      d.compressed);
+  EXPECT_LE(d.anisotropy_p95, relaxed.anisotropy_p95 * 1.0001);
+  EXPECT_LE(d.compressed, relaxed.compressed * 1.0001 + 1e-4);
+  if (name == "spot") {
+    EXPECT_LE(d.anisotropy_mean, 1.3);
+    EXPECT_LE(d.anisotropy_p95, 1.8);
+    EXPECT_LE(d.compressed, 0.001);
+    EXPECT_GE(d.scale_p05, 0.5);
+    EXPECT_LE(d.scale_p95, 2.5);
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(SharedMeshes, PolycubeCoordinates,
                          ::testing::Combine(::testing::Values("spot", "bunny", "sphere", "teapot"), ::testing::Values(32)),
                          [](const auto& test_info) {

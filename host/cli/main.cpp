@@ -113,9 +113,9 @@ void addBuildOptions(CLI::App& command, BuildCommand& options, bool texture_requ
                    "ablation: independent random slots per face (tiles do not match; shows seams)");
   command
       .add_option("--optimize", options.optimize,
-                  "polycube coordinates per mesh vertex: relax (low distortion) or none (map "
-                  "the raw positions)")
-      ->check(CLI::IsMember({"none", "relax"}));
+                  "polycube coordinates per mesh vertex: relax (low distortion), full (lower "
+                  "still, about twice the time) or none (map the raw positions)")
+      ->check(CLI::IsMember({"none", "relax", "full"}));
   command.add_option("--threads", options.threads, "worker threads (default: all cores)");
   command.add_option("--dump-tiles", options.dump_tiles, "write every tile as a PNG into DIR");
   command.add_option("--dump-net", options.dump_net, "write an unfolded picture of tiled cubes (PNG)");

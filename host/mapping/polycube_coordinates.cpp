@@ -13,13 +13,27 @@
 namespace polytile {
 
 std::string_view optimizationName(Optimization optimization) {
-  return optimization == Optimization::Relax ? "relax" : "none";
+  switch (optimization) {
+    case Optimization::Relax:
+      return "relax";
+    case Optimization::Full:
+      return "full";
+    default:
+      return "none";
+  }
 }
 
 Optimization parseOptimization(std::string_view name) {
   if (name == "none") return Optimization::None;
   if (name == "relax") return Optimization::Relax;
-  throw Error("unknown optimization '" + std::string(name) + "'; use none or relax");
+  if (name == "full") return Optimization::Full;
+  throw Error("unknown optimization '" + std::string(name) + "'; use none, relax or full");
+}
+
+PolycubeCoordinatesOptions coordinatesOptionsFor(Optimization optimization,
+                                                 PolycubeCoordinatesOptions options) {
+  options.refinement_sweeps = optimization == Optimization::Full ? kFullRefinementSweeps : 0;
+  return options;
 }
 
 namespace {
@@ -107,6 +121,12 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
                 std::to_string(options.iterations));
   if (!(options.step > 0.0 && options.step <= 1.0))
     throw Error("relaxation step must be in (0, 1], not " + std::to_string(options.step));
+  if (options.refinement_sweeps < 0 || options.refinement_sweeps > 10000)
+    throw Error("refinement sweeps must be in [0, 10000], not " +
+                std::to_string(options.refinement_sweeps));
+  if (!(options.refinement_max_step > 0.0))
+    throw Error("refinement step bound must be positive, not " +
+                std::to_string(options.refinement_max_step));
   if (options.threads < 0)
     throw Error("relaxation threads must be >= 0, not " + std::to_string(options.threads));
   if (!(options.min_scale > 0.0 && options.min_scale <= 1.0 && options.max_scale >= 1.0))
@@ -238,22 +258,23 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
       (inside ? interiors[blockOf(v)] : interface).push_back(uint32_t(v));
     }
   }
-  auto sweepVertex = [&](uint32_t v) {
-    glm::dvec3 gradient(0.0);
-    for (uint32_t k = first[v]; k < first[v + 1]; ++k) {
-      const Corner& row = corner_rows[k];
-      gradient += row.weights[0] * image[row.vertices[0]] +
-                  row.weights[1] * image[row.vertices[1]] +
-                  row.weights[2] * image[row.vertices[2]] - target_terms[corners[k]];
-    }
-    const glm::dvec3 moved = image[v] - options.step * gradient / hessians[v];
-    const PolycellPoint point = mapSurfacePoint(tables, moved, normals[v]);
+  WorkerTeam team(options.threads);
+  // A vertex moved to `target` and back onto the surface through its cell (kept where that
+  // is not a surface cell of its own).
+  auto moveTo = [&](uint32_t v, const glm::dvec3& target) {
+    const PolycellPoint point = mapSurfacePoint(tables, target, normals[v]);
     if (point.kind != PolycellKind::Direct) return;
     image[v] = toObject(point.surface);
     facelet[v] = point.facelet_normal;
   };
+  auto sweepVertices = [&](const auto& update) {
+    team.run(kBlocks, [&](size_t begin, size_t end) {
+      for (size_t b = begin; b < end; ++b)
+        for (const uint32_t v : interiors[b]) update(v);
+    });
+    for (const uint32_t v : interface) update(v);
+  };
 
-  WorkerTeam team(options.threads);
   int sweeps = 0;
   for (; sweeps < options.iterations; ++sweeps) {
     team.run(triangles, [&](size_t begin, size_t end) {
@@ -268,11 +289,88 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
               f.area * (target[0] * f.gradient[c].x + target[1] * f.gradient[c].y);
       }
     });
-    team.run(kBlocks, [&](size_t begin, size_t end) {
-      for (size_t b = begin; b < end; ++b)
-        for (const uint32_t v : interiors[b]) sweepVertex(v);
+    sweepVertices([&](uint32_t v) {
+      glm::dvec3 gradient(0.0);
+      for (uint32_t k = first[v]; k < first[v + 1]; ++k) {
+        const Corner& row = corner_rows[k];
+        gradient += row.weights[0] * image[row.vertices[0]] +
+                    row.weights[1] * image[row.vertices[1]] +
+                    row.weights[2] * image[row.vertices[2]] - target_terms[corners[k]];
+      }
+      moveTo(v, image[v] - options.step * gradient / hessians[v]);
     });
-    for (const uint32_t v : interface) sweepVertex(v);
+  }
+
+  // Refinement of the map the renderer applies: a mesh triangle -> its attribute triangle
+  // (the chord) -> the cell projection onto the faces. The chord energy above stands in for
+  // it well within a face but not where a triangle bends over a polycube edge (most of the
+  // area when triangles are about a cube large). Per sweep, at three interior points of each
+  // triangle: F = d face_uv / d attribute there (the projection's Jacobian), the rendered
+  // Jacobian R = F J and its closest similarity S with bounded scale (local step); then each
+  // vertex takes a Gauss-Newton step of sum_points area/3 |F J - S|^2, F and S held (its
+  // Hessian is rank 2: regularized), at most max_step cubes long, and back onto the surface.
+  struct PointTarget {
+    glm::dmat3x2 f{0.0};  // d face_uv / d object position at the point's attribute
+    glm::dmat2 s{0.0};    // the target similarity of F J
+    double weight = 0.0;  // area / 3; 0: no target (unmapped or degenerate)
+  };
+  std::vector<PointTarget> point_targets(options.refinement_sweeps > 0 ? 3 * triangles : 0);
+  const double face_low = low / cube_size, face_high = high / cube_size;  // face_uv per unit
+  const glm::dvec3 kInteriorPoints[3] = {
+      {4.0 / 6, 1.0 / 6, 1.0 / 6}, {1.0 / 6, 4.0 / 6, 1.0 / 6}, {1.0 / 6, 1.0 / 6, 4.0 / 6}};
+  for (int refinement = 0; refinement < options.refinement_sweeps; ++refinement) {
+    team.run(triangles, [&](size_t begin, size_t end) {
+      for (size_t t = begin; t < end; ++t) {
+        for (int p = 0; p < 3; ++p) point_targets[3 * t + p].weight = 0.0;
+        const TriangleFrame& f = frames[t];
+        if (!(f.area > 0.0)) continue;
+        const glm::uvec3 tri = mesh.triangles[t];
+        const glm::dmat2x3 j = jacobian(t);
+        const glm::dvec3 normal = normals[tri.x] + normals[tri.y] + normals[tri.z];
+        for (int p = 0; p < 3; ++p) {
+          const glm::dvec3& w = kInteriorPoints[p];
+          const PolycellPoint point = mapPoint(
+              tables, w.x * image[tri.x] + w.y * image[tri.y] + w.z * image[tri.z], normal);
+          if (point.kind != PolycellKind::Direct) continue;
+          const glm::dmat2 rendered = point.face_jacobian * j;
+          // Conformal part q (rotation and scale) of the 2 x 2 rendered Jacobian.
+          const double qx = 0.5 * (rendered[0][0] + rendered[1][1]);
+          const double qy = 0.5 * (rendered[0][1] - rendered[1][0]);
+          const double q = std::sqrt(qx * qx + qy * qy);
+          if (!(q > 1e-12 * face_low) || !std::isfinite(q)) continue;
+          const double k = std::clamp(q, face_low, face_high) / q;
+          PointTarget& target = point_targets[3 * t + p];
+          target.f = point.face_jacobian;
+          target.s = glm::dmat2(glm::dvec2(k * qx, k * qy), glm::dvec2(-k * qy, k * qx));
+          target.weight = f.area / 3.0;
+        }
+      }
+    });
+    sweepVertices([&](uint32_t v) {
+      glm::dvec3 gradient(0.0);
+      glm::dmat3 hessian(0.0);
+      for (uint32_t k = first[v]; k < first[v + 1]; ++k) {
+        const uint32_t t = corners[k] / 3, c = corners[k] % 3;
+        const TriangleFrame& f = frames[t];
+        if (!(f.area > 0.0)) continue;
+        const glm::dmat2x3 j = jacobian(t);
+        const glm::dvec2 g = f.gradient[c];
+        for (int p = 0; p < 3; ++p) {
+          const PointTarget& target = point_targets[3 * t + p];
+          if (!(target.weight > 0.0)) continue;
+          const glm::dmat2x3 f_transposed = glm::transpose(target.f);
+          gradient += target.weight * (f_transposed * ((target.f * j - target.s) * g));
+          hessian += target.weight * glm::dot(g, g) * (f_transposed * target.f);
+        }
+      }
+      const double trace = hessian[0][0] + hessian[1][1] + hessian[2][2];
+      if (!(trace > 0.0)) return;
+      glm::dvec3 step = -(glm::inverse(hessian + glm::dmat3(1e-3 * trace)) * gradient);
+      const double length = glm::length(step) / cube_size;
+      if (!std::isfinite(length)) return;
+      if (length > options.refinement_max_step) step *= options.refinement_max_step / length;
+      moveTo(v, image[v] + step);
+    });
   }
 
   // Where the mesh is coarse against the cubes, a triangle's interpolated attribute cuts deep
@@ -299,6 +397,7 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
     stats->vertices = count;
     stats->unmapped_vertices = unmapped;
     stats->iterations = sweeps;
+    stats->refinement_sweeps = options.refinement_sweeps;
   }
   return positions;
 }

@@ -17,8 +17,9 @@ namespace polytile {
 enum class Optimization {
   None,   // raw positions (the thesis's mapping)
   Relax,  // cell projection of every vertex, then a bounded number of relaxation sweeps
+  Full,   // Relax, then sweeps on the map the renderer applies (lower distortion, ~2x the time)
 };
-std::string_view optimizationName(Optimization optimization);  // "none", "relax"
+std::string_view optimizationName(Optimization optimization);  // "none", "relax", "full"
 // Throws polytile::Error listing the names for anything else.
 Optimization parseOptimization(std::string_view name);
 
@@ -34,13 +35,26 @@ struct PolycubeCoordinatesOptions {
   // coarse_edge and beyond the raw one; linear in between (see optimizePolycubeCoordinates).
   double fine_edge = 0.5;
   double coarse_edge = 1.5;
+  // Then sweeps of the rendered map's own energy (see optimizePolycubeCoordinates), each vertex
+  // moving at most refinement_max_step cubes a sweep (longer Gauss-Newton steps can fold it).
+  int refinement_sweeps = 0;
+  double refinement_max_step = 0.1;
   int threads = 0;  // worker threads; 0 = std::thread::hardware_concurrency (same result for any)
 };
+
+// Optimization::Full's refinement sweeps: measured on spot at 32, anisotropy mean / p95
+// 1.28 / 1.84 after the relaxation, 1.26 / 1.65 after 8.
+inline constexpr int kFullRefinementSweeps = 8;
+
+// `options` for an optimization level: refinement_sweeps set for Full, 0 otherwise.
+PolycubeCoordinatesOptions coordinatesOptionsFor(Optimization optimization,
+                                                 PolycubeCoordinatesOptions options = {});
 
 struct PolycubeCoordinatesStats {
   uint64_t vertices = 0;
   uint64_t unmapped_vertices = 0;  // kept at their raw position (no cell record)
   int iterations = 0;
+  int refinement_sweeps = 0;
   double milliseconds = 0.0;
 };
 
@@ -48,8 +62,10 @@ struct PolycubeCoordinatesStats {
 // the tables were built for): each vertex's cell projection on the side its normal faces, then
 // local/global iterations of an as-similar-as-possible energy of mesh triangle -> image
 // triangle, each vertex moved to its minimizer and projected back through its cell (boundary
-// vertices stay), then blended towards the raw position where the mesh is coarse against the
-// cubes. Deterministic (sequential sweeps in vertex order). Memory O(vertices + triangles).
+// vertices stay), then `refinement_sweeps` sweeps of the energy of the map the renderer
+// applies (mesh -> interpolated attribute -> cell projection), then blended towards the raw
+// position where the mesh is coarse against the cubes. Deterministic, and the same on any
+// number of threads. Memory O(vertices + triangles).
 // Throws polytile::Error for options out of range.
 std::vector<glm::vec3> optimizePolycubeCoordinates(const Mesh& mesh, const PolycellTables& tables,
                                                    const PolycubeCoordinatesOptions& options = {},

@@ -27,7 +27,7 @@ BuildReport runBuildPipeline(const Mesh& mesh, const Image& texture, const Build
   report.polycube = runPolycubePipeline(mesh, options.polycube, context);
   report.tiles = buildTileSet(report.polycube.polycube.surface, texture, options.tiles,
                               &report.tile_timings, progress);
-  if (options.optimization == Optimization::Relax) {
+  if (options.optimization != Optimization::None) {
     // The mapping needs the polycube only, not the tiles.
     PolytileAsset geometry;
     geometry.grid = report.polycube.polycube.grid;
@@ -35,7 +35,9 @@ BuildReport runBuildPipeline(const Mesh& mesh, const Image& texture, const Build
     geometry.surface = report.polycube.polycube.surface;
     geometry.faces.assign(geometry.surface.faces.size(), AssetFace{});
     const PolycellTables tables = buildPolycellTables(geometry, &mesh);
-    report.polycube_positions = optimizePolycubeCoordinates(mesh, tables, options.coordinates, &report.coordinates);
+    report.polycube_positions = optimizePolycubeCoordinates(
+        mesh, tables, coordinatesOptionsFor(options.optimization, options.coordinates),
+        &report.coordinates);
   }
   return report;
 }
@@ -140,6 +142,7 @@ std::string buildStatsJson(const BuildReport& report, const BuildOptions& option
       tiles.faces.empty() ? 0.0 : double(tiles.tiles.size()) / double(tiles.faces.size());
   json["optimization"] = std::string(optimizationName(options.optimization));
   json["optimization_iterations"] = report.coordinates.iterations;
+  json["optimization_refinement_sweeps"] = report.coordinates.refinement_sweeps;
   nlohmann::ordered_json& timings = json["timings_ms"];
   const double total = timings["total"].get<double>();
   timings.erase("total");

@@ -85,13 +85,15 @@ void Rebuilder::run(RebuildRequest request) {
       result.timings_ms = report.polycube.timings_ms;
       polycube_ = report.polycube.polycube;
       polycube_positions_ = report.polycube_positions;
+      polycube_optimization_ = options.optimization;
       result.timings_ms.emplace_back("coordinates", report.coordinates.milliseconds);
     } else {
       stage("tiles");
       report.polycube.polycube = polycube_;
       report.polycube_positions = polycube_positions_;
       // The reused coordinates decide the asset's optimization, whatever the request says.
-      options.optimization = polycube_positions_.empty() ? Optimization::None : Optimization::Relax;
+      options.optimization =
+          polycube_positions_.empty() ? Optimization::None : polycube_optimization_;
       report.tiles = buildTileSet(polycube_.surface, request.texture, options.tiles,
                                   &report.tile_timings, tile_progress);
     }

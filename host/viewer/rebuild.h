@@ -74,6 +74,7 @@ class Rebuilder {
   // Worker-owned while a job runs: the polycube that Tiles and Naive jobs reuse.
   Polycube polycube_;
   std::vector<glm::vec3> polycube_positions_;
+  Optimization polycube_optimization_ = Optimization::None;  // what made polycube_positions_
   mutable std::mutex mutex_;
   RebuildProgress progress_;
   std::optional<RebuildResult> result_;
