@@ -2,12 +2,14 @@
 // deterministic, and the map's distortion drops against raw positions on real meshes.
 #include <algorithm>
 #include <cstdio>
+#include <string>
 
 #include <gtest/gtest.h>
 
+#include "core/error.h"
 #include "eval/surface_sampling.h"
-#include "mapping/polycube_coordinates.h"
 #include "mapping/polycell_map.h"
+#include "mapping/polycube_coordinates.h"
 #include "pipeline/build_pipeline.h"
 #include "support/test_support.h"
 
@@ -159,6 +161,41 @@ TEST_P(PolycubeCoordinates, FullRefinementLowersTheRenderedDistortion) {
     EXPECT_GE(d.scale_p05, 0.5);
     EXPECT_LE(d.scale_p95, 2.5);
   }
+}
+
+TEST(PolycubeCoordinatesOptions, OutOfRangeIsRefusedWithTheValue) {
+  const Mesh mesh = test::loadSharedMesh("sphere");
+  const Image texture = loadImage(test::sharedAsset("textures/gimp-walnut.png"));
+  const PolycellTables tables = buildPolycellTables(test::buildTestAsset(mesh, texture, 8), &mesh);
+  auto refused = [&](PolycubeCoordinatesOptions options, const std::string& message) {
+    try {
+      optimizePolycubeCoordinates(mesh, tables, options);
+      ADD_FAILURE() << "accepted: " << message;
+    } catch (const Error& error) {
+      EXPECT_NE(std::string(error.what()).find(message), std::string::npos) << error.what();
+    }
+  };
+  PolycubeCoordinatesOptions options;
+  options.iterations = -1;
+  refused(options, "relaxation iterations must be in [0, 10000], not -1");
+  options = {};
+  options.step = 0.0;
+  refused(options, "relaxation step must be in (0, 1]");
+  options = {};
+  options.refinement_sweeps = 10001;
+  refused(options, "refinement sweeps must be in [0, 10000], not 10001");
+  options = {};
+  options.refinement_max_step = 0.0;
+  refused(options, "refinement step bound must be positive");
+  options = {};
+  options.threads = -2;
+  refused(options, "relaxation threads must be >= 0, not -2");
+  options = {};
+  options.max_scale = 0.5;
+  refused(options, "scale bounds");
+  EXPECT_THROW(parseOptimization("fast"), Error);
+  EXPECT_EQ(parseOptimization("full"), Optimization::Full);
+  EXPECT_EQ(optimizationName(Optimization::Full), "full");
 }
 
 INSTANTIATE_TEST_SUITE_P(SharedMeshes, PolycubeCoordinates,

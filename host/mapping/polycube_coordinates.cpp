@@ -111,11 +111,7 @@ std::vector<glm::dvec3> vertexNormals(const Mesh& mesh) {
   return sums;
 }
 
-// The optimization of a mesh whose vertices are in Morton order (spatially coherent index
-// ranges).
-std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& tables,
-                                       const PolycubeCoordinatesOptions& options,
-                                       PolycubeCoordinatesStats* stats) {
+void validate(const PolycubeCoordinatesOptions& options) {
   if (options.iterations < 0 || options.iterations > 10000)
     throw Error("relaxation iterations must be in [0, 10000], not " +
                 std::to_string(options.iterations));
@@ -131,6 +127,13 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
     throw Error("relaxation threads must be >= 0, not " + std::to_string(options.threads));
   if (!(options.min_scale > 0.0 && options.min_scale <= 1.0 && options.max_scale >= 1.0))
     throw Error("relaxation scale bounds must satisfy 0 < min_scale <= 1 <= max_scale");
+}
+
+// The optimization of a mesh whose vertices are in Morton order (spatially coherent index
+// ranges).
+std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& tables,
+                                       const PolycubeCoordinatesOptions& options,
+                                       PolycubeCoordinatesStats* stats) {
   const glm::dvec3 origin(tables.uniforms.origin);
   const double cube_size = 1.0 / double(tables.uniforms.origin.w);
   auto toObject = [&](const glm::dvec3& g) { return origin + g * cube_size; };
@@ -211,10 +214,10 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   // similarity closest to it with bounded scale (local step). For images on one face that is
   // the map the renderer applies; across a polycube edge the image chord stands in for the
   // unfolded triangle, which the cell projection of a small triangle near the edge is close
-  // to. The global step is one Gauss-Seidel sweep in vertex order: each vertex moves to the
-  // minimizer of its triangles' energy (a 3D point; the Hessian is a multiple of the identity,
-  // so within a flat face its projection is the constrained minimizer) and back onto the
-  // surface through its cell. Sequential: deterministic.
+  // to. The global step is one Gauss-Seidel sweep (in the order below): each vertex moves to
+  // the minimizer of its triangles' energy (a 3D point; the Hessian is a multiple of the
+  // identity, so within a flat face its projection is the constrained minimizer) and back onto
+  // the surface through its cell.
   //
   // Vertex v's gradient is sum over its corners (t, c) of area_t (J_t - T_t) g_c, and
   // J_t g_c = sum_i x_i (g_i . g_c): so each corner keeps the weights area_t (g_i . g_c) of its
@@ -434,6 +437,7 @@ std::vector<glm::vec3> optimizePolycubeCoordinates(const Mesh& mesh, const Polyc
                                                    const PolycubeCoordinatesOptions& options,
                                                    PolycubeCoordinatesStats* stats) {
   const auto start = std::chrono::steady_clock::now();
+  validate(options);
   // The work runs on a copy renumbered in Morton order: neighbours near in memory, and index
   // ranges that are compact patches (the parallel blocks). Triangles follow their first
   // vertex. The result does not depend on the thread count, only on this order.
