@@ -71,12 +71,24 @@ Distortion measure(const Mesh& mesh, const PolycellTables& tables, const std::ve
 
 class PolycubeCoordinates : public ::testing::TestWithParam<std::tuple<std::string, int>> {};
 
+// A shared mesh's asset (walnut tiles) at a resolution and its lookup tables.
+struct Scene {
+  Mesh mesh;
+  PolytileAsset asset;
+  PolycellTables tables;
+  Scene(const std::string& name, int resolution) : mesh(test::loadSharedMesh(name)) {
+    asset = test::buildTestAsset(mesh, loadImage(test::sharedAsset("textures/gimp-walnut.png")),
+                                 resolution);
+    tables = buildPolycellTables(asset, &mesh);
+  }
+};
+
 TEST_P(PolycubeCoordinates, OnTheSurfaceAndLessDistorted) {
   const auto& [name, resolution] = GetParam();
-  const Mesh mesh = test::loadSharedMesh(name);
-  const Image texture = loadImage(test::sharedAsset("textures/gimp-walnut.png"));
-  const PolytileAsset asset = test::buildTestAsset(mesh, texture, resolution);
-  const PolycellTables tables = buildPolycellTables(asset, &mesh);
+  const Scene scene(name, resolution);
+  const Mesh& mesh = scene.mesh;
+  const PolytileAsset& asset = scene.asset;
+  const PolycellTables& tables = scene.tables;
   PolycubeCoordinatesStats stats;
   const std::vector<glm::vec3> positions = optimizePolycubeCoordinates(mesh, tables, {}, &stats);
   ASSERT_EQ(positions.size(), mesh.positions.size());
@@ -130,10 +142,10 @@ TEST_P(PolycubeCoordinates, OnTheSurfaceAndLessDistorted) {
 // 95th percentile and in compressed area. The same on any thread count.
 TEST_P(PolycubeCoordinates, FullRefinementLowersTheRenderedDistortion) {
   const auto& [name, resolution] = GetParam();
-  const Mesh mesh = test::loadSharedMesh(name);
-  const Image texture = loadImage(test::sharedAsset("textures/gimp-walnut.png"));
-  const PolytileAsset asset = test::buildTestAsset(mesh, texture, resolution);
-  const PolycellTables tables = buildPolycellTables(asset, &mesh);
+  const Scene scene(name, resolution);
+  const Mesh& mesh = scene.mesh;
+  const PolytileAsset& asset = scene.asset;
+  const PolycellTables& tables = scene.tables;
   const PolycubeCoordinatesOptions full = coordinatesOptionsFor(Optimization::Full);
   EXPECT_EQ(full.refinement_sweeps, kFullRefinementSweeps);
   EXPECT_EQ(coordinatesOptionsFor(Optimization::Relax, full).refinement_sweeps, 0);
@@ -164,9 +176,9 @@ TEST_P(PolycubeCoordinates, FullRefinementLowersTheRenderedDistortion) {
 }
 
 TEST(PolycubeCoordinatesOptions, OutOfRangeIsRefusedWithTheValue) {
-  const Mesh mesh = test::loadSharedMesh("sphere");
-  const Image texture = loadImage(test::sharedAsset("textures/gimp-walnut.png"));
-  const PolycellTables tables = buildPolycellTables(test::buildTestAsset(mesh, texture, 8), &mesh);
+  const Scene scene("sphere", 8);
+  const Mesh& mesh = scene.mesh;
+  const PolycellTables& tables = scene.tables;
   auto refused = [&](PolycubeCoordinatesOptions options, const std::string& message) {
     try {
       optimizePolycubeCoordinates(mesh, tables, options);
