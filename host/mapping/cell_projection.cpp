@@ -1,5 +1,6 @@
 #include "mapping/cell_projection.h"
 
+#include <array>
 #include <cmath>
 #include <utility>
 
@@ -218,28 +219,59 @@ CellProjection projectCanonical(CellClass cell_class, const glm::dvec3& q,
   return result;
 }
 
+namespace {
+
+// A cube symmetry as projectInCell applies it: the signed permutation taking canonical-frame
+// offsets to cell-frame offsets and back (its transpose: exact), and where it sends each axis
+// and octant. Built once from cubeSymmetries().
+struct SymmetryFrame {
+  glm::dmat3 to_cell{1.0}, to_canonical{1.0};
+  std::array<int, 3> axis{};
+  std::array<uint8_t, 8> octant{};
+};
+
+const std::array<SymmetryFrame, kCubeSymmetryCount>& symmetryFrames() {
+  static const std::array<SymmetryFrame, kCubeSymmetryCount> frames = [] {
+    std::array<SymmetryFrame, kCubeSymmetryCount> built{};
+    for (int s = 0; s < kCubeSymmetryCount; ++s) {
+      const glm::mat<3, 3, int>& symmetry = cubeSymmetries()[size_t(s)].matrix;
+      SymmetryFrame& frame = built[size_t(s)];
+      frame.to_cell = glm::dmat3(symmetry);
+      frame.to_canonical = glm::transpose(frame.to_cell);
+      for (int axis = 0; axis < 3; ++axis)
+        for (int row = 0; row < 3; ++row)
+          if (symmetry[axis][row] != 0) frame.axis[size_t(axis)] = row;
+      for (int octant = 0; octant < 8; ++octant) {
+        const glm::dvec3 offset((octant & 1) ? 1.0 : -1.0, (octant & 2) ? 1.0 : -1.0,
+                                (octant & 4) ? 1.0 : -1.0);
+        const glm::dvec3 cell_offset = frame.to_cell * offset;
+        frame.octant[size_t(octant)] =
+            uint8_t((cell_offset.x > 0 ? 1 : 0) | (cell_offset.y > 0 ? 2 : 0) |
+                    (cell_offset.z > 0 ? 4 : 0));
+      }
+    }
+    return built;
+  }();
+  return frames;
+}
+
+}  // namespace
+
 CellProjection projectInCell(uint8_t pattern, const glm::dvec3& q, ProjectionJacobian jacobian) {
   const CellConfig& config = cellConfig(pattern);
   if (!isManifoldClass(config.cell_class)) return invalidProjection(q);
   // The symmetry maps canonical-frame offsets to cell-frame offsets; it is a signed permutation,
   // so its inverse is its transpose and every transform below is exact.
-  const glm::mat<3, 3, int>& symmetry = cubeSymmetries()[config.symmetry].matrix;
-  const glm::dmat3 to_cell(symmetry);
-  CellProjection canonical =
-      projectCanonical(config.cell_class, glm::transpose(to_cell) * q, jacobian);
+  const SymmetryFrame& frame = symmetryFrames()[config.symmetry];
+  CellProjection canonical = projectCanonical(config.cell_class, frame.to_canonical * q, jacobian);
   if (!canonical.valid) return invalidProjection(q);
   CellProjection result;
   result.valid = true;
-  result.point = to_cell * canonical.point;
+  result.point = frame.to_cell * canonical.point;
   if (jacobian == ProjectionJacobian::Compute)
-    result.jacobian = to_cell * canonical.jacobian * glm::transpose(to_cell);
-  for (int row = 0; row < 3; ++row)
-    if (symmetry[canonical.axis][row] != 0) result.axis = row;
-  const glm::dvec3 offset((canonical.octant & 1) ? 1.0 : -1.0, (canonical.octant & 2) ? 1.0 : -1.0,
-                          (canonical.octant & 4) ? 1.0 : -1.0);
-  const glm::dvec3 cell_offset = to_cell * offset;
-  result.octant = (cell_offset.x > 0 ? 1 : 0) | (cell_offset.y > 0 ? 2 : 0) |
-                  (cell_offset.z > 0 ? 4 : 0);
+    result.jacobian = frame.to_cell * canonical.jacobian * frame.to_canonical;
+  result.axis = frame.axis[size_t(canonical.axis)];
+  result.octant = frame.octant[size_t(canonical.octant)];
   // Complement: same surface, solid and empty swapped; the solid side is across the facelet.
   if (config.complement) result.octant ^= 1 << result.axis;
   return result;
