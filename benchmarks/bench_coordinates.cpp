@@ -5,7 +5,6 @@
 // All use every core, as a build does.
 #include <algorithm>
 #include <chrono>
-#include <map>
 #include <string>
 #include <vector>
 
@@ -37,20 +36,15 @@ void coordinatesAgainstSynthesis(benchmark::State& state, const std::string& nam
   BuildOptions options;
   options.polycube.grid.resolution = resolution;
   options.polycube.voxelizer = Voxelizer::Cpu;
-  const PolycubeReport polycube = runPolycubePipeline(mesh, options.polycube, nullptr);
-  PolytileAsset geometry;  // the tables need the polycube only, as in runBuildPipeline
-  geometry.grid = polycube.polycube.grid;
-  geometry.occupancy = polycube.polycube.occupancy;
-  geometry.surface = polycube.polycube.surface;
-  geometry.faces.assign(geometry.surface.faces.size(), AssetFace{});
-  const PolycellTables tables = buildPolycellTables(geometry, &mesh);
+  const Polycube polycube = runPolycubePipeline(mesh, options.polycube, nullptr).polycube;
+  const PolycellTables tables = polycubeTables(polycube, mesh);
 
   std::vector<double> optimization_ms, synthesis_ms, full_ms;
   const PolycubeCoordinatesOptions full = coordinatesOptionsFor(Optimization::Full);
   PolycubeCoordinatesStats stats;
   for (auto _ : state) {
     auto start = std::chrono::steady_clock::now();
-    const TileSet tiles = buildTileSet(geometry.surface, texture, options.tiles);
+    const TileSet tiles = buildTileSet(polycube.surface, texture, options.tiles);
     synthesis_ms.push_back(millisecondsSince(start));
     benchmark::DoNotOptimize(tiles.tiles.data());
     start = std::chrono::steady_clock::now();

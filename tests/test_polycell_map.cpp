@@ -94,17 +94,12 @@ TEST(PolycellMap, TablesScaleWithTheSurface) {
     PolycubePipelineOptions options;
     options.grid.resolution = resolution;
     options.voxelizer = Voxelizer::Cpu;
-    const PolycubeReport report = runPolycubePipeline(mesh, options, nullptr);
-    PolytileAsset asset;
-    asset.grid = report.polycube.grid;
-    asset.occupancy = report.polycube.occupancy;
-    asset.surface = report.polycube.surface;
-    asset.faces.assign(asset.surface.faces.size(), AssetFace{});
-    const PolycellTables tables = buildPolycellTables(asset, &mesh);
-    const double per_face = double(tables.stats.bytes) / double(asset.surface.faces.size());
-    std::printf("bunny %d: %zu faces, %llu table bytes (%.1f per face), dense grid %llu bytes\n", resolution,
-                asset.surface.faces.size(), (unsigned long long)tables.stats.bytes, per_face,
-                (unsigned long long)tables.stats.dense_bytes);
+    const Polycube polycube = runPolycubePipeline(mesh, options, nullptr).polycube;
+    const PolycellTables tables = polycubeTables(polycube, mesh);
+    const double per_face = double(tables.stats.bytes) / double(polycube.surface.faces.size());
+    std::printf("bunny %d: %zu faces, %llu table bytes (%.1f per face), dense grid %llu bytes\n",
+                resolution, polycube.surface.faces.size(), (unsigned long long)tables.stats.bytes,
+                per_face, (unsigned long long)tables.stats.dense_bytes);
     EXPECT_LT(per_face, 400.0);
     // Volume-bound storage would grow ~4x per face from 32 to 128 (faces ~ n^2, volume ~ n^3).
     if (resolution == 32) {

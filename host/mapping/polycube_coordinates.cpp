@@ -314,6 +314,7 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   // Hessian is rank 2: regularized), at most max_step cubes long, and back onto the surface.
   struct PointTarget {
     glm::dmat3x2 f{0.0};  // d face_uv / d object position at the point's attribute
+    glm::dmat3 ftf{0.0};  // F^T F, shared by the Hessians of the triangle's three vertices
     glm::dmat2 s{0.0};    // the target similarity of F J
     double weight = 0.0;  // area / 3; 0: no target (unmapped or degenerate)
   };
@@ -344,6 +345,7 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
           const double k = std::clamp(q, face_low, face_high) / q;
           PointTarget& target = point_targets[3 * t + p];
           target.f = point.face_jacobian;
+          target.ftf = glm::transpose(target.f) * target.f;
           target.s = glm::dmat2(glm::dvec2(k * qx, k * qy), glm::dvec2(-k * qy, k * qx));
           target.weight = f.area / 3.0;
         }
@@ -361,9 +363,8 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
         for (int p = 0; p < 3; ++p) {
           const PointTarget& target = point_targets[3 * t + p];
           if (!(target.weight > 0.0)) continue;
-          const glm::dmat2x3 f_transposed = glm::transpose(target.f);
-          gradient += target.weight * (f_transposed * ((target.f * j - target.s) * g));
-          hessian += target.weight * glm::dot(g, g) * (f_transposed * target.f);
+          gradient += target.weight * (glm::transpose(target.f) * ((target.f * j - target.s) * g));
+          hessian += target.weight * glm::dot(g, g) * target.ftf;
         }
       }
       const double trace = hessian[0][0] + hessian[1][1] + hessian[2][2];
@@ -439,7 +440,7 @@ std::vector<glm::vec3> optimizePolycubeCoordinates(const Mesh& mesh, const Polyc
   const auto start = std::chrono::steady_clock::now();
   validate(options);
   // The work runs on a copy renumbered in Morton order: neighbours near in memory, and index
-  // ranges that are compact patches (the parallel blocks). Triangles follow their first
+  // ranges that are compact patches (the parallel blocks). Triangles follow their lowest
   // vertex. The result does not depend on the thread count, only on this order.
   const std::vector<uint32_t> order = mortonOrder(mesh);
   std::vector<uint32_t> renumber(order.size());

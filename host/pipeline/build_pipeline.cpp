@@ -11,6 +11,15 @@
 
 namespace polytile {
 
+PolycellTables polycubeTables(const Polycube& polycube, const Mesh& mesh) {
+  PolytileAsset geometry;
+  geometry.grid = polycube.grid;
+  geometry.occupancy = polycube.occupancy;
+  geometry.surface = polycube.surface;
+  geometry.faces.assign(geometry.surface.faces.size(), AssetFace{});
+  return buildPolycellTables(geometry, &mesh);
+}
+
 BuildReport runBuildPipeline(const Mesh& mesh, const Image& texture, const BuildOptions& options,
                              gpu::Context* context,
                              const std::function<void(size_t done, size_t total)>& progress) {
@@ -28,16 +37,9 @@ BuildReport runBuildPipeline(const Mesh& mesh, const Image& texture, const Build
   report.tiles = buildTileSet(report.polycube.polycube.surface, texture, options.tiles,
                               &report.tile_timings, progress);
   if (options.optimization != Optimization::None) {
-    // The mapping needs the polycube only, not the tiles.
-    PolytileAsset geometry;
-    geometry.grid = report.polycube.polycube.grid;
-    geometry.occupancy = report.polycube.polycube.occupancy;
-    geometry.surface = report.polycube.polycube.surface;
-    geometry.faces.assign(geometry.surface.faces.size(), AssetFace{});
-    const PolycellTables tables = buildPolycellTables(geometry, &mesh);
     report.polycube_positions = optimizePolycubeCoordinates(
-        mesh, tables, coordinatesOptionsFor(options.optimization, options.coordinates),
-        &report.coordinates);
+        mesh, polycubeTables(report.polycube.polycube, mesh),
+        coordinatesOptionsFor(options.optimization, options.coordinates), &report.coordinates);
   }
   return report;
 }

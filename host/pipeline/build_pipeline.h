@@ -28,6 +28,11 @@ struct BuildReport {
   PolycubeCoordinatesStats coordinates;
 };
 
+// The polycell lookup tables of a polycube alone (no tiles: every face reads tile 0), with the
+// fallback records of `mesh`, the mesh it was built from: what the polycube coordinates are
+// optimized through.
+PolycellTables polycubeTables(const Polycube& polycube, const Mesh& mesh);
+
 // Runs the polycube pipeline, then the tile set on its surface. progress(done, total) reports
 // tile synthesis on the calling thread.
 BuildReport runBuildPipeline(const Mesh& mesh, const Image& texture, const BuildOptions& options,
