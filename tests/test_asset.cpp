@@ -107,9 +107,10 @@ TEST(Asset, VersionOneStillLoads) {
   EXPECT_EQ(again.occupancy.solid, old.occupancy.solid);
   EXPECT_EQ(again.mip_texels, old.mip_texels);
 
-  // Version 2 bytes less the section ("none" string: 4 + 4 bytes, count: 8), marked version 1.
+  // Current bytes less the section ("none" string: 4 + 4 bytes, subdivision edge 0: 8, count:
+  // 8), marked version 1.
   const std::vector<uint8_t> current = serializeAsset(withPositions(0));
-  std::vector<uint8_t> v1(current.begin(), current.end() - 8 - 16);
+  std::vector<uint8_t> v1(current.begin(), current.end() - 8 - 24);
   v1.resize(v1.size() + 8);
   const uint32_t one = 1;
   std::memcpy(v1.data() + 8, &one, 4);
@@ -134,11 +135,11 @@ TEST(Asset, PolycubePositionsAreChecked) {
     return errorOf(resealed(patched));
   };
   const std::string wrong = patchedCount(vertices - 1);
-  EXPECT_NE(wrong.find(std::to_string(vertices - 1) + " polycube positions for a mesh of " +
+  EXPECT_NE(wrong.find(std::to_string(vertices - 1) + " polycube positions for a mapped mesh of " +
                        std::to_string(vertices) + " vertices"),
             std::string::npos)
       << wrong;
-  EXPECT_NE(patchedCount(uint64_t(1) << 60).find("polycube positions for a mesh of"),
+  EXPECT_NE(patchedCount(uint64_t(1) << 60).find("polycube positions for a mapped mesh of"),
             std::string::npos);
   EXPECT_EQ(patchedCount(vertices), "");
 
@@ -154,6 +155,81 @@ TEST(Asset, PolycubePositionsAreChecked) {
   std::vector<uint8_t> cut(bytes.begin(), bytes.end() - 8 - 6);
   cut.resize(cut.size() + 8);
   EXPECT_NE(errorOf(resealed(cut)).find("truncated"), std::string::npos) << errorOf(resealed(cut));
+}
+
+// Version 2 (positions, no subdivision fields) still loads, its positions of the mesh itself.
+TEST(Asset, VersionTwoStillLoads) {
+  const size_t vertices = test::loadSharedMesh("sphere").positions.size();
+  const PolytileAsset with_positions = withPositions(vertices);
+  const std::vector<uint8_t> current = serializeAsset(with_positions);
+  // The subdivision edge (8 bytes) sits before the count and the positions.
+  const size_t edge_offset = current.size() - 8 - 12 * vertices - 8 - 8;
+  std::vector<uint8_t> v2(current.begin(), current.begin() + std::ptrdiff_t(edge_offset));
+  v2.insert(v2.end(), current.begin() + std::ptrdiff_t(edge_offset + 8), current.end());
+  const uint32_t two = 2;
+  std::memcpy(v2.data() + 8, &two, 4);
+  const PolytileAsset old = parseAsset(resealed(v2), "v2.ptl");
+  EXPECT_EQ(old.subdivision_edge, 0.0);
+  EXPECT_EQ(old.polycube_positions, with_positions.polycube_positions);
+  EXPECT_EQ(serializeAsset(old), current);
+}
+
+// A build with --optimize full maps the mesh subdivided (sphere at 12 cubes: edges of about a
+// cube): the asset records the subdivision, its positions are per subdivided vertex, and
+// assetMesh remakes the same subdivision from the mesh.
+TEST(Asset, RoundTripsASubdivision) {
+  const Mesh mesh = test::loadSharedMesh("sphere");
+  BuildOptions options;
+  options.polycube.grid.resolution = 12;
+  options.polycube.voxelizer = Voxelizer::Cpu;
+  options.tiles.tile_size = 32;
+  options.optimization = Optimization::Full;
+  EXPECT_EQ(subdivisionEdgeFor(options), kFullSubdivisionEdge);
+  const BuildReport report = runBuildPipeline(
+      mesh, loadImage(test::sharedAsset("textures/gimp-walnut.png")), options, nullptr);
+  const PolytileAsset asset = makeAsset(mesh, report, options);
+  EXPECT_EQ(asset.subdivision_edge, kFullSubdivisionEdge);
+  ASSERT_GT(report.mapped_mesh.positions.size(), mesh.positions.size());
+  EXPECT_EQ(asset.polycube_positions.size(), report.mapped_mesh.positions.size());
+  EXPECT_EQ(asset.subdivided, fingerprintMesh(report.mapped_mesh));
+  EXPECT_EQ(asset.mesh, fingerprintMesh(mesh));
+
+  const std::vector<uint8_t> bytes = serializeAsset(asset);
+  const PolytileAsset loaded = parseAsset(bytes, "memory");
+  EXPECT_EQ(loaded.subdivision_edge, asset.subdivision_edge);
+  EXPECT_EQ(loaded.subdivided, asset.subdivided);
+  EXPECT_EQ(loaded.polycube_positions, asset.polycube_positions);
+  EXPECT_EQ(serializeAsset(loaded), bytes);
+  const Mesh mapped = assetMesh(loaded, mesh, "test");
+  EXPECT_EQ(mapped.positions, report.mapped_mesh.positions);
+  EXPECT_EQ(mapped.triangles, report.mapped_mesh.triangles);
+  EXPECT_EQ(buildOptionsOf(loaded).subdivision_edge, kFullSubdivisionEdge);
+
+  // Another mesh, or a subdivision this polytile does not make, is refused with a message.
+  Mesh other = mesh;
+  other.positions[0].x += 1e-3f;
+  EXPECT_THROW(assetMesh(loaded, other, "test"), Error);
+  PolytileAsset foreign = loaded;
+  foreign.subdivided.hash ^= 1;
+  try {
+    assetMesh(foreign, mesh, "render");
+    ADD_FAILURE() << "a foreign subdivision was accepted";
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what()).find("render: the asset's subdivision of the mesh"),
+              std::string::npos)
+        << error.what();
+  }
+  // The positions count must be the subdivided mesh's.
+  PolytileAsset short_positions = loaded;
+  short_positions.polycube_positions.resize(mesh.positions.size());
+  EXPECT_THROW(serializeAsset(short_positions), Error);
+  // Without an optimization nothing is subdivided, whatever the edge asked.
+  options.optimization = Optimization::None;
+  options.subdivision_edge = 0.3;
+  EXPECT_EQ(subdivisionEdgeFor(options), 0.0);
+  options.optimization = Optimization::Relax;
+  options.subdivision_edge = -1.0;
+  EXPECT_EQ(subdivisionEdgeFor(options), 0.0) << "relax maps the mesh itself by default";
 }
 
 TEST(Asset, EveryTruncationIsRefused) {

@@ -241,6 +241,67 @@ TEST(Cli, BuildIsDeterministicWhateverTheThreadCount) {
   EXPECT_NE(full_one, one);
 }
 
+// --optimize full maps the mesh subdivided; render, eval and export redo the subdivision from
+// the mesh and use it. --subdivide sets it or turns it off; a bad value fails cleanly.
+TEST(Cli, AFullBuildMapsItsSubdivisionEverywhere) {
+  const fs::path dir = test::scratchDir("cli_subdivision");
+  const std::string mesh = test::sharedAsset("meshes/sphere.obj").string();
+  const std::string texture = test::sharedAsset("textures/gimp-walnut.png").string();
+  const fs::path asset = dir / "full.ptl", stats = dir / "build.json";
+  const RunResult built =
+      runCli("build --mesh '" + mesh + "' --texture '" + texture + "' --resolution 12 --cpu " +
+             "--tile-size 32 --optimize full -o '" + asset.string() + "' --stats '" +
+             stats.string() + "'");
+  ASSERT_EQ(built.exit_code, 0) << built.output;
+  EXPECT_NE(built.output.find("(the mesh subdivided to edges of at most 0.3 cubes)"),
+            std::string::npos)
+      << built.output;
+  std::ifstream stats_file(stats);
+  const std::string text((std::istreambuf_iterator<char>(stats_file)),
+                         std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("\"subdivision_edge\": 0.3"), std::string::npos) << text;
+  EXPECT_EQ(text.find("\"mapped_vertices\": 642,"), std::string::npos) << "subdivided: " << text;
+
+  const fs::path picture = dir / "full.png", render_stats = dir / "render.json";
+  const RunResult rendered = runCli("render --mesh '" + mesh + "' --asset '" + asset.string() +
+                                    "' --width 96 --height 64 -o '" + picture.string() +
+                                    "' --stats '" + render_stats.string() + "'");
+  EXPECT_EQ(rendered.exit_code, 0) << rendered.output;
+  EXPECT_TRUE(fs::exists(picture));
+  std::ifstream render_file(render_stats);
+  const std::string render_text((std::istreambuf_iterator<char>(render_file)),
+                                std::istreambuf_iterator<char>());
+  EXPECT_NE(render_text.find("\"optimization\": \"full\""), std::string::npos) << render_text;
+  const RunResult evaluated =
+      runCli("eval --mesh '" + mesh + "' --asset '" + asset.string() +
+             "' --samples 2000 --stats '" + (dir / "eval.json").string() + "'");
+  EXPECT_EQ(evaluated.exit_code, 0) << evaluated.output;
+  const RunResult exported = runCli("export --mesh '" + mesh + "' --asset '" + asset.string() +
+                                    "' -o '" + (dir / "full.glb").string() + "'");
+  EXPECT_EQ(exported.exit_code, 0) << exported.output;
+  EXPECT_EQ(exported.output.find("642 vertices"), std::string::npos) << exported.output;
+
+  const fs::path off = dir / "off.ptl";
+  const RunResult unsubdivided =
+      runCli("build --mesh '" + mesh + "' --texture '" + texture + "' --resolution 12 --cpu " +
+             "--tile-size 32 --optimize full --subdivide off -o '" + off.string() + "'");
+  EXPECT_EQ(unsubdivided.exit_code, 0) << unsubdivided.output;
+  EXPECT_NE(unsubdivided.output.find("coordinates: full on 642 vertices, "), std::string::npos)
+      << unsubdivided.output;
+  for (const std::string bad : {"0", "-1", "fine", "0.3x", "100"}) {
+    const fs::path refused = dir / "refused.ptl";
+    const RunResult result =
+        runCli("build --mesh '" + mesh + "' --texture '" + texture + "' --resolution 12 --cpu " +
+               "--optimize full --subdivide '" + bad + "' -o '" + refused.string() + "'");
+    EXPECT_EQ(result.exit_code, 1) << bad << ": " << result.output;
+    EXPECT_NE(result.output.find("--subdivide must be auto, off or a length in cubes"),
+              std::string::npos)
+        << result.output;
+    EXPECT_EQ(std::count(result.output.begin(), result.output.end(), '\n'), 1) << result.output;
+    EXPECT_FALSE(fs::exists(refused));
+  }
+}
+
 TEST(Cli, BadTexturesAndTileSizesFailCleanly) {
   const fs::path dir = test::scratchDir("cli_bad_textures");
   const fs::path brick = test::sharedAsset("textures/gimp-brick.png");  // 96x96

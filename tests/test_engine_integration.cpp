@@ -83,8 +83,11 @@ TEST(EngineIntegration, InstalledPackageRendersTheAssetOnTheCallersDevice) {
   const test::CliResult built =
       test::runCli("build --mesh " + quoted(mesh) + " --texture " +
                    quoted(fs::path(POLYTILE_SOURCE_DIR) / "assets/cobblestone.png") +
-                   " --resolution 16 --tile-size 32 -o " + quoted(asset));
+                   " --resolution 16 --tile-size 32 --optimize full -o " + quoted(asset));
   ASSERT_EQ(built.exit_code, 0) << built.output;
+  // --optimize full maps the mesh subdivided: the example draws polytile::assetMesh's vertices.
+  EXPECT_NE(built.output.find("(the mesh subdivided to edges of at most"), std::string::npos)
+      << built.output;
 
   // Lit: the example's own shading. The test environment sets VK_DRIVER_FILES (lavapipe) and
   // POLYTILE_VALIDATION=1, which the example passes on to its own instance.

@@ -219,6 +219,35 @@ TEST(Export, WithoutPolycubeCoordinatesTheAttributeIsThePosition) {
             b.mesh.positions);
 }
 
+// An asset built with --optimize full maps the mesh subdivided: the .glb holds that mesh, so an
+// engine draws the vertices the polycube positions belong to.
+TEST(Export, ASubdividedAssetExportsTheMeshItMaps) {
+  const Built& b = bangle();
+  BuildOptions options = buildOptionsOf(b.asset);
+  options.polycube.voxelizer = Voxelizer::Cpu;
+  options.optimization = Optimization::Full;
+  options.subdivision_edge = -1.0;  // full's default (the bangle's asset has none)
+  const BuildReport report =
+      runBuildPipeline(b.mesh, loadImage(kAssets / "cobblestone.png"), options, nullptr);
+  const PolytileAsset asset = makeAsset(b.mesh, report, options);
+  ASSERT_GT(asset.subdivision_edge, 0.0);
+  const Mesh mapped = assetMesh(asset, b.mesh, "test");
+  ASSERT_GT(mapped.positions.size(), b.mesh.positions.size());
+  GltfExportStats stats;
+  const Glb glb = parseGlb(exportGltfBinary(b.mesh, asset, &stats));
+  EXPECT_EQ(stats.vertices, mapped.positions.size());
+  EXPECT_EQ(stats.triangles, mapped.triangles.size());
+  const json& primitive = glb.document.at("meshes")[0].at("primitives")[0];
+  const json& attributes = primitive.at("attributes");
+  EXPECT_EQ(accessorValues<glm::vec3>(glb, attributes.at("POSITION"), 5126, "VEC3",
+                                      mapped.positions.size()),
+            mapped.positions);
+  EXPECT_EQ(accessorValues<glm::vec3>(glb, attributes.at("_POLYTILE_POS"), 5126, "VEC3",
+                                      mapped.positions.size()),
+            asset.polycube_positions);
+  EXPECT_EQ(primitive.at("extensions").at("EXT_polytile").at("optimized_positions"), true);
+}
+
 TEST(Export, RefusesAnotherMesh) {
   const Built& b = bangle();
   const Mesh box = test::axisAlignedBox(glm::vec3(-1), glm::vec3(1));

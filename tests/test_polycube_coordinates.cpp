@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "core/mesh_subdivision.h"
 #include "eval/surface_sampling.h"
 #include "mapping/polycell_map.h"
 #include "mapping/polycube_coordinates.h"
@@ -174,6 +175,41 @@ TEST_P(PolycubeCoordinates, FullRefinementLowersTheRenderedDistortion) {
     EXPECT_LE(d.scale_p95, 2.5);
   }
 }
+
+// --optimize full maps the mesh subdivided to edges of kFullSubdivisionEdge cubes. On meshes
+// whose triangles are about a cube or more, where the coordinates of the mesh itself cannot
+// follow the polycube surface (bunny: edges of 0.9 cubes at 32, sphere: 2.4), it meets every
+// distortion goal of the low-distortion mapping (measured: bunny mean 1.27, p95 1.59,
+// compressed 0.07%, area scale 0.89..2.37; sphere 1.24 / 1.49 / 0% / 0.94..2.36).
+class SubdividedCoordinates : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(SubdividedCoordinates, FullMeetsEveryDistortionGoal) {
+  const std::string& name = GetParam();
+  const Scene scene(name, 32);
+  SubdivisionOptions subdivision;
+  subdivision.max_edge = kFullSubdivisionEdge * scene.asset.grid.cube_size;
+  const Mesh mesh = subdivideMesh(scene.mesh, subdivision);
+  const PolycellTables tables = buildPolycellTables(scene.asset, &mesh);
+  PolycubeCoordinatesStats stats;
+  const std::vector<glm::vec3> positions =
+      optimizePolycubeCoordinates(mesh, tables, coordinatesOptionsFor(Optimization::Full), &stats);
+  EXPECT_EQ(stats.unmapped_vertices, 0u);
+  const Distortion raw = measure(mesh, tables, {}, scene.asset.grid.cube_size);
+  const Distortion d = measure(mesh, tables, positions, scene.asset.grid.cube_size);
+  std::printf(
+      "%s 32 subdivided (%zu vertices, %.1f ms): anisotropy mean %.3f -> %.3f, p95 %.3f -> "
+      "%.3f; area scale p05 %.3f, p95 %.3f; compressed %.4f -> %.4f\n",
+      name.c_str(), mesh.positions.size(), stats.milliseconds, raw.anisotropy_mean,
+      d.anisotropy_mean, raw.anisotropy_p95, d.anisotropy_p95, d.scale_p05, d.scale_p95,
+      raw.compressed, d.compressed);
+  EXPECT_LE(d.anisotropy_mean, 1.3);
+  EXPECT_LE(d.anisotropy_p95, 1.8);
+  EXPECT_LE(d.compressed, 0.001);
+  EXPECT_GE(d.scale_p05, 0.5);
+  EXPECT_LE(d.scale_p95, 2.5);
+}
+
+INSTANTIATE_TEST_SUITE_P(CoarseMeshes, SubdividedCoordinates, ::testing::Values("bunny", "sphere"));
 
 TEST(PolycubeCoordinatesOptions, OutOfRangeIsRefusedWithTheValue) {
   const Scene scene("sphere", 8);

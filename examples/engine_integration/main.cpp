@@ -171,8 +171,9 @@ VkShaderModule shaderModule(VkDevice device, const uint32_t* code, size_t bytes)
 }
 
 int run(const char* mesh_path, const char* asset_path, const char* png_path, bool unlit) {
-  const polytile::Mesh mesh = polytile::loadMesh(mesh_path);
   const polytile::PolytileAsset asset = polytile::loadAsset(asset_path);
+  // The vertices the asset's coordinates belong to: the mesh, or its subdivision.
+  const polytile::Mesh mesh = polytile::assetMesh(asset, polytile::loadMesh(mesh_path), mesh_path);
   Engine e;
   createDevice(e);
 

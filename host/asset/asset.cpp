@@ -7,13 +7,15 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/mesh_subdivision.h"
 
 namespace polytile {
 
 namespace {
 
 constexpr char kMagic[8] = {'P', 'O', 'L', 'Y', 'T', 'I', 'L', 'E'};
-// Version 1 files (no polycube coordinates) still load: raw positions, optimization "none".
+// Version 1 files (no polycube coordinates) still load: raw positions, optimization "none";
+// version 2 files (no subdivision) map the mesh itself.
 constexpr uint32_t kOldestAssetVersion = 1;
 
 uint64_t fnv1a(const void* data, size_t size, uint64_t hash = 0xcbf29ce484222325ull) {
@@ -126,12 +128,20 @@ std::vector<uint8_t> serializeAsset(const PolytileAsset& asset) {
   w.put(int32_t(asset.mip_levels));
   w.put(asset.tile_count);
   for (const std::vector<uint8_t>& level : asset.mip_texels) w.putBytes(level);
-  // Version 2: the polycube coordinates.
-  if (!asset.polycube_positions.empty() && asset.polycube_positions.size() != asset.mesh.vertices)
+  // Version 2: the polycube coordinates; version 3: the subdivision they belong to.
+  const uint64_t mapped_vertices =
+      asset.subdivision_edge > 0 ? asset.subdivided.vertices : asset.mesh.vertices;
+  if (!asset.polycube_positions.empty() && asset.polycube_positions.size() != mapped_vertices)
     throw Error("saveAsset: " + std::to_string(asset.polycube_positions.size()) +
-                " polycube positions for a mesh of " + std::to_string(asset.mesh.vertices) +
+                " polycube positions for a mapped mesh of " + std::to_string(mapped_vertices) +
                 " vertices (one per vertex, or none)");
   w.putString(asset.optimization);
+  w.put(asset.subdivision_edge);
+  if (asset.subdivision_edge > 0) {
+    w.put(asset.subdivided.vertices);
+    w.put(asset.subdivided.triangles);
+    w.put(asset.subdivided.hash);
+  }
   w.put(uint64_t(asset.polycube_positions.size()));
   for (const glm::vec3& position : asset.polycube_positions) {
     w.put(position.x);
@@ -221,10 +231,22 @@ PolytileAsset parseAsset(const std::vector<uint8_t>& bytes, const std::string& w
   }
   if (version >= 2) {
     asset.optimization = r.getString();
+    if (version >= 3) {
+      asset.subdivision_edge = r.get<double>();
+      if (!(asset.subdivision_edge >= 0 && asset.subdivision_edge <= 1e6))
+        r.fail("corrupt (subdivision edge out of range)");
+      if (asset.subdivision_edge > 0) {
+        asset.subdivided.vertices = r.get<uint64_t>();
+        asset.subdivided.triangles = r.get<uint64_t>();
+        asset.subdivided.hash = r.get<uint64_t>();
+      }
+    }
+    const uint64_t mapped_vertices =
+        asset.subdivision_edge > 0 ? asset.subdivided.vertices : asset.mesh.vertices;
     const uint64_t count = r.get<uint64_t>();
-    if (count != 0 && count != asset.mesh.vertices)
-      r.fail("corrupt (" + std::to_string(count) + " polycube positions for a mesh of " +
-             std::to_string(asset.mesh.vertices) + " vertices; expected one per vertex, or none)");
+    if (count != 0 && count != mapped_vertices)
+      r.fail("corrupt (" + std::to_string(count) + " polycube positions for a mapped mesh of " +
+             std::to_string(mapped_vertices) + " vertices; expected one per vertex, or none)");
     if (count > r.remaining() / 12) r.fail("truncated (polycube positions)");
     asset.polycube_positions.resize(size_t(count));
     for (uint64_t v = 0; v < count; ++v) {
@@ -271,6 +293,19 @@ void checkAssetMesh(const PolytileAsset& asset, const Mesh& mesh, const std::str
               " vertices, " + std::to_string(asset.mesh.triangles) + " triangles; this one has " +
               std::to_string(fingerprint.vertices) + " and " + std::to_string(fingerprint.triangles) +
               (same_counts ? ", other positions)" : ")"));
+}
+
+Mesh assetMesh(const PolytileAsset& asset, const Mesh& mesh, const std::string& what) {
+  checkAssetMesh(asset, mesh, what);
+  if (!(asset.subdivision_edge > 0)) return mesh;
+  SubdivisionOptions options;
+  options.max_edge = asset.subdivision_edge * asset.grid.cube_size;
+  Mesh subdivided = subdivideMesh(mesh, options);
+  if (fingerprintMesh(subdivided) != asset.subdivided)
+    throw Error(what + ": the asset's subdivision of the mesh (" +
+                std::to_string(asset.subdivided.vertices) + " vertices) is not this polytile's (" +
+                std::to_string(subdivided.positions.size()) + "); rebuild it with polytile build");
+  return subdivided;
 }
 
 }  // namespace polytile

@@ -14,7 +14,7 @@
 
 namespace polytile {
 
-inline constexpr uint32_t kAssetVersion = 2;
+inline constexpr uint32_t kAssetVersion = 3;
 
 struct AssetBuildParameters {
   int resolution = 0;       // 0 when built from an explicit cube size
@@ -44,6 +44,12 @@ struct PolytileAsset;
 // "bunny.ptl", ...).
 void checkAssetMesh(const PolytileAsset& asset, const Mesh& mesh, const std::string& what);
 
+// The mesh whose vertices the asset's polycube positions belong to: `mesh` itself, or its
+// subdivision when the asset was built with one (PolytileAsset::subdivision_edge). Checks `mesh`
+// as checkAssetMesh does, and the subdivision against the one the asset recorded. Throws
+// polytile::Error naming `what`.
+Mesh assetMesh(const PolytileAsset& asset, const Mesh& mesh, const std::string& what);
+
 struct AssetFace {
   uint32_t tile = 0;
   uint8_t rotation = 0;  // face texel x = stored texel at x turned counter-clockwise this often
@@ -63,16 +69,21 @@ struct PolytileAsset {
   // Per level l: tile_count tiles of ((T + 2G) >> l)^2 RGBA8 sRGB texels, rows bottom-up.
   std::vector<std::vector<uint8_t>> mip_texels;
 
-  // Optimized polycube coordinates (_POLYTILE_POS): one object-space position per mesh vertex
-  // (mesh.vertices of them), mapped instead of the raw position; empty = raw positions.
+  // Optimized polycube coordinates (_POLYTILE_POS): one object-space position per vertex of the
+  // mapped mesh (assetMesh: the mesh, or its subdivision), mapped instead of the raw position;
+  // empty = raw positions.
   std::vector<glm::vec3> polycube_positions;
   std::string optimization = "none";  // how they were made (Optimization names)
+  // Version 3: the mapped mesh is the mesh subdivided to edges of at most this many cubes
+  // (subdivideMesh), whose fingerprint is `subdivided`; 0 = the mesh itself.
+  double subdivision_edge = 0.0;
+  MeshFingerprint subdivided;
 
   int storedSize(int level) const { return (tile_size + 2 * gutter) >> level; }
 };
 
 // Writes atomically. Throws polytile::Error on I/O failure or when polycube_positions holds
-// neither 0 nor mesh.vertices positions.
+// neither 0 nor one position per vertex of the mapped mesh.
 void saveAsset(const PolytileAsset& asset, const std::filesystem::path& path);
 
 // Reads and validates the whole file: magic, version, sizes, checksum, consistency of the

@@ -64,6 +64,7 @@ struct BuildCommand {
   std::string up = "y";
   bool naive = false;
   std::string optimize = "relax";
+  std::string subdivide = "auto";
   int threads = 0;
   std::string dump_tiles;
   std::string dump_net;
@@ -116,6 +117,10 @@ void addBuildOptions(CLI::App& command, BuildCommand& options, bool texture_requ
                   "polycube coordinates per mesh vertex: relax (low distortion), full (lower "
                   "still, about twice the time) or none (map the raw positions)")
       ->check(CLI::IsMember({"none", "relax", "full"}));
+  command.add_option("--subdivide", options.subdivide,
+                     "map the mesh subdivided to edges of at most CUBES cubes (the coordinates, "
+                     "the render and the export use it): auto (0.3 with full, off otherwise), "
+                     "off, or CUBES");
   command.add_option("--threads", options.threads, "worker threads (default: all cores)");
   command.add_option("--dump-tiles", options.dump_tiles, "write every tile as a PNG into DIR");
   command.add_option("--dump-net", options.dump_net, "write an unfolded picture of tiled cubes (PNG)");
@@ -130,6 +135,23 @@ PolycubePipelineOptions pipelineOptions(const PolycubeCommand& command, const Co
   options.verify = command.verify;
   options.max_memory = common.max_memory.empty() ? 0 : parseByteSize(common.max_memory);
   return options;
+}
+
+// --subdivide: auto -> -1 (the optimization's default), off -> 0, else a length in cubes.
+double parseSubdivision(const std::string& text) {
+  if (text == "auto") return -1.0;
+  if (text == "off") return 0.0;
+  size_t end = 0;
+  double cubes = 0.0;
+  try {
+    cubes = std::stod(text, &end);
+  } catch (const std::exception&) {
+    end = 0;
+  }
+  if (end != text.size() || !(cubes >= 0.05 && cubes <= 64.0))
+    throw Error("--subdivide must be auto, off or a length in cubes in [0.05, 64], not '" + text +
+                "'");
+  return cubes;
 }
 
 BuildOptions buildOptions(const PolycubeCommand& polycube, const BuildCommand& command,
@@ -149,6 +171,7 @@ BuildOptions buildOptions(const PolycubeCommand& polycube, const BuildCommand& c
   options.tiles.synthesis.threads = command.threads;
   options.optimization = parseOptimization(command.optimize);
   options.coordinates.threads = command.threads;
+  options.subdivision_edge = parseSubdivision(command.subdivide);
   return options;
 }
 
@@ -231,6 +254,14 @@ int runBuild(const PolycubeCommand& polycube, const BuildCommand& command,
             << report.tiles.faces.size() << " faces (" << report.tiles.tile_size << "+2x"
             << report.tiles.gutter << " texels, " << synthesisName(options.tiles.synthesis.method)
             << "), synthesis " << report.tile_timings.synthesis_ms << " ms\n";
+  if (options.optimization != Optimization::None) {
+    std::cout << "coordinates: " << optimizationName(options.optimization) << " on "
+              << report.mapped_mesh.positions.size() << " vertices";
+    if (report.subdivision_edge > 0)
+      std::cout << " (the mesh subdivided to edges of at most " << report.subdivision_edge
+                << " cubes)";
+    std::cout << ", " << report.subdivision_ms + report.coordinates.milliseconds << " ms\n";
+  }
   return 0;
 }
 

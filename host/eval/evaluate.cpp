@@ -404,10 +404,11 @@ constexpr size_t kChunk = 4096;
 
 }  // namespace
 
-Evaluation evaluate(const Mesh& mesh, const PolytileAsset& asset, const Image* texture,
+Evaluation evaluate(const Mesh& input_mesh, const PolytileAsset& asset, const Image* texture,
                     const EvaluationOptions& options) {
   const Clock::time_point start = Clock::now();
-  checkAssetMesh(asset, mesh, "eval");
+  // Sampled on the mesh the asset maps (its subdivision, when it was built with one).
+  const Mesh mesh = assetMesh(asset, input_mesh, "eval");
   if (options.samples < 1 || options.samples > kMaxEvaluationSamples)
     throw Error("samples must be in [1, " + std::to_string(kMaxEvaluationSamples) + "], not " +
                 std::to_string(options.samples));

@@ -145,7 +145,8 @@ struct Evaluation : EvaluationMeasures {
   std::map<std::string, double> timings_ms;       // tables, naive_tiles, sampling, measures, total
 };
 
-// Evaluates one shader on `mesh` with `asset`. `texture` is the sample image the asset was
+// Evaluates one shader on `mesh` with `asset`, sampling the mesh the asset maps (assetMesh:
+// the mesh or its subdivision, the same surface). `texture` is the sample image the asset was
 // built from; triplanar and naive need it (naive rebuilds its tiles from the asset's build
 // parameters), polytile ignores it. Throws polytile::Error when the mesh is not the asset's
 // (fingerprint), a needed texture is missing, the sample count is out of range, the naive

@@ -82,10 +82,11 @@ json floats(const glm::vec3& v) {
 
 }  // namespace
 
-std::vector<uint8_t> exportGltfBinary(const Mesh& mesh, const PolytileAsset& asset,
+std::vector<uint8_t> exportGltfBinary(const Mesh& input_mesh, const PolytileAsset& asset,
                                       GltfExportStats* stats) {
   const auto start = std::chrono::steady_clock::now();
-  checkAssetMesh(asset, mesh, "export");
+  // The mesh the asset maps: an engine draws the subdivision the positions belong to.
+  const Mesh mesh = assetMesh(asset, input_mesh, "export");
   if (asset.tile_count == 0 || asset.mip_levels <= 0 ||
       asset.mip_texels.size() != size_t(asset.mip_levels))
     throw Error("cannot export: the asset has no tiles");

@@ -30,8 +30,9 @@ struct GltfExportStats {
   double milliseconds = 0.0;
 };
 
-// The .glb bytes of `mesh` textured by `asset`. Precondition-like checks on user data throw
-// polytile::Error (one line): the asset was built from another mesh (fingerprint), the asset
+// The .glb bytes of `mesh` textured by `asset`: the mesh the asset maps (assetMesh: the mesh,
+// or its subdivision when the asset was built with one). Precondition-like checks on user data
+// throw polytile::Error (one line): the asset was built from another mesh (fingerprint), the asset
 // has no tiles, or the tables do not fit 32-bit offsets. `stats`, when given, is filled.
 std::vector<uint8_t> exportGltfBinary(const Mesh& mesh, const PolytileAsset& asset,
                                       GltfExportStats* stats = nullptr);

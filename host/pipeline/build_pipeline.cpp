@@ -1,6 +1,7 @@
 #include "pipeline/build_pipeline.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -8,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/mesh_subdivision.h"
 
 namespace polytile {
 
@@ -18,6 +20,12 @@ PolycellTables polycubeTables(const Polycube& polycube, const Mesh& mesh) {
   geometry.surface = polycube.surface;
   geometry.faces.assign(geometry.surface.faces.size(), AssetFace{});
   return buildPolycellTables(geometry, &mesh);
+}
+
+double subdivisionEdgeFor(const BuildOptions& options) {
+  if (options.optimization == Optimization::None) return 0.0;
+  if (options.subdivision_edge >= 0.0) return options.subdivision_edge;
+  return options.optimization == Optimization::Full ? kFullSubdivisionEdge : 0.0;
 }
 
 BuildReport runBuildPipeline(const Mesh& mesh, const Image& texture, const BuildOptions& options,
@@ -36,9 +44,21 @@ BuildReport runBuildPipeline(const Mesh& mesh, const Image& texture, const Build
   report.polycube = runPolycubePipeline(mesh, options.polycube, context);
   report.tiles = buildTileSet(report.polycube.polycube.surface, texture, options.tiles,
                               &report.tile_timings, progress);
+  report.subdivision_edge = subdivisionEdgeFor(options);
+  if (report.subdivision_edge > 0.0) {
+    const auto start = std::chrono::steady_clock::now();
+    SubdivisionOptions subdivision;
+    subdivision.max_edge = report.subdivision_edge * report.polycube.polycube.grid.cube_size;
+    report.mapped_mesh = subdivideMesh(mesh, subdivision);
+    report.subdivision_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  } else {
+    report.mapped_mesh = mesh;
+  }
   if (options.optimization != Optimization::None) {
+    const Mesh& mapped = report.mapped_mesh;
     report.polycube_positions = optimizePolycubeCoordinates(
-        mesh, polycubeTables(report.polycube.polycube, mesh),
+        mapped, polycubeTables(report.polycube.polycube, mapped),
         coordinatesOptionsFor(options.optimization, options.coordinates), &report.coordinates);
   }
   return report;
@@ -63,6 +83,8 @@ PolytileAsset makeAsset(const Mesh& mesh, const BuildReport& report, const Build
   asset.mesh = fingerprintMesh(mesh);
   asset.polycube_positions = report.polycube_positions;
   asset.optimization = std::string(optimizationName(options.optimization));
+  asset.subdivision_edge = report.subdivision_edge;
+  if (report.subdivision_edge > 0.0) asset.subdivided = fingerprintMesh(report.mapped_mesh);
   asset.grid = polycube.grid;
   asset.occupancy = polycube.occupancy;
   asset.surface = polycube.surface;
@@ -93,6 +115,7 @@ BuildOptions buildOptionsOf(const PolytileAsset& asset) {
   options.tiles = tileSetOptionsOf(asset);
   options.optimization =
       parseOptimization(asset.optimization.empty() ? "none" : asset.optimization);
+  options.subdivision_edge = asset.subdivision_edge;
   return options;
 }
 
@@ -145,15 +168,21 @@ std::string buildStatsJson(const BuildReport& report, const BuildOptions& option
   json["optimization"] = std::string(optimizationName(options.optimization));
   json["optimization_iterations"] = report.coordinates.iterations;
   json["optimization_refinement_sweeps"] = report.coordinates.refinement_sweeps;
+  json["subdivision_edge"] = report.subdivision_edge;
+  json["mapped_vertices"] = report.mapped_mesh.positions.size();
+  json["mapped_triangles"] = report.mapped_mesh.triangles.size();
   nlohmann::ordered_json& timings = json["timings_ms"];
   const double total = timings["total"].get<double>();
   timings.erase("total");
   timings["samples"] = report.tile_timings.samples_ms;
   timings["edge_colouring"] = report.tile_timings.colouring_ms;
-  timings["optimization"] = report.coordinates.milliseconds;
+  // The subdivision is part of the optimization's time (and shown on its own).
+  timings["subdivision"] = report.subdivision_ms;
+  timings["optimization"] = report.subdivision_ms + report.coordinates.milliseconds;
   timings["tile_synthesis"] = report.tile_timings.synthesis_ms;
   timings["total"] = total + report.tile_timings.samples_ms + report.tile_timings.colouring_ms +
-                     report.tile_timings.synthesis_ms + report.coordinates.milliseconds;
+                     report.tile_timings.synthesis_ms + report.subdivision_ms +
+                     report.coordinates.milliseconds;
   return json.dump(2) + "\n";
 }
 

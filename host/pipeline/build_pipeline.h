@@ -18,7 +18,17 @@ struct BuildOptions {
   // positions.
   Optimization optimization = Optimization::Relax;
   PolycubeCoordinatesOptions coordinates;
+  // The coordinates belong to the mesh subdivided to edges of at most this many cubes
+  // (subdivideMesh); 0 = the mesh itself, < 0 = the optimization's default
+  // (subdivisionEdgeFor). Ignored with Optimization::None.
+  double subdivision_edge = -1.0;
 };
+
+// Optimization::Full maps the mesh subdivided to edges of at most this many cubes: a linear
+// attribute across a triangle can follow the polycube surface only within about a cube.
+inline constexpr double kFullSubdivisionEdge = 0.3;
+// The subdivision edge (cubes, 0 = none) that `options` build with.
+double subdivisionEdgeFor(const BuildOptions& options);
 
 struct BuildReport {
   PolycubeReport polycube;
@@ -26,6 +36,10 @@ struct BuildReport {
   TileSetTimings tile_timings;
   std::vector<glm::vec3> polycube_positions;  // empty with Optimization::None
   PolycubeCoordinatesStats coordinates;
+  // The mesh the positions belong to: the input, or its subdivision (subdivision_edge > 0).
+  Mesh mapped_mesh;
+  double subdivision_edge = 0.0;  // cubes
+  double subdivision_ms = 0.0;
 };
 
 // The polycell lookup tables of a polycube alone (no tiles: every face reads tile 0), with the

@@ -90,9 +90,11 @@ Mesh polycubeMesh(const PolytileAsset& asset) {
   return mesh;
 }
 
-RenderViewResult renderView(gpu::Context& context, const Mesh& mesh, const PolytileAsset& asset,
-                            const Image* texture, const RenderViewOptions& options) {
-  checkAssetMesh(asset, mesh, "render");
+RenderViewResult renderView(gpu::Context& context, const Mesh& input_mesh,
+                            const PolytileAsset& asset, const Image* texture,
+                            const RenderViewOptions& options) {
+  // The mesh the asset maps (its subdivision, when it was built with one): the same surface.
+  const Mesh mesh = assetMesh(asset, input_mesh, "render");
   const bool needs_texture = renderShaderNeedsTexture(options.shader);
   if (needs_texture && (texture == nullptr || texture->rgba.empty()))
     throw Error("render: the " + std::string(renderShaderName(options.shader)) +

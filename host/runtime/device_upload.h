@@ -47,13 +47,14 @@ struct PolytileDeviceObjects {
   uint64_t device_bytes = 0;               // uniforms + tables + tiles
 };
 
-// Builds the lookup tables of `asset` with `mesh` (the mesh it was built from, for the
-// fallback records of buildPolycellTables), packs the tiles like PolycellResources, uploads
-// both through one staging buffer and one submission on `target.queue`, and waits for it
-// (vkQueueWaitIdle is not used; a fence is). The tiles are ready for `stages` of any command
-// submitted to that queue afterwards. Throws polytile::Error when the device's limits
-// (texel buffer elements, array layers, image size) cannot hold the asset, naming the limit;
-// polytile::VulkanError when a Vulkan call fails. Nothing leaks on either.
+// Builds the lookup tables of `asset` with `mesh` (the mesh it was built from, or the mesh it
+// maps, assetMesh, as a glTF export holds it: for the fallback records of buildPolycellTables),
+// packs the tiles like PolycellResources, uploads both through one staging buffer and one
+// submission on `target.queue`, and waits for it (vkQueueWaitIdle is not used; a fence is). The
+// tiles are ready for `stages` of any command submitted to that queue afterwards. Throws
+// polytile::Error for a mesh that is neither, when the device's limits (texel buffer elements,
+// array layers, image size) cannot hold the asset, naming the limit; polytile::VulkanError when a
+// Vulkan call fails. Nothing leaks on either.
 PolytileDeviceObjects uploadPolytileAsset(const PolytileAsset& asset, const Mesh& mesh,
                                           const PolytileUploadTarget& target,
                                           VkShaderStageFlags stages);

@@ -16,10 +16,14 @@ double millisecondsSince(std::chrono::steady_clock::time_point start) {
 }
 }  // namespace
 
-Rebuilder::Rebuilder(const Mesh& mesh, Polycube polycube, std::vector<glm::vec3> polycube_positions)
+Rebuilder::Rebuilder(const Mesh& mesh, const PolytileAsset& asset)
     : mesh_(mesh),
-      polycube_(std::move(polycube)),
-      polycube_positions_(std::move(polycube_positions)) {}
+      polycube_(polycubeOf(asset)),
+      polycube_positions_(asset.polycube_positions),
+      polycube_optimization_(
+          parseOptimization(asset.optimization.empty() ? "none" : asset.optimization)),
+      mapped_mesh_(assetMesh(asset, mesh, "view")),
+      subdivision_edge_(asset.subdivision_edge) {}
 
 Rebuilder::~Rebuilder() {
   if (worker_.joinable()) worker_.join();
@@ -86,11 +90,15 @@ void Rebuilder::run(RebuildRequest request) {
       polycube_ = report.polycube.polycube;
       polycube_positions_ = report.polycube_positions;
       polycube_optimization_ = options.optimization;
+      mapped_mesh_ = report.mapped_mesh;
+      subdivision_edge_ = report.subdivision_edge;
       result.timings_ms.emplace_back("coordinates", report.coordinates.milliseconds);
     } else {
       stage("tiles");
       report.polycube.polycube = polycube_;
       report.polycube_positions = polycube_positions_;
+      report.mapped_mesh = mapped_mesh_;
+      report.subdivision_edge = subdivision_edge_;
       // The reused coordinates decide the asset's optimization, whatever the request says.
       options.optimization =
           polycube_positions_.empty() ? Optimization::None : polycube_optimization_;
@@ -103,7 +111,7 @@ void Rebuilder::run(RebuildRequest request) {
     stage("asset");
     result.asset = makeAsset(mesh_, report, options);
     stage("tables");
-    result.tables = buildPolycellTables(result.asset, &mesh_);
+    result.tables = buildPolycellTables(result.asset, &report.mapped_mesh);
     request.options = options;
   } catch (const std::exception& error) {
     result.error = error.what();

@@ -50,9 +50,9 @@ struct RebuildProgress {
 
 class Rebuilder {
  public:
-  // `mesh` must outlive the Rebuilder. `polycube` and `polycube_positions` are the current
-  // build's (the ones Tiles and Naive jobs reuse).
-  Rebuilder(const Mesh& mesh, Polycube polycube, std::vector<glm::vec3> polycube_positions);
+  // `mesh` must outlive the Rebuilder. `asset` is the current build (of `mesh`): Tiles and
+  // Naive jobs reuse its polycube and polycube coordinates.
+  Rebuilder(const Mesh& mesh, const PolytileAsset& asset);
   // Waits for a running job (tile synthesis cannot be cut short).
   ~Rebuilder();
   Rebuilder(const Rebuilder&) = delete;
@@ -75,6 +75,8 @@ class Rebuilder {
   Polycube polycube_;
   std::vector<glm::vec3> polycube_positions_;
   Optimization polycube_optimization_ = Optimization::None;  // what made polycube_positions_
+  Mesh mapped_mesh_;               // the mesh they belong to (the mesh or its subdivision)
+  double subdivision_edge_ = 0.0;  // and its subdivision edge, in cubes
   mutable std::mutex mutex_;
   RebuildProgress progress_;
   std::optional<RebuildResult> result_;

@@ -427,8 +427,7 @@ Viewer::Viewer(ViewerInput input, const ViewerOptions& options, gpu::ContextOpti
   }
   build_ms_ = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
   texture_name_ = fs::path(input_.texture_path).filename().string();
-  rebuilder_ =
-      std::make_unique<Rebuilder>(input_.mesh, polycubeOf(asset), asset.polycube_positions);
+  rebuilder_ = std::make_unique<Rebuilder>(input_.mesh, asset);
   scene_ = std::make_unique<ViewerScene>(*context_, input_.mesh, input_.texture, std::move(asset));
   orbit_.camera = options.camera;
 

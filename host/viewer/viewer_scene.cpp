@@ -11,7 +11,7 @@ namespace polytile {
 
 ViewerScene::ViewerScene(gpu::Context& context, const Mesh& mesh, const Image& texture,
                          PolytileAsset asset)
-    : context_(context), mesh_(mesh), bounds_(meshBounds(mesh)) {
+    : context_(context), input_mesh_(mesh), bounds_(meshBounds(mesh)) {
   setAsset(std::move(asset), texture);
 }
 
@@ -19,8 +19,9 @@ ViewerScene::~ViewerScene() = default;
 
 void ViewerScene::setAsset(PolytileAsset asset, const Image& texture,
                            const PolycellTables* tables) {
-  checkAssetMesh(asset, mesh_, "view");
-  const PolycellTables built = tables ? PolycellTables{} : buildPolycellTables(asset, &mesh_);
+  Mesh mapped = assetMesh(asset, input_mesh_, "view");
+  const bool new_mesh = mapped.positions != mesh_.positions || mapped.triangles != mesh_.triangles;
+  const PolycellTables built = tables ? PolycellTables{} : buildPolycellTables(asset, &mapped);
   VK_CHECK(vkDeviceWaitIdle(context_.device()));
   last_renderer_ = nullptr;
   naive_resources_.reset();
@@ -32,7 +33,8 @@ void ViewerScene::setAsset(PolytileAsset asset, const Image& texture,
   for (uint8_t solid : asset_.occupancy.solid) cubes_ += solid != 0;
   // Resources before the renderer that binds them; the old ones go after it.
   auto resources = std::make_unique<PolycellResources>(context_, tables ? *tables : built, asset_);
-  if (!mesh_renderer_ || new_texture)
+  if (new_mesh) mesh_ = std::move(mapped);
+  if (!mesh_renderer_ || new_texture || new_mesh)
     mesh_renderer_ = std::make_unique<Renderer>(context_, mesh_, texture_);
   mesh_renderer_->setPolycell(resources.get());
   mesh_renderer_->setPolytilePositions(asset_.polycube_positions);
@@ -41,7 +43,7 @@ void ViewerScene::setAsset(PolytileAsset asset, const Image& texture,
 }
 
 void ViewerScene::setNaiveAsset(PolytileAsset asset, const PolycellTables* tables) {
-  checkAssetMesh(asset, mesh_, "view");
+  checkAssetMesh(asset, input_mesh_, "view");
   const PolycellTables built = tables ? PolycellTables{} : buildPolycellTables(asset, &mesh_);
   VK_CHECK(vkDeviceWaitIdle(context_.device()));
   mesh_renderer_->setPolycell(resources_.get());

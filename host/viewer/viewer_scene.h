@@ -23,7 +23,8 @@ class Renderer;
 
 class ViewerScene {
  public:
-  // `mesh` is the asset's mesh (checked); `texture` may be empty (then the triplanar and
+  // `mesh` is the asset's mesh (checked; drawn as the asset maps it, assetMesh); `texture` may
+  // be empty (then the triplanar and
   // naive shaders are unavailable).
   ViewerScene(gpu::Context& context, const Mesh& mesh, const Image& texture, PolytileAsset asset);
   ~ViewerScene();
@@ -39,7 +40,7 @@ class ViewerScene {
   bool hasNaiveAsset() const { return naive_resources_ != nullptr; }
 
   const PolytileAsset& asset() const { return asset_; }
-  const Mesh& mesh() const { return mesh_; }
+  const Mesh& mesh() const { return mesh_; }  // the mesh drawn: the asset's mapped mesh
   const Image& texture() const { return texture_; }
   // Whether `shader` can be drawn now (a texture for triplanar and plain, naive tiles for
   // naive).
@@ -63,7 +64,8 @@ class ViewerScene {
   RenderOptions modeOptions(RenderShader shader, const RenderOptions& options) const;
 
   gpu::Context& context_;
-  Mesh mesh_;
+  Mesh input_mesh_;  // the assets' mesh
+  Mesh mesh_;        // the current asset's mapped mesh (its subdivision, or input_mesh_)
   Image texture_;
   PolytileAsset asset_;
   Bounds bounds_;

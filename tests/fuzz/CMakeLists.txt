@@ -17,6 +17,7 @@ add_library(polytile_fuzz_readers STATIC
   ${host}/core/grid.cpp
   ${host}/core/interrupt.cpp
   ${host}/core/mesh.cpp
+  ${host}/core/mesh_subdivision.cpp
   ${host}/io/file_bytes.cpp
   ${host}/io/image_io.cpp
   ${host}/io/mesh_io.cpp

@@ -734,13 +734,25 @@ Bytes withField(Bytes bytes, size_t offset, const void* value, size_t size) {
   return resealed(bytes);
 }
 
-// The same asset in version 1: version 2 less its polycube fields (the optimization string, the
-// count and the positions), which follow the tiles; polytile writes version 2 only, reads 1 too.
+// The same asset in version 1: the current version less its polycube fields (the optimization
+// string, the subdivision edge, the count and the positions), which follow the tiles; polytile
+// writes the current version only, reads 1 and 2 too. `asset` has no subdivision.
 Bytes versionOne(const polytile::PolytileAsset& asset) {
   Bytes bytes = toBytes(polytile::serializeAsset(asset));
-  const size_t section = 4 + asset.optimization.size() + 8 + 12 * asset.polycube_positions.size();
+  const size_t section =
+      4 + asset.optimization.size() + 8 + 8 + 12 * asset.polycube_positions.size();
   bytes.erase(bytes.size() - 8 - section, section);
   const uint32_t version = 1;
+  std::memcpy(bytes.data() + 8, &version, 4);
+  return resealed(bytes);
+}
+
+// Version 2: the current version less the subdivision edge (`asset` has no subdivision).
+Bytes versionTwo(const polytile::PolytileAsset& asset) {
+  Bytes bytes = toBytes(polytile::serializeAsset(asset));
+  const size_t edge = bytes.size() - 8 - 12 * asset.polycube_positions.size() - 8 - 8;
+  bytes.erase(edge, 8);
+  const uint32_t version = 2;
   std::memcpy(bytes.data() + 8, &version, 4);
   return resealed(bytes);
 }
@@ -765,6 +777,16 @@ void assetFiles() {
   const Bytes bar_bytes = toBytes(polytile::serializeAsset(bar));
   seed("asset", "bar_two_mips.ptl", bar_bytes);
   polytile::parseAsset(polytile::serializeAsset(bar), "seed");
+  polytile::parseAsset(fromBytes(versionTwo(bar)), "seed");
+  seed("asset", "bar_two_mips_v2.ptl", versionTwo(bar));
+  // Positions of a subdivided mesh: 12 vertices (the fingerprint's 8 and 4 midpoints).
+  polytile::PolytileAsset subdivided = bar;
+  subdivided.subdivision_edge = 0.3;
+  subdivided.subdivided = {12, 20, 0x1234};
+  for (int v = 8; v < 12; ++v) subdivided.polycube_positions.push_back(glm::vec3(0.25f * float(v)));
+  const Bytes subdivided_bytes = toBytes(polytile::serializeAsset(subdivided));
+  polytile::parseAsset(polytile::serializeAsset(subdivided), "seed");
+  seed("asset", "bar_subdivided.ptl", subdivided_bytes);
 
   const AssetLayout at = layoutOf(one);
   auto patched32 = [&](size_t offset, int32_t value) {
@@ -773,7 +795,7 @@ void assetFiles() {
   bad("asset_empty.ptl", "asset", "not a polytile asset", "");
   bad("asset_wrong_magic.ptl", "asset", "not a polytile asset", "POLYTILX" + good.substr(8));
   bad("asset_text.ptl", "asset", "not a polytile asset", "hello, this is not an asset at all\n");
-  bad("asset_version_3.ptl", "asset", "asset version 3", patched32(8, 3));
+  bad("asset_version_4.ptl", "asset", "asset version 4", patched32(8, 4));
   {
     Bytes flipped = good;
     flipped[good.size() / 2] ^= 0x10;
@@ -835,13 +857,22 @@ void assetFiles() {
     const size_t count_offset = bar_bytes.size() - 8 - 12 * 8 - 8;
     const uint64_t seven = 7;
     bad("asset_polycube_position_count.ptl", "asset",
-        "7 polycube positions for a mesh of 8 vertices",
+        "7 polycube positions for a mapped mesh of 8 vertices",
         withField(bar_bytes, count_offset, &seven, sizeof seven));
     const float nan = std::numeric_limits<float>::quiet_NaN();
     bad("asset_polycube_position_nan.ptl", "asset", "polycube position of vertex 2 is not finite",
         withField(bar_bytes, count_offset + 8 + 12 * 2 + 8, &nan, sizeof nan));
     bad("asset_polycube_positions_truncated.ptl", "asset", "truncated (polycube positions)",
         resealed(bar_bytes.substr(0, bar_bytes.size() - 8 - 20) + Bytes(8, '\0')));
+    // The subdivision: a negative edge; positions for the mesh, not its 12-vertex subdivision.
+    const double negative = -0.5;
+    bad("asset_subdivision_edge_negative.ptl", "asset", "subdivision edge out of range",
+        withField(bar_bytes, count_offset - 8, &negative, sizeof negative));
+    const size_t subdivided_count = subdivided_bytes.size() - 8 - 12 * 12 - 8;
+    const uint64_t eight = 8;
+    bad("asset_subdivided_position_count.ptl", "asset",
+        "8 polycube positions for a mapped mesh of 12 vertices",
+        withField(subdivided_bytes, subdivided_count, &eight, sizeof eight));
   }
   {
     // Two cubes in the grid but a face table for one: 6 entries for 10 faces.

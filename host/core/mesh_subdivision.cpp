@@ -1,0 +1,160 @@
+#include "core/mesh_subdivision.h"
+
+#include <algorithm>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/error.h"
+
+namespace polytile {
+
+namespace {
+
+constexpr uint32_t kUnsplit = UINT32_MAX;
+
+bool degenerate(const glm::uvec3& t) {
+  return t.x == t.y || t.y == t.z || t.x == t.z;
+}
+
+// A triangle in a plane x, y or z = constant (exactly, as the file gives it; its midpoints keep
+// the constant exactly).
+bool inAxisPlane(const Mesh& mesh, const glm::uvec3& t) {
+  const glm::vec3 a = mesh.positions[t.x], b = mesh.positions[t.y], c = mesh.positions[t.z];
+  for (int axis = 0; axis < 3; ++axis)
+    if (a[axis] == b[axis] && b[axis] == c[axis]) return true;
+  return false;
+}
+
+// The mesh's distinct edges (lower, higher vertex), sorted, and for each triangle side
+// (3 t + c, from corner c to c + 1) the index of its edge; degenerate triangles' sides get none.
+// An edge is `curved` when a triangle on it is not in an axis plane.
+struct EdgeTable {
+  std::vector<uint64_t> keys;
+  std::vector<uint32_t> side_edge;
+  std::vector<uint8_t> curved;
+};
+
+EdgeTable edgeTable(const Mesh& mesh) {
+  EdgeTable table;
+  const size_t triangles = mesh.triangles.size();
+  table.keys.reserve(3 * triangles);
+  for (const glm::uvec3& t : mesh.triangles) {
+    if (degenerate(t)) continue;
+    for (int c = 0; c < 3; ++c) {
+      const uint32_t a = t[c], b = t[(c + 1) % 3];
+      table.keys.push_back(uint64_t(std::min(a, b)) << 32 | std::max(a, b));
+    }
+  }
+  std::sort(table.keys.begin(), table.keys.end());
+  table.keys.erase(std::unique(table.keys.begin(), table.keys.end()), table.keys.end());
+  table.side_edge.assign(3 * triangles, kUnsplit);
+  table.curved.assign(table.keys.size(), 0);
+  for (size_t t = 0; t < triangles; ++t) {
+    const glm::uvec3 tri = mesh.triangles[t];
+    if (degenerate(tri)) continue;
+    const bool curved = !inAxisPlane(mesh, tri);
+    for (int c = 0; c < 3; ++c) {
+      const uint32_t a = tri[c], b = tri[(c + 1) % 3];
+      const uint64_t key = uint64_t(std::min(a, b)) << 32 | std::max(a, b);
+      const uint32_t edge = uint32_t(std::lower_bound(table.keys.begin(), table.keys.end(), key) -
+                                     table.keys.begin());
+      table.side_edge[3 * t + c] = edge;
+      table.curved[edge] = table.curved[edge] || curved;
+    }
+  }
+  return table;
+}
+
+}  // namespace
+
+Mesh subdivideMesh(const Mesh& mesh, const SubdivisionOptions& options, SubdivisionStats* stats) {
+  if (!(options.max_edge > 0.0))
+    throw Error("subdivision edge length must be positive, not " +
+                std::to_string(options.max_edge));
+  SubdivisionStats local;
+  Mesh current = mesh;
+  const double max_squared = options.max_edge * options.max_edge;
+  for (;;) {
+    const EdgeTable table = edgeTable(current);
+    std::vector<uint8_t> split(table.keys.size(), 0);
+    bool any = false;
+    for (size_t e = 0; e < table.keys.size(); ++e) {
+      const glm::dvec3 a = current.positions[table.keys[e] >> 32];
+      const glm::dvec3 b = current.positions[table.keys[e] & 0xFFFFFFFFu];
+      const glm::dvec3 d = b - a;
+      split[e] = table.curved[e] && glm::dot(d, d) > max_squared;
+      any = any || split[e];
+    }
+    if (!any) break;
+    // Closure: a triangle with two split sides splits its third too (red), so that every
+    // triangle splits into 1, 2 or 4 and none into 3 (whose diagonal would be a choice).
+    const size_t triangles = current.triangles.size();
+    for (bool changed = true; changed;) {
+      changed = false;
+      for (size_t t = 0; t < triangles; ++t) {
+        const uint32_t* sides = &table.side_edge[3 * t];
+        if (sides[0] == kUnsplit) continue;
+        const int count = split[sides[0]] + split[sides[1]] + split[sides[2]];
+        if (count == 2) {
+          split[sides[0]] = split[sides[1]] = split[sides[2]] = 1;
+          changed = true;
+        }
+      }
+    }
+    size_t next_triangles = 0;
+    for (size_t t = 0; t < triangles; ++t) {
+      const uint32_t* sides = &table.side_edge[3 * t];
+      const int count =
+          sides[0] == kUnsplit ? 0 : split[sides[0]] + split[sides[1]] + split[sides[2]];
+      next_triangles += count == 3 ? 4 : count == 1 ? 2 : 1;
+    }
+    if (next_triangles > options.max_triangles) {
+      local.complete = false;
+      break;
+    }
+    // Midpoints numbered in edge order after the existing vertices.
+    std::vector<uint32_t> midpoint(table.keys.size(), kUnsplit);
+    Mesh next;
+    next.positions = std::move(current.positions);
+    for (size_t e = 0; e < table.keys.size(); ++e) {
+      if (!split[e]) continue;
+      midpoint[e] = uint32_t(next.positions.size());
+      const glm::vec3 a = next.positions[table.keys[e] >> 32];
+      const glm::vec3 b = next.positions[table.keys[e] & 0xFFFFFFFFu];
+      next.positions.push_back(0.5f * (a + b));
+    }
+    if (next.positions.size() > UINT32_MAX) throw Error("subdivision: too many vertices");
+    next.triangles.reserve(next_triangles);
+    for (size_t t = 0; t < triangles; ++t) {
+      const glm::uvec3 tri = current.triangles[t];
+      const uint32_t* sides = &table.side_edge[3 * t];
+      const int count =
+          sides[0] == kUnsplit ? 0 : split[sides[0]] + split[sides[1]] + split[sides[2]];
+      if (count == 0) {
+        next.triangles.push_back(tri);
+      } else if (count == 3) {
+        // Corners a b c, midpoints ab bc ca: three corner triangles and the middle one.
+        const uint32_t ab = midpoint[sides[0]], bc = midpoint[sides[1]], ca = midpoint[sides[2]];
+        next.triangles.push_back({tri.x, ab, ca});
+        next.triangles.push_back({ab, tri.y, bc});
+        next.triangles.push_back({ca, bc, tri.z});
+        next.triangles.push_back({ab, bc, ca});
+      } else {
+        // Green: the split side c -> c + 1 and the opposite corner c + 2.
+        int c = 0;
+        while (!split[sides[c]]) ++c;
+        const uint32_t a = tri[c], b = tri[(c + 1) % 3], opposite = tri[(c + 2) % 3];
+        const uint32_t m = midpoint[sides[c]];
+        next.triangles.push_back({a, m, opposite});
+        next.triangles.push_back({m, b, opposite});
+      }
+    }
+    current = std::move(next);
+    ++local.passes;
+  }
+  if (stats) *stats = local;
+  return current;
+}
+
+}  // namespace polytile

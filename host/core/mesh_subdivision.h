@@ -1,0 +1,35 @@
+#pragma once
+// Subdivision of a mesh's long edges at their midpoints (red-green refinement): the same
+// surface, every edge at most a given length. The polycube coordinates are per vertex and
+// interpolated linearly, so a triangle that spans several cubes cannot follow the polycube
+// surface under it; on the subdivided mesh every triangle is a fraction of a cube.
+#include <cstddef>
+
+#include "core/mesh.h"
+
+namespace polytile {
+
+struct SubdivisionOptions {
+  double max_edge = 0.0;  // object-space length; edges longer than it are split (> 0)
+  // No pass may take the mesh past this many triangles: the passes stop there, leaving edges
+  // longer than max_edge (a mesh of huge triangles against tiny cubes).
+  size_t max_triangles = size_t(1) << 22;
+};
+
+struct SubdivisionStats {
+  int passes = 0;
+  bool complete = true;  // false: stopped at max_triangles
+};
+
+// The input's vertices first, unchanged and in order, then the midpoints; every triangle's
+// orientation kept. Each pass splits every edge longer than max_edge, and every edge of a
+// triangle that has two such edges (red: 1 -> 4 triangles; green, one split edge: 1 -> 2), until
+// no edge is longer. Edges whose triangles all lie in axis planes (x, y or z constant) stay
+// long: the polycube face under such a triangle is parallel to it, so coordinates interpolated
+// across it stay on that face. Triangles with repeated indices are kept as they are.
+// Deterministic: the result depends on the input alone. Throws polytile::Error for
+// max_edge <= 0.
+Mesh subdivideMesh(const Mesh& mesh, const SubdivisionOptions& options,
+                   SubdivisionStats* stats = nullptr);
+
+}  // namespace polytile

@@ -1,0 +1,175 @@
+// Mesh subdivision for the polycube coordinates: the same surface (area, oriented area, boundary,
+// manifold edges), the input's vertices first and untouched, no edge longer than asked, and the
+// same result every time.
+#include <algorithm>
+#include <map>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "core/mesh_subdivision.h"
+#include "support/test_support.h"
+
+namespace polytile {
+namespace {
+
+bool degenerate(const glm::uvec3& t) {
+  return t.x == t.y || t.y == t.z || t.x == t.z;
+}
+
+bool inAxisPlane(const Mesh& mesh, const glm::uvec3& t) {
+  const glm::vec3 a = mesh.positions[t.x], b = mesh.positions[t.y], c = mesh.positions[t.z];
+  return (a.x == b.x && b.x == c.x) || (a.y == b.y && b.y == c.y) || (a.z == b.z && b.z == c.z);
+}
+
+// The longest edge of the triangles not in an axis plane (those are left long).
+double longestEdge(const Mesh& mesh) {
+  double longest = 0.0;
+  for (const glm::uvec3& t : mesh.triangles) {
+    if (degenerate(t) || inAxisPlane(mesh, t)) continue;
+    for (int c = 0; c < 3; ++c)
+      longest = std::max(longest, glm::length(glm::dvec3(mesh.positions[t[c]]) -
+                                              glm::dvec3(mesh.positions[t[(c + 1) % 3]])));
+  }
+  return longest;
+}
+
+glm::dvec3 orientedArea(const Mesh& mesh) {
+  glm::dvec3 sum(0.0);
+  for (const glm::uvec3& t : mesh.triangles) {
+    const glm::dvec3 a(mesh.positions[t.x]), b(mesh.positions[t.y]), c(mesh.positions[t.z]);
+    sum += 0.5 * glm::cross(b - a, c - a);
+  }
+  return sum;
+}
+
+// Directed edges of the non-degenerate triangles: (from, to) -> count.
+struct EdgeCensus {
+  size_t boundary = 0;      // undirected edges with one triangle
+  size_t non_manifold = 0;  // with more than two, or two in the same direction
+  double boundary_length = 0.0;
+};
+
+EdgeCensus edgeCensus(const Mesh& mesh) {
+  std::map<std::pair<uint32_t, uint32_t>, int> directed;
+  for (const glm::uvec3& t : mesh.triangles) {
+    if (degenerate(t)) continue;
+    for (int c = 0; c < 3; ++c) ++directed[{t[c], t[(c + 1) % 3]}];
+  }
+  EdgeCensus census;
+  for (const auto& [edge, count] : directed) {
+    const auto found = directed.find({edge.second, edge.first});
+    const int reverse = found == directed.end() ? 0 : found->second;
+    if (edge.first > edge.second && reverse > 0) continue;  // counted from the other side
+    if (count + reverse == 1) {
+      ++census.boundary;
+      census.boundary_length += glm::length(glm::dvec3(mesh.positions[edge.first]) -
+                                            glm::dvec3(mesh.positions[edge.second]));
+    } else if (count != 1 || reverse != 1) {
+      ++census.non_manifold;
+    }
+  }
+  return census;
+}
+
+class MeshSubdivision : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(MeshSubdivision, KeepsTheSurfaceAndBoundsEveryEdge) {
+  const Mesh mesh = test::loadSharedMesh(GetParam());
+  const Bounds bounds = meshBounds(mesh);
+  const double extent = std::max({bounds.extent().x, bounds.extent().y, bounds.extent().z});
+  SubdivisionOptions options;
+  options.max_edge = 0.3 * extent / 32.0;  // kFullSubdivisionEdge at 32 cubes
+  SubdivisionStats stats;
+  const Mesh subdivided = subdivideMesh(mesh, options, &stats);
+  std::printf("%s: %zu -> %zu triangles, %zu -> %zu vertices in %d passes\n", GetParam().c_str(),
+              mesh.triangles.size(), subdivided.triangles.size(), mesh.positions.size(),
+              subdivided.positions.size(), stats.passes);
+  EXPECT_TRUE(stats.complete);
+  EXPECT_LE(longestEdge(subdivided), options.max_edge);
+  ASSERT_GE(subdivided.positions.size(), mesh.positions.size());
+  EXPECT_TRUE(
+      std::equal(mesh.positions.begin(), mesh.positions.end(), subdivided.positions.begin()))
+      << "the input's vertices come first, unchanged";
+  // Only midpoints are added, so the surface is the same: area, oriented area (orientation
+  // kept), bounds, boundary length and manifold edges.
+  EXPECT_NEAR(meshArea(subdivided), meshArea(mesh), 1e-5 * meshArea(mesh));
+  EXPECT_LT(glm::length(orientedArea(subdivided) - orientedArea(mesh)), 1e-5 * meshArea(mesh));
+  const Bounds after = meshBounds(subdivided);
+  EXPECT_EQ(after.min, bounds.min);
+  EXPECT_EQ(after.max, bounds.max);
+  const EdgeCensus before_edges = edgeCensus(mesh), after_edges = edgeCensus(subdivided);
+  EXPECT_EQ(after_edges.non_manifold, before_edges.non_manifold);
+  EXPECT_NEAR(after_edges.boundary_length, before_edges.boundary_length,
+              1e-5 * (1.0 + before_edges.boundary_length));
+  EXPECT_GE(after_edges.boundary, before_edges.boundary);
+  // A function of the input alone.
+  const Mesh again = subdivideMesh(mesh, options);
+  EXPECT_EQ(again.positions, subdivided.positions);
+  EXPECT_EQ(again.triangles, subdivided.triangles);
+  // Nothing to split: the mesh itself.
+  options.max_edge = 2.0 * longestEdge(mesh) + 1e-9;
+  const Mesh same = subdivideMesh(mesh, options, &stats);
+  EXPECT_EQ(stats.passes, 0);
+  EXPECT_EQ(same.positions, mesh.positions);
+  EXPECT_EQ(same.triangles, mesh.triangles);
+}
+
+INSTANTIATE_TEST_SUITE_P(SharedMeshes, MeshSubdivision,
+                         ::testing::Values("sphere", "teapot", "plane_holes", "cow", "fandisk"));
+
+// Triangles in axis planes keep their long edges (the cube's faces lie on polycube faces).
+TEST(MeshSubdivisionLimits, AxisPlaneTrianglesStayWhole) {
+  const Mesh cube = test::loadSharedMesh("cube");
+  SubdivisionOptions options;
+  options.max_edge = 0.01;
+  SubdivisionStats stats;
+  const Mesh same = subdivideMesh(cube, options, &stats);
+  EXPECT_EQ(stats.passes, 0);
+  EXPECT_EQ(same.triangles, cube.triangles);
+  // The same box turned off the axes is split.
+  Mesh turned = cube;
+  const glm::dmat3 rotation(glm::dvec3(0.8, 0.6, 0), glm::dvec3(-0.6, 0.8, 0), glm::dvec3(0, 0, 1));
+  for (glm::vec3& p : turned.positions) p = glm::vec3(rotation * glm::dvec3(p));
+  options.max_edge = 0.3;
+  const Mesh split = subdivideMesh(turned, options, &stats);
+  EXPECT_GT(stats.passes, 0);
+  // The side faces are split to 0.3; the top and bottom (still z = constant) only where they
+  // meet the sides.
+  EXPECT_LE(longestEdge(split), 0.3);
+  EXPECT_NEAR(meshArea(split), meshArea(cube), 1e-5 * meshArea(cube));
+}
+
+TEST(MeshSubdivisionLimits, StopsAtTheTriangleBudgetAndRefusesNonPositiveEdges) {
+  // A box turned off the axes (an axis-aligned one would not be split).
+  Mesh box = test::axisAlignedBox(glm::vec3(0), glm::vec3(1));
+  for (glm::vec3& p : box.positions)
+    p = glm::vec3(0.8f * p.x - 0.6f * p.y, 0.6f * p.x + 0.8f * p.y, p.z + 0.5f * p.x);
+  SubdivisionOptions options;
+  options.max_edge = 1e-3;
+  options.max_triangles = 5000;
+  SubdivisionStats stats;
+  const Mesh capped = subdivideMesh(box, options, &stats);
+  EXPECT_FALSE(stats.complete);
+  EXPECT_LE(capped.triangles.size(), options.max_triangles);
+  EXPECT_GT(capped.triangles.size(), options.max_triangles / 4)
+      << "stops at the last pass that fits";
+  EXPECT_NEAR(meshArea(capped), meshArea(box), 1e-5);
+  for (const double bad : {0.0, -1.0}) {
+    options.max_edge = bad;
+    EXPECT_THROW(subdivideMesh(box, options), Error);
+  }
+  // A degenerate triangle stays as it is.
+  Mesh with_degenerate = box;
+  with_degenerate.triangles.push_back({0, 0, 1});
+  options = {};
+  options.max_edge = 0.4;
+  const Mesh subdivided = subdivideMesh(with_degenerate, options);
+  EXPECT_EQ(
+      std::count(subdivided.triangles.begin(), subdivided.triangles.end(), glm::uvec3(0, 0, 1)), 1);
+  EXPECT_LE(longestEdge(subdivided), 0.4);
+}
+
+}  // namespace
+}  // namespace polytile
