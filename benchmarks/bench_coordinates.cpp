@@ -1,8 +1,9 @@
 // Polycube coordinates (the relaxation of `polytile build --optimize relax`) against the tile
 // synthesis of the same build, side by side in one run: each iteration runs both on the same
 // polycube and times each, and the counters are their medians and the ratio of the medians
-// (goal: optimization <= synthesis on the teapot and on spot), and --optimize full beside them.
-// All use every core, as a build does.
+// (goal: optimization <= synthesis on the teapot and on spot), and --optimize full beside them
+// (the subdivision of the mesh included, as a build times it). All use every core, as a build
+// does.
 #include <algorithm>
 #include <chrono>
 #include <string>
@@ -10,6 +11,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include "core/mesh_subdivision.h"
 #include "io/image_io.h"
 #include "io/mesh_io.h"
 #include "mapping/polycube_coordinates.h"
@@ -38,6 +40,11 @@ void coordinatesAgainstSynthesis(benchmark::State& state, const std::string& nam
   options.polycube.voxelizer = Voxelizer::Cpu;
   const Polycube polycube = runPolycubePipeline(mesh, options.polycube, nullptr).polycube;
   const PolycellTables tables = polycubeTables(polycube, mesh);
+  SubdivisionOptions subdivision;
+  subdivision.max_edge = kFullSubdivisionEdge * polycube.grid.cube_size;
+  const PolycellTables subdivided_tables =
+      polycubeTables(polycube, subdivideMesh(mesh, subdivision));
+  size_t subdivided_vertices = 0;
 
   std::vector<double> optimization_ms, synthesis_ms, full_ms;
   const PolycubeCoordinatesOptions full = coordinatesOptionsFor(Optimization::Full);
@@ -53,8 +60,11 @@ void coordinatesAgainstSynthesis(benchmark::State& state, const std::string& nam
     optimization_ms.push_back(millisecondsSince(start));
     benchmark::DoNotOptimize(positions.data());
     start = std::chrono::steady_clock::now();
-    benchmark::DoNotOptimize(optimizePolycubeCoordinates(mesh, tables, full).data());
+    const Mesh subdivided = subdivideMesh(mesh, subdivision);
+    benchmark::DoNotOptimize(
+        optimizePolycubeCoordinates(subdivided, subdivided_tables, full).data());
     full_ms.push_back(millisecondsSince(start));
+    subdivided_vertices = subdivided.positions.size();
   }
   const double optimization = median(optimization_ms), synthesis = median(synthesis_ms);
   state.counters["optimization_ms"] = optimization;
@@ -63,6 +73,7 @@ void coordinatesAgainstSynthesis(benchmark::State& state, const std::string& nam
   state.counters["full_ms"] = median(full_ms);
   state.counters["full/synthesis"] = median(full_ms) / synthesis;
   state.counters["vertices"] = double(stats.vertices);
+  state.counters["full_vertices"] = double(subdivided_vertices);
   state.counters["sweeps"] = double(stats.iterations);
 }
 
