@@ -26,6 +26,22 @@ static double triangleArea(const Mesh& mesh, const glm::uvec3& tri) {
   return 0.5 * glm::length(glm::cross(b - a, c - a));
 }
 
+std::vector<glm::vec3> vertexNormals(const Mesh& mesh) {
+  std::vector<glm::dvec3> sums(mesh.positions.size(), glm::dvec3(0.0));
+  for (const glm::uvec3& tri : mesh.triangles) {
+    const glm::dvec3 a = mesh.positions[tri.x], b = mesh.positions[tri.y],
+                     c = mesh.positions[tri.z];
+    const glm::dvec3 weighted = glm::cross(b - a, c - a);  // length = twice the area
+    for (int corner = 0; corner < 3; ++corner) sums[tri[corner]] += weighted;
+  }
+  std::vector<glm::vec3> normals(sums.size());
+  for (size_t v = 0; v < sums.size(); ++v) {
+    const double length = glm::length(sums[v]);
+    normals[v] = length > 0 ? glm::vec3(sums[v] / length) : glm::vec3(0, 1, 0);
+  }
+  return normals;
+}
+
 double meshArea(const Mesh& mesh) {
   double area = 0.0;
   for (const glm::uvec3& tri : mesh.triangles) area += triangleArea(mesh, tri);

@@ -22,6 +22,11 @@ struct Bounds {
 // Bounding box of the vertices that triangles use. Precondition: at least one triangle.
 Bounds meshBounds(const Mesh& mesh);
 
+// The vertex normals every stage shades and maps with: the area-weighted sum of the adjacent
+// triangles' normals (the cross products), normalized ((0, 1, 0) for vertices no triangle
+// with area uses). Smooth across every edge: meshes are loaded welded.
+std::vector<glm::vec3> vertexNormals(const Mesh& mesh);
+
 // Total surface area (double precision).
 double meshArea(const Mesh& mesh);
 

@@ -95,22 +95,6 @@ glm::dmat2x3 closestSimilarity(const glm::dmat2x3& j, const glm::dvec3& referenc
   return glm::dmat2x3(c, glm::cross(normal, c));
 }
 
-// Area-weighted vertex normals (as the renderer interpolates them): mapPoint's side choice on
-// parts thinner than a cube.
-std::vector<glm::dvec3> vertexNormals(const Mesh& mesh) {
-  std::vector<glm::dvec3> sums(mesh.positions.size(), glm::dvec3(0.0));
-  for (const glm::uvec3& t : mesh.triangles) {
-    const glm::dvec3 a(mesh.positions[t.x]), b(mesh.positions[t.y]), c(mesh.positions[t.z]);
-    const glm::dvec3 weighted = glm::cross(b - a, c - a);
-    for (int corner = 0; corner < 3; ++corner) sums[t[corner]] += weighted;
-  }
-  for (glm::dvec3& n : sums) {
-    const double length = glm::length(n);
-    n = length > 0 ? glm::dvec3(glm::vec3(n / length)) : glm::dvec3(0, 1, 0);
-  }
-  return sums;
-}
-
 void validate(const PolycubeCoordinatesOptions& options) {
   if (options.iterations < 0 || options.iterations > 10000)
     throw Error("relaxation iterations must be in [0, 10000], not " +
@@ -141,7 +125,9 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   // Start: every vertex's cell projection onto the polycube surface, on the side its normal
   // faces (as the renderer maps it).
   const size_t count = mesh.positions.size();
-  const std::vector<glm::dvec3> normals = vertexNormals(mesh);
+  // mapPoint's side choice on parts thinner than a cube: the normals the renderer interpolates.
+  const std::vector<glm::vec3> float_normals = vertexNormals(mesh);
+  const std::vector<glm::dvec3> normals(float_normals.begin(), float_normals.end());
   std::vector<glm::dvec3> image(count), facelet(count);
   std::vector<uint8_t> mapped(count, 0);
   uint64_t unmapped = 0;

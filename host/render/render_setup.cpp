@@ -110,22 +110,6 @@ RenderView makeRenderView(const Bounds& bounds, const RenderOptions& options) {
   return view;
 }
 
-std::vector<glm::vec3> vertexNormals(const Mesh& mesh) {
-  std::vector<glm::dvec3> sums(mesh.positions.size(), glm::dvec3(0.0));
-  for (const glm::uvec3& tri : mesh.triangles) {
-    const glm::dvec3 a = mesh.positions[tri.x], b = mesh.positions[tri.y],
-                     c = mesh.positions[tri.z];
-    const glm::dvec3 weighted = glm::cross(b - a, c - a);  // length = twice the area
-    for (int corner = 0; corner < 3; ++corner) sums[tri[corner]] += weighted;
-  }
-  std::vector<glm::vec3> normals(sums.size());
-  for (size_t v = 0; v < sums.size(); ++v) {
-    const double length = glm::length(sums[v]);
-    normals[v] = length > 0 ? glm::vec3(sums[v] / length) : glm::vec3(0, 1, 0);
-  }
-  return normals;
-}
-
 double srgbToLinear(double encoded) {
   return encoded <= 0.04045 ? encoded / 12.92 : std::pow((encoded + 0.055) / 1.055, 2.4);
 }

@@ -41,11 +41,6 @@ struct RenderView {
 // checkRenderOptions.
 RenderView makeRenderView(const Bounds& bounds, const RenderOptions& options);
 
-// Per-vertex unit normals: the area-weighted sum of the adjacent triangles' normals (the
-// cross products), (0, 1, 0) for vertices no triangle with area uses. Smooth across every
-// edge: meshes are loaded welded.
-std::vector<glm::vec3> vertexNormals(const Mesh& mesh);
-
 // sRGB transfer functions (IEC 61966-2-1), on [0, 1].
 double srgbToLinear(double encoded);
 double linearToSrgb(double linear);
