@@ -220,6 +220,13 @@ TEST_F(ViewerTest, FinerCubesRebuildEverything) {
                       build("res25", "--resolution 25 --seed 1"));
 }
 
+// --optimize full at 40 cubes maps spot subdivided (edges of 0.5 cubes to 0.3): the viewer draws
+// the subdivision, and a tile rebuild keeps it and its coordinates.
+TEST_F(ViewerTest, ASubdividedAssetKeepsItsSubdivisionThroughARebuild) {
+  expectScriptLandsOn(build("full1", "--resolution 40 --seed 1 --optimize full"), "R",
+                      build("full2", "--resolution 40 --seed 2 --optimize full"));
+}
+
 TEST_F(ViewerTest, NaiveTilesAreBuiltOffTheRenderThread) {
   expectScriptLandsOn(build("seed1", "--resolution 20 --seed 1"), "3",
                       build("seed1", "--resolution 20 --seed 1"), "--shader naive");

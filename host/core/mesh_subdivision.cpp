@@ -66,6 +66,21 @@ EdgeTable edgeTable(const Mesh& mesh) {
   return table;
 }
 
+// Whether an edge needs splitting (as the passes mark them), without the edge table: an edge is
+// curved when some triangle on it is not in an axis plane, so a long curved edge is a long side
+// of such a triangle.
+bool hasLongCurvedEdge(const Mesh& mesh, double max_squared) {
+  for (const glm::uvec3& t : mesh.triangles) {
+    if (degenerate(t) || inAxisPlane(mesh, t)) continue;
+    for (int c = 0; c < 3; ++c) {
+      const glm::dvec3 d =
+          glm::dvec3(mesh.positions[t[(c + 1) % 3]]) - glm::dvec3(mesh.positions[t[c]]);
+      if (glm::dot(d, d) > max_squared) return true;
+    }
+  }
+  return false;
+}
+
 }  // namespace
 
 Mesh subdivideMesh(const Mesh& mesh, const SubdivisionOptions& options, SubdivisionStats* stats) {
@@ -75,18 +90,15 @@ Mesh subdivideMesh(const Mesh& mesh, const SubdivisionOptions& options, Subdivis
   SubdivisionStats local;
   Mesh current = mesh;
   const double max_squared = options.max_edge * options.max_edge;
-  for (;;) {
+  while (hasLongCurvedEdge(current, max_squared)) {
     const EdgeTable table = edgeTable(current);
     std::vector<uint8_t> split(table.keys.size(), 0);
-    bool any = false;
     for (size_t e = 0; e < table.keys.size(); ++e) {
       const glm::dvec3 a = current.positions[table.keys[e] >> 32];
       const glm::dvec3 b = current.positions[table.keys[e] & 0xFFFFFFFFu];
       const glm::dvec3 d = b - a;
       split[e] = table.curved[e] && glm::dot(d, d) > max_squared;
-      any = any || split[e];
     }
-    if (!any) break;
     // Closure: a triangle with two split sides splits its third too (red), so that every
     // triangle splits into 1, 2 or 4 and none into 3 (whose diagonal would be a choice).
     const size_t triangles = current.triangles.size();

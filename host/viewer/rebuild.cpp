@@ -92,7 +92,8 @@ void Rebuilder::run(RebuildRequest request) {
       polycube_optimization_ = options.optimization;
       mapped_mesh_ = report.mapped_mesh;
       subdivision_edge_ = report.subdivision_edge;
-      result.timings_ms.emplace_back("coordinates", report.coordinates.milliseconds);
+      result.timings_ms.emplace_back("coordinates",
+                                     report.subdivision_ms + report.coordinates.milliseconds);
     } else {
       stage("tiles");
       report.polycube.polycube = polycube_;

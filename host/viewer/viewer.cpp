@@ -422,7 +422,8 @@ Viewer::Viewer(ViewerInput input, const ViewerOptions& options, gpu::ContextOpti
         runBuildPipeline(input_.mesh, input_.texture, build_options_, context_.get());
     asset = makeAsset(input_.mesh, report, build_options_);
     build_timings_ = report.polycube.timings_ms;
-    build_timings_.emplace_back("coordinates", report.coordinates.milliseconds);
+    build_timings_.emplace_back("coordinates",
+                                report.subdivision_ms + report.coordinates.milliseconds);
     build_timings_.emplace_back("tile_synthesis", report.tile_timings.synthesis_ms);
   }
   build_ms_ = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
