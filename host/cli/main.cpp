@@ -614,8 +614,9 @@ fs::path findBundledAssets() {
 }
 
 // The bundled mesh and texture through the whole pipeline: the polycube (OBJ), the tiled
-// asset, a picture of tiled cubes unfolded, the measures, and a contact sheet of a 4-view
-// turntable: ours, the triplanar baseline and the tiled polycube, one row each.
+// asset, a picture of tiled cubes unfolded, the measures, a contact sheet of a 4-view
+// turntable (ours, the triplanar baseline and the tiled polycube, one row each) and one close
+// view compared four ways (raw positions, --optimize relax and full, triplanar).
 int runDemo(const std::string& output_dir, const CommonOptions& common) {
   const fs::path assets = findBundledAssets();
   fs::create_directories(output_dir);
@@ -655,23 +656,29 @@ int runDemo(const std::string& output_dir, const CommonOptions& common) {
   }
   writePng(dir / "demo_sheet.png", sheet);
 
-  // One close view three ways: raw positions (the thesis's mapping), the optimized polycube
-  // coordinates, triplanar.
-  constexpr int kCompareWidth = 480, kCompareHeight = 360;
-  Image compare{3 * kCompareWidth, kCompareHeight, {}};
+  // One close view four ways: raw positions (the thesis's mapping), the polycube coordinates
+  // of the default build (relax) and of --optimize full (the same tiles: the same seed),
+  // triplanar.
+  BuildOptions full_options = options;
+  full_options.optimization = Optimization::Full;
+  const PolytileAsset full_asset =
+      makeAsset(mesh, runBuildPipeline(mesh, texture, full_options, context.get()), full_options);
+  constexpr int kPanels = 4, kCompareWidth = 480, kCompareHeight = 360;
+  Image compare{kPanels * kCompareWidth, kCompareHeight, {}};
   compare.rgba.resize(size_t(compare.width) * size_t(compare.height) * 4);
   const Bounds bounds = meshBounds(mesh);
   const double radius = 0.5 * glm::length(bounds.extent());
-  for (int panel = 0; panel < 3; ++panel) {
+  for (int panel = 0; panel < kPanels; ++panel) {
     RenderViewOptions view;
-    view.shader = panel == 2 ? RenderShader::Triplanar : RenderShader::Polytile;
+    view.shader = panel == 3 ? RenderShader::Triplanar : RenderShader::Polytile;
     view.raw_positions = panel == 0;
     view.render.width = kCompareWidth;
     view.render.height = kCompareHeight;
     view.render.msaa = 4;
     view.render.camera.pitch_degrees = 35;
     view.render.camera.distance = 0.55 * radius / std::sin(glm::radians(0.5 * view.render.camera.fov_degrees));
-    const Image image = renderView(*context, mesh, asset, &texture, view).image;
+    const Image image =
+        renderView(*context, mesh, panel == 2 ? full_asset : asset, &texture, view).image;
     for (int y = 0; y < kCompareHeight; ++y)
       std::copy_n(image.rgba.begin() + std::ptrdiff_t(size_t(y) * kCompareWidth * 4), kCompareWidth * 4,
                   compare.rgba.begin() + std::ptrdiff_t((size_t(y) * size_t(compare.width) + size_t(panel) * kCompareWidth) * 4));
@@ -689,9 +696,9 @@ int runDemo(const std::string& output_dir, const CommonOptions& common) {
             << ", seam ratio (tile edges, against the seamless prediction) "
             << evaluation.seam_ratio_tile_edges_continuation.value_or(0)
             << "\nwrote demo_polycube.obj, demo.ptl, "
-            << "demo_net.png, demo_sheet.png (rows: polytile, triplanar, polycube), demo_compare.png (raw, optimized, "
-            << "triplanar) and demo_stats.json in "
-            << output_dir << "\n";
+            << "demo_net.png, demo_sheet.png (rows: polytile, triplanar, polycube), "
+               "demo_compare.png (raw, relax, "
+            << "full, triplanar) and demo_stats.json in " << output_dir << "\n";
   return 0;
 }
 
