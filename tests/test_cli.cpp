@@ -280,6 +280,10 @@ TEST(Cli, AFullBuildMapsItsSubdivisionEverywhere) {
                                     "' -o '" + (dir / "full.glb").string() + "'");
   EXPECT_EQ(exported.exit_code, 0) << exported.output;
   EXPECT_EQ(exported.output.find("642 vertices"), std::string::npos) << exported.output;
+  // The export holds the subdivision; given as the mesh, it is taken as it is.
+  const RunResult from_export = runCli("eval --mesh '" + (dir / "full.glb").string() +
+                                       "' --asset '" + asset.string() + "' --samples 2000");
+  EXPECT_EQ(from_export.exit_code, 0) << from_export.output;
 
   const fs::path off = dir / "off.ptl";
   const RunResult unsubdivided =

@@ -246,6 +246,14 @@ TEST(Export, ASubdividedAssetExportsTheMeshItMaps) {
                                       mapped.positions.size()),
             asset.polycube_positions);
   EXPECT_EQ(primitive.at("extensions").at("EXT_polytile").at("optimized_positions"), true);
+  // Read back, the export is the mesh the asset maps: assetMesh takes it as it is.
+  const fs::path glb_path = test::scratchDir("export_subdivided") / "bangle.glb";
+  writeGltfBinary(glb_path, b.mesh, asset);
+  const Mesh reread = loadMesh(glb_path);
+  EXPECT_EQ(reread.positions, mapped.positions);
+  const Mesh again = assetMesh(asset, reread, "test");
+  EXPECT_EQ(again.positions, mapped.positions);
+  EXPECT_EQ(again.triangles, mapped.triangles);
 }
 
 TEST(Export, RefusesAnotherMesh) {

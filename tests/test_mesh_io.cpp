@@ -427,6 +427,30 @@ TEST(MeshIoGltf, IndexComponentTypes) {
   }
 }
 
+// Without a node transform the positions are the file's bits, negative zeros included (an
+// asset's fingerprint of a mesh written by polytile export depends on them); with one, they
+// are transformed.
+TEST(MeshIoGltf, UntransformedPositionsKeepTheirBits) {
+  const std::vector<glm::vec3> square = {{-0.0f, 0, 0}, {1, -0.0f, 0}, {1, 1, -0.0f}, {0, 1, 0}};
+  const std::vector<uint32_t> indices = {0, 1, 2, 0, 2, 3};
+  const fs::path dir = test::scratchDir("mesh_io_signed_zero");
+  for (const bool moved : {false, true}) {
+    GltfWriter w;
+    w.addMesh(GltfWriter::primitive(w.addPositions(square), w.addIndices(indices)));
+    w.setScene(
+        {w.addNode(moved ? json{{"mesh", 0}, {"translation", {1, 0, 0}}} : json{{"mesh", 0}})});
+    const Mesh mesh = loadMesh(w.writeGlb(dir / (moved ? "moved.glb" : "still.glb")));
+    ASSERT_EQ(mesh.positions.size(), square.size());
+    if (!moved) {
+      EXPECT_EQ(
+          std::memcmp(mesh.positions.data(), square.data(), square.size() * sizeof(glm::vec3)), 0);
+    } else {
+      for (size_t v = 0; v < square.size(); ++v)
+        expectNear(mesh.positions[v], square[v] + glm::vec3(1, 0, 0), 0.0);
+    }
+  }
+}
+
 TEST(MeshIoGltf, NonIndexedPrimitiveAndExternalBin) {
   GltfWriter w;
   const std::vector<glm::vec3> soup = {kSquare[0], kSquare[1], kSquare[2],

@@ -296,6 +296,8 @@ void checkAssetMesh(const PolytileAsset& asset, const Mesh& mesh, const std::str
 }
 
 Mesh assetMesh(const PolytileAsset& asset, const Mesh& mesh, const std::string& what) {
+  // Already the mapped mesh: a subdivided asset's glTF export read back.
+  if (asset.subdivision_edge > 0 && fingerprintMesh(mesh) == asset.subdivided) return mesh;
   checkAssetMesh(asset, mesh, what);
   if (!(asset.subdivision_edge > 0)) return mesh;
   SubdivisionOptions options;

@@ -45,9 +45,10 @@ struct PolytileAsset;
 void checkAssetMesh(const PolytileAsset& asset, const Mesh& mesh, const std::string& what);
 
 // The mesh whose vertices the asset's polycube positions belong to: `mesh` itself, or its
-// subdivision when the asset was built with one (PolytileAsset::subdivision_edge). Checks `mesh`
-// as checkAssetMesh does, and the subdivision against the one the asset recorded. Throws
-// polytile::Error naming `what`.
+// subdivision when the asset was built with one (PolytileAsset::subdivision_edge). `mesh` is
+// the mesh the asset was built from (checked as checkAssetMesh does; the subdivision is redone
+// and checked against the one the asset recorded) or that subdivision itself (as a glTF export
+// holds it), returned as it is. Throws polytile::Error naming `what`.
 Mesh assetMesh(const PolytileAsset& asset, const Mesh& mesh, const std::string& what);
 
 struct AssetFace {

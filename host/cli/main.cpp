@@ -289,9 +289,10 @@ CLI::App* addExportCommand(CLI::App& app, ExportCommand& options) {
 int runExport(const ExportCommand& command) {
   checkOutputDirectory(command.output_path);
   if (!command.stats_path.empty()) checkOutputDirectory(command.stats_path);
-  const Mesh mesh = loadMesh(command.mesh_path);
   const PolytileAsset asset = loadAsset(command.asset_path);
-  checkAssetMesh(asset, mesh, command.asset_path + " with " + command.mesh_path);
+  // The mesh the asset maps (its subdivision, when it was built with one), once.
+  const Mesh mesh = assetMesh(asset, loadMesh(command.mesh_path),
+                              command.asset_path + " with " + command.mesh_path);
   GltfExportStats stats;
   writeGltfBinary(command.output_path, mesh, asset, &stats);
   writeStats(command.stats_path, gltfExportStatsJson(stats));
@@ -350,9 +351,9 @@ int runEval(const EvalCommand& command) {
     throw Error("--shader " + command.shader +
                 " needs --texture (the image the asset was built from)");
   if (!command.stats_path.empty()) checkOutputDirectory(command.stats_path);
-  const Mesh mesh = loadMesh(command.mesh_path);
   const PolytileAsset asset = loadAsset(command.asset_path);
-  checkAssetMesh(asset, mesh, command.asset_path + " with " + command.mesh_path);
+  const Mesh mesh = assetMesh(asset, loadMesh(command.mesh_path),
+                              command.asset_path + " with " + command.mesh_path);
   std::optional<Image> texture;
   if (!command.texture_path.empty()) texture = loadImage(command.texture_path);
   const Evaluation result = evaluate(mesh, asset, texture ? &*texture : nullptr, options);

@@ -651,7 +651,14 @@ class GltfMeshBuilder {
 
     mesh_.positions.reserve(base + positions.size());
     constexpr double kFloatMax = std::numeric_limits<float>::max();
+    // Without a transform the file's values, bit for bit (x * 1 + 0 would turn -0 into +0, and
+    // a mesh written by polytile export would no longer be the one its asset fingerprints).
+    const bool identity = transform == glm::dmat4(1.0);
     for (const glm::vec3& p : positions) {
+      if (identity) {
+        mesh_.positions.push_back(p);
+        continue;
+      }
       const glm::dvec3 q = glm::dvec3(transform * glm::dvec4(glm::dvec3(p), 1.0));
       // Non-finite source values are left for validateMesh, which names the vertex.
       if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) &&

@@ -249,10 +249,8 @@ void upload(const PolytileAsset& asset, const PolycellTables& tables,
 PolytileDeviceObjects uploadPolytileAsset(const PolytileAsset& asset, const Mesh& mesh,
                                           const PolytileUploadTarget& target,
                                           VkShaderStageFlags stages) {
-  // The tables' fallback records are of the mapped mesh: given as it is drawn (a subdivided
-  // asset's glTF export), or made from the mesh the asset was built from.
-  const bool mapped_given = asset.subdivision_edge > 0 && fingerprintMesh(mesh) == asset.subdivided;
-  const Mesh mapped = mapped_given ? mesh : assetMesh(asset, mesh, "upload");
+  // The tables' fallback records are of the mapped mesh.
+  const Mesh mapped = assetMesh(asset, mesh, "upload");
   return uploadPolytileTables(buildPolycellTables(asset, &mapped), asset, target, stages);
 }
 
