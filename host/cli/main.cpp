@@ -662,8 +662,9 @@ int runDemo(const std::string& output_dir, const CommonOptions& common) {
   // triplanar.
   BuildOptions full_options = options;
   full_options.optimization = Optimization::Full;
-  const PolytileAsset full_asset =
-      makeAsset(mesh, runBuildPipeline(mesh, texture, full_options, context.get()), full_options);
+  BuildReport full_report = report;
+  runCoordinateStage(mesh, full_options, full_report);
+  const PolytileAsset full_asset = makeAsset(mesh, full_report, full_options);
   constexpr int kPanels = 4, kCompareWidth = 480, kCompareHeight = 360;
   Image compare{kPanels * kCompareWidth, kCompareHeight, {}};
   compare.rgba.resize(size_t(compare.width) * size_t(compare.height) * 4);

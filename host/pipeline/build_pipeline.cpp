@@ -44,7 +44,13 @@ BuildReport runBuildPipeline(const Mesh& mesh, const Image& texture, const Build
   report.polycube = runPolycubePipeline(mesh, options.polycube, context);
   report.tiles = buildTileSet(report.polycube.polycube.surface, texture, options.tiles,
                               &report.tile_timings, progress);
+  runCoordinateStage(mesh, options, report);
+  return report;
+}
+
+void runCoordinateStage(const Mesh& mesh, const BuildOptions& options, BuildReport& report) {
   report.subdivision_edge = subdivisionEdgeFor(options);
+  report.subdivision_ms = 0.0;
   if (report.subdivision_edge > 0.0) {
     const auto start = std::chrono::steady_clock::now();
     SubdivisionOptions subdivision;
@@ -55,13 +61,14 @@ BuildReport runBuildPipeline(const Mesh& mesh, const Image& texture, const Build
   } else {
     report.mapped_mesh = mesh;
   }
+  report.polycube_positions.clear();
+  report.coordinates = {};
   if (options.optimization != Optimization::None) {
     const Mesh& mapped = report.mapped_mesh;
     report.polycube_positions = optimizePolycubeCoordinates(
         mapped, polycubeTables(report.polycube.polycube, mapped),
         coordinatesOptionsFor(options.optimization, options.coordinates), &report.coordinates);
   }
-  return report;
 }
 
 PolytileAsset makeAsset(const Mesh& mesh, const BuildReport& report, const BuildOptions& options) {

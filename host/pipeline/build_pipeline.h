@@ -47,11 +47,16 @@ struct BuildReport {
 // optimized through.
 PolycellTables polycubeTables(const Polycube& polycube, const Mesh& mesh);
 
-// Runs the polycube pipeline, then the tile set on its surface. progress(done, total) reports
-// tile synthesis on the calling thread.
+// Runs the polycube pipeline, then the tile set on its surface, then the polycube coordinates
+// (runCoordinateStage). progress(done, total) reports tile synthesis on the calling thread.
 BuildReport runBuildPipeline(const Mesh& mesh, const Image& texture, const BuildOptions& options,
                              gpu::Context* context,
                              const std::function<void(size_t done, size_t total)>& progress = {});
+
+// The polycube coordinates of report.polycube for `mesh` with options.optimization (and its
+// subdivision, subdivisionEdgeFor): sets mapped_mesh, subdivision_edge, subdivision_ms,
+// polycube_positions and coordinates. Another optimization of a finished build runs this alone.
+void runCoordinateStage(const Mesh& mesh, const BuildOptions& options, BuildReport& report);
 
 // The asset of a finished build (copies the tiles' texels into per-level arrays).
 PolytileAsset makeAsset(const Mesh& mesh, const BuildReport& report, const BuildOptions& options);
