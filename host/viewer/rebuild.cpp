@@ -16,13 +16,13 @@ double millisecondsSince(std::chrono::steady_clock::time_point start) {
 }
 }  // namespace
 
-Rebuilder::Rebuilder(const Mesh& mesh, const PolytileAsset& asset)
+Rebuilder::Rebuilder(const Mesh& mesh, const PolytileAsset& asset, Mesh mapped_mesh)
     : mesh_(mesh),
       polycube_(polycubeOf(asset)),
       polycube_positions_(asset.polycube_positions),
       polycube_optimization_(
           parseOptimization(asset.optimization.empty() ? "none" : asset.optimization)),
-      mapped_mesh_(assetMesh(asset, mesh, "view")),
+      mapped_mesh_(std::move(mapped_mesh)),
       subdivision_edge_(asset.subdivision_edge) {}
 
 Rebuilder::~Rebuilder() {
@@ -113,6 +113,7 @@ void Rebuilder::run(RebuildRequest request) {
     result.asset = makeAsset(mesh_, report, options);
     stage("tables");
     result.tables = buildPolycellTables(result.asset, &report.mapped_mesh);
+    result.mapped_mesh = std::move(report.mapped_mesh);
     request.options = options;
   } catch (const std::exception& error) {
     result.error = error.what();

@@ -37,6 +37,7 @@ struct RebuildResult {
   RebuildRequest request;
   PolytileAsset asset;    // empty when error is set
   PolycellTables tables;  // its lookup tables, built on the worker too
+  Mesh mapped_mesh;       // the mesh it maps (assetMesh), made on the worker too
   std::vector<std::pair<std::string, double>> timings_ms;  // stage timings, in order
   double total_ms = 0.0;
   std::string error;  // non-empty: the build failed, with this message
@@ -50,9 +51,10 @@ struct RebuildProgress {
 
 class Rebuilder {
  public:
-  // `mesh` must outlive the Rebuilder. `asset` is the current build (of `mesh`): Tiles and
-  // Naive jobs reuse its polycube and polycube coordinates.
-  Rebuilder(const Mesh& mesh, const PolytileAsset& asset);
+  // `mesh` must outlive the Rebuilder. `asset` is the current build (of `mesh`) and
+  // `mapped_mesh` the mesh it maps (assetMesh): Tiles and Naive jobs reuse its polycube, its
+  // polycube coordinates and that mesh.
+  Rebuilder(const Mesh& mesh, const PolytileAsset& asset, Mesh mapped_mesh);
   // Waits for a running job (tile synthesis cannot be cut short).
   ~Rebuilder();
   Rebuilder(const Rebuilder&) = delete;

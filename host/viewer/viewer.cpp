@@ -411,10 +411,10 @@ Viewer::Viewer(ViewerInput input, const ViewerOptions& options, gpu::ContextOpti
   // The first build runs before the window opens, on this thread's device.
   const auto start = Clock::now();
   PolytileAsset asset;
-  std::vector<glm::vec3> positions;
+  Mesh mapped_mesh;  // the mesh the asset maps, made once for the scene and the rebuilder
   if (input_.asset) {
     asset = std::move(*input_.asset);
-    checkAssetMesh(asset, input_.mesh, "view");
+    mapped_mesh = assetMesh(asset, input_.mesh, "view");
     build_options_ = buildOptionsOf(asset);
   } else {
     build_options_ = input_.build;
@@ -425,11 +425,13 @@ Viewer::Viewer(ViewerInput input, const ViewerOptions& options, gpu::ContextOpti
     build_timings_.emplace_back("coordinates",
                                 report.subdivision_ms + report.coordinates.milliseconds);
     build_timings_.emplace_back("tile_synthesis", report.tile_timings.synthesis_ms);
+    mapped_mesh = report.mapped_mesh;
   }
   build_ms_ = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
   texture_name_ = fs::path(input_.texture_path).filename().string();
-  rebuilder_ = std::make_unique<Rebuilder>(input_.mesh, asset);
-  scene_ = std::make_unique<ViewerScene>(*context_, input_.mesh, input_.texture, std::move(asset));
+  rebuilder_ = std::make_unique<Rebuilder>(input_.mesh, asset, mapped_mesh);
+  scene_ = std::make_unique<ViewerScene>(*context_, input_.mesh, input_.texture, std::move(asset),
+                                         &mapped_mesh);
   orbit_.camera = options.camera;
 
   window_ =
@@ -488,7 +490,8 @@ void Viewer::takeRebuild() {
   texture_name_ = result->request.texture_name;
   build_timings_ = result->timings_ms;
   build_ms_ = result->total_ms;
-  scene_->setAsset(std::move(result->asset), result->request.texture, &result->tables);
+  scene_->setAsset(std::move(result->asset), result->request.texture, &result->tables,
+                   &result->mapped_mesh);
   naive_failed_ = false;  // the next naive tiles are of the new asset
   status_ = "rebuilt in " + std::to_string(int(std::lround(result->total_ms))) + " ms";
 }

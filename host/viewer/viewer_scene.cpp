@@ -10,16 +10,17 @@
 namespace polytile {
 
 ViewerScene::ViewerScene(gpu::Context& context, const Mesh& mesh, const Image& texture,
-                         PolytileAsset asset)
+                         PolytileAsset asset, const Mesh* mapped_mesh)
     : context_(context), input_mesh_(mesh), bounds_(meshBounds(mesh)) {
-  setAsset(std::move(asset), texture);
+  setAsset(std::move(asset), texture, nullptr, mapped_mesh);
 }
 
 ViewerScene::~ViewerScene() = default;
 
-void ViewerScene::setAsset(PolytileAsset asset, const Image& texture,
-                           const PolycellTables* tables) {
-  Mesh mapped = assetMesh(asset, input_mesh_, "view");
+void ViewerScene::setAsset(PolytileAsset asset, const Image& texture, const PolycellTables* tables,
+                           const Mesh* mapped_mesh) {
+  if (mapped_mesh) checkAssetMesh(asset, input_mesh_, "view");
+  Mesh mapped = mapped_mesh ? *mapped_mesh : assetMesh(asset, input_mesh_, "view");
   const bool new_mesh = mapped.positions != mesh_.positions || mapped.triangles != mesh_.triangles;
   const PolycellTables built = tables ? PolycellTables{} : buildPolycellTables(asset, &mapped);
   VK_CHECK(vkDeviceWaitIdle(context_.device()));

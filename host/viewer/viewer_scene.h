@@ -23,18 +23,20 @@ class Renderer;
 
 class ViewerScene {
  public:
-  // `mesh` is the asset's mesh (checked; drawn as the asset maps it, assetMesh); `texture` may
-  // be empty (then the triplanar and
-  // naive shaders are unavailable).
-  ViewerScene(gpu::Context& context, const Mesh& mesh, const Image& texture, PolytileAsset asset);
+  // `mesh` is the asset's mesh (checked), drawn as the asset maps it: `mapped_mesh`
+  // (assetMesh(asset, mesh), made here when null). `texture` may be empty (then the triplanar
+  // and naive shaders are unavailable).
+  ViewerScene(gpu::Context& context, const Mesh& mesh, const Image& texture, PolytileAsset asset,
+              const Mesh* mapped_mesh = nullptr);
   ~ViewerScene();
   ViewerScene(const ViewerScene&) = delete;
   ViewerScene& operator=(const ViewerScene&) = delete;
 
-  // A new asset for the same mesh (a rebuild), with the texture it was built from and its
-  // lookup tables (buildPolycellTables(asset, &mesh); built here when null). Waits for the
-  // device.
-  void setAsset(PolytileAsset asset, const Image& texture, const PolycellTables* tables = nullptr);
+  // A new asset for the same mesh (a rebuild), with the texture it was built from, the mesh it
+  // maps and its lookup tables (assetMesh(asset, mesh) and buildPolycellTables(asset,
+  // &mapped_mesh); made here when null). Waits for the device.
+  void setAsset(PolytileAsset asset, const Image& texture, const PolycellTables* tables = nullptr,
+                const Mesh* mapped_mesh = nullptr);
   // The naive ablation's asset (the same polycube with unmatched tiles), from a rebuild.
   void setNaiveAsset(PolytileAsset asset, const PolycellTables* tables = nullptr);
   bool hasNaiveAsset() const { return naive_resources_ != nullptr; }
