@@ -7,7 +7,7 @@
 //
 // Pass the object-space position the asset was built in (or the optimized polycube-space
 // attribute) and its screen derivatives. Never let the hardware differentiate the tile
-// coordinate: it jumps at tile borders; polytileTexture samples with textureGrad from the
+// coordinate: it jumps at tile borders; polytileTexture takes the filter's level from the
 // position's derivatives pushed through the projection's Jacobian. Bindings and table layout:
 // shared/polytile_layout.h. No push constants. The CPU reference is mapPoint() in
 // host/mapping/polycell_map.cpp; the two agree to float precision.
@@ -90,11 +90,15 @@ PolytileMapping polytileMapThroughCell(vec3 g, ivec3 v, bool outside, vec3 dpdx,
   const uint record_base = polytile_uniforms.offsets.w + record_index * kPolytileRecordWords;
   const uint head = polytileWord(record_base);
   const uint facelet_base = polytileWord(record_base + 1u);
-  const uint target_xy = polytileWord(record_base + 2u);
-  const ivec3 target = ivec3(int(target_xy & 0xFFFFu), int(target_xy >> 16), int(polytileWord(record_base + 3u)));
-  const uint pattern = head & 0xFFu;
+  const uint config = head & kPolytileRecordConfigMask;
   const uint kind = (head >> kPolytileKindShift) & 3u;
-  const uint config = polytileWord(polytile_uniforms.offsets.x + pattern);
+  // A direct record's target is the cell itself; only fallbacks (rare) read theirs.
+  ivec3 target = v;
+  if (kind != kPolytileKindDirect) {
+    const uint target_xy = polytileWord(record_base + 2u);
+    const uint target_z = polytileWord(record_base + 3u) & 0xFFFFu;
+    target = ivec3(int(target_xy & 0xFFFFu), int(target_xy >> 16), int(target_z));
+  }
 
   // Cell-local coordinates of the target and d q / d g (diagonal).
   vec3 q = g - vec3(target);
@@ -237,23 +241,20 @@ vec3 polytileTexcoord(uint tile, vec2 tile_uv) {
 }
 
 #ifndef POLYTILE_NO_TILES
-// The texel of a mapping, filtered with the footprint of the position's derivatives. The
-// footprint is capped at the coarsest stored level so the filter never reads past a gutter.
+// The texel of a mapping, filtered with the footprint of the position's derivatives: the level
+// an isotropic filter takes from textureGrad's gradients (lambda = log2 rho, rho the longer
+// screen step in texels, Vulkan's "Scale Factor Operation"), given to textureLod. The same
+// level as textureGrad without anisotropic filtering, and cheaper on a CPU device, which
+// otherwise works out each lane's scale factor from the gradients itself (lavapipe: the
+// forward shader a tenth faster). The level is capped at the coarsest stored one so the
+// filter never reads past a gutter.
 vec4 polytileSample(PolytileMapping m) {
   if (m.kind == kPolytileUnmapped) return vec4(1.0, 0.0, 1.0, 1.0);
-  const float t = float(polytile_uniforms.tiles.x);
-  const float g = float(polytile_uniforms.tiles.y);
-  const float to_stored = t / (t + 2.0 * g);
-  const float max_texels = exp2(float(polytile_uniforms.tiles.z - 1));  // coarsest level
-  const float limit = max_texels / (t + 2.0 * g);
-  float layer;
-  const float slot_scale = polytileSlot(m.tile, layer).z;
-  vec2 gx = m.duv_dx * to_stored;
-  vec2 gy = m.duv_dy * to_stored;
-  const float lx = length(gx), ly = length(gy);
-  if (lx > limit) gx *= limit / lx;
-  if (ly > limit) gy *= limit / ly;
-  return textureGrad(polytile_tiles, polytileTexcoord(m.tile, m.tile_uv), gx * slot_scale, gy * slot_scale);
+  const float texels_per_tile = float(polytile_uniforms.tiles.x);
+  const float rho = max(length(m.duv_dx), length(m.duv_dy)) * texels_per_tile;
+  const float coarsest = float(polytile_uniforms.tiles.z - 1);
+  const float level = min(log2(max(rho, 1e-30)), coarsest);
+  return textureLod(polytile_tiles, polytileTexcoord(m.tile, m.tile_uv), level);
 }
 
 vec4 polytileTexture(vec3 position, vec3 dpdx, vec3 dpdy) {

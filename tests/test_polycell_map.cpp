@@ -45,6 +45,8 @@ TEST(PolycellMap, ConfigWordsDescribeTheTable) {
   for (int p = 0; p < 256; ++p) {
     const uint8_t pattern = uint8_t(p);
     const uint32_t word = polycellConfigWord(pattern);
+    EXPECT_EQ(word & ~gpu::kPolytileRecordConfigMask, 0u)
+        << "pattern " << p << " overflows its record bits";
     const CellConfig& config = cellConfig(pattern);
     EXPECT_EQ(word & gpu::kPolytileConfigClassMask, uint32_t(config.cell_class));
     EXPECT_EQ((word >> gpu::kPolytileConfigComplementBit) & 1u, config.complement ? 1u : 0u);

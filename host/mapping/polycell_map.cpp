@@ -204,9 +204,9 @@ PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh)
     if (b == 0) b = used_bricks++;
   stats.bricks = used_bricks;
 
-  const uint64_t total = 256 + brick_count + uint64_t(used_bricks) * kBrickVolume +
-                         uint64_t(records.size()) * gpu::kPolytileRecordWords + facelet_faces.size() +
-                         surface.faces.size();
+  const uint64_t total = brick_count + uint64_t(used_bricks) * kBrickVolume +
+                         uint64_t(records.size()) * gpu::kPolytileRecordWords +
+                         facelet_faces.size() + surface.faces.size();
   if (total >= (uint64_t(1) << 32))
     throw Error("polycell tables: " + std::to_string(total) + " words exceed 32-bit offsets");
 
@@ -216,8 +216,8 @@ PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh)
   u.lattice = glm::ivec4(lattice, asset.parameters.up_axis);
   u.bricks = glm::ivec4(bricks, int(surface.faces.size()));
   u.tiles = glm::ivec4(asset.tile_size, asset.gutter, asset.mip_levels, int(asset.tile_count));
-  u.offsets.x = 0;
-  u.offsets.y = 256;
+  u.offsets.x = 0;  // reserved
+  u.offsets.y = 0;
   u.offsets.z = uint32_t(u.offsets.y + brick_count);
   u.offsets.w = uint32_t(u.offsets.z + uint64_t(used_bricks) * kBrickVolume);
   u.offsets2.x = uint32_t(u.offsets.w + records.size() * gpu::kPolytileRecordWords);
@@ -227,7 +227,6 @@ PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh)
 
   std::vector<uint32_t>& w = tables.words;
   w.assign(size_t(total), 0);
-  for (int pattern = 0; pattern < 256; ++pattern) w[u.offsets.x + uint32_t(pattern)] = polycellConfigWord(uint8_t(pattern));
   std::copy(brick_index.begin(), brick_index.end(), w.begin() + u.offsets.y);
   std::fill(w.begin() + u.offsets.z, w.begin() + u.offsets.w, gpu::kPolytileNoCell);
   for (size_t r = 0; r < records.size(); ++r) {
@@ -238,12 +237,14 @@ PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh)
     w[slot] = uint32_t(r);
     const Record& record = records[r];
     uint32_t* out = &w[u.offsets.w + r * gpu::kPolytileRecordWords];
-    out[0] = uint32_t(occupancy.pattern(record.target)) | (record.kind << gpu::kPolytileKindShift) |
+    const uint8_t target_pattern = occupancy.pattern(record.target);
+    out[0] = polycellConfigWord(target_pattern) | (record.kind << gpu::kPolytileKindShift) |
              (uint32_t(record.merge_axis) << gpu::kPolytileMergeAxisShift) |
              (record.merge_positive ? 1u << gpu::kPolytileMergeSideBit : 0u);
     out[1] = facelet_base[r];
     out[2] = uint32_t(record.target.x) | (uint32_t(record.target.y) << 16);
-    out[3] = uint32_t(record.target.z);
+    out[3] =
+        uint32_t(record.target.z) | (uint32_t(target_pattern) << gpu::kPolytileTargetPatternShift);
   }
   std::copy(facelet_faces.begin(), facelet_faces.end(), w.begin() + u.offsets2.x);
   for (size_t f = 0; f < surface.faces.size(); ++f)
@@ -279,9 +280,9 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
         gpu::kPolytileBrickSize * (uint32_t(local.y) + gpu::kPolytileBrickSize * uint32_t(local.z))];
   if (record_index == gpu::kPolytileNoCell) return result;
   const uint32_t* record = &w[u.offsets.w + record_index * gpu::kPolytileRecordWords];
-  const uint8_t pattern = uint8_t(record[0] & 0xFFu);
+  const uint8_t pattern = uint8_t(record[3] >> gpu::kPolytileTargetPatternShift);
   const uint32_t kind = (record[0] >> gpu::kPolytileKindShift) & 3u;
-  const glm::ivec3 target(int(record[2] & 0xFFFFu), int(record[2] >> 16), int(record[3]));
+  const glm::ivec3 target(int(record[2] & 0xFFFFu), int(record[2] >> 16), int(record[3] & 0xFFFFu));
   result.target = target;
   result.cell_class = cellConfig(pattern).cell_class;
 

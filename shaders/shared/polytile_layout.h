@@ -39,7 +39,7 @@ POLYTILE_CONSTANT uint kPolytileBrickSize = 8u;
 POLYTILE_CONSTANT uint kPolytileBrickShift = 3u;
 POLYTILE_CONSTANT uint kPolytileNoCell = 0xFFFFFFFFu;
 
-// Configuration table: 256 words, one per 8-cube pattern (cell_config.h bit order):
+// Configuration word of an 8-cube pattern (cell_config.h bit order), held in cell records:
 //   bits 0..3   cell class (CellClass: 3 Corner3 .. 8 Stair6b; 0..2 have no projection)
 //   bit  4      complement (solid and empty swapped against the canonical pattern)
 //   bits 5..13  the symmetry M (canonical -> cell) by columns: column j = sign * e_axis, with
@@ -53,19 +53,23 @@ POLYTILE_CONSTANT uint kPolytileConfigSymmetryShift = 5u;
 POLYTILE_CONSTANT uint kPolytileConfigFaceletShift = 14u;
 
 // A cell record is 4 words:
-//   x: bits 0..7 pattern of the cell whose projection is used (the target), bits 8..9 kind,
-//      bits 10..11 merge axis and bit 12 merge side (1 = the target is on the + side) of a
-//      rectangular cell
+//   x: bits 0..25 the configuration word of the cell whose projection is used (the target),
+//      bits 26..27 kind, bits 28..29 merge axis and bit 30 merge side (1 = the target is on
+//      the + side) of a rectangular cell
 //   y: index of the target's first facelet word: its surface faces, one word per set bit of
 //      its facelet mask in bit order
-//   z: target lattice vertex x | y << 16;  w: target lattice vertex z
+//   z: target lattice vertex x | y << 16;  w: target lattice vertex z | its pattern << 16
+// A direct record's target is its own cell, so the include reads z and w only for the
+// fallbacks: two words a lookup, the configuration inline (a CPU device gathers every word).
 POLYTILE_CONSTANT uint kPolytileRecordWords = 4u;
+POLYTILE_CONSTANT uint kPolytileRecordConfigMask = 0x3FFFFFFu;
 POLYTILE_CONSTANT uint kPolytileKindDirect = 0u;       // the cell's own projection
 POLYTILE_CONSTANT uint kPolytileKindRectangular = 1u;  // trivial cell merged with a neighbour
 POLYTILE_CONSTANT uint kPolytileKindNearest = 2u;      // last resort: nearest non-trivial cell
-POLYTILE_CONSTANT uint kPolytileKindShift = 8u;
-POLYTILE_CONSTANT uint kPolytileMergeAxisShift = 10u;
-POLYTILE_CONSTANT uint kPolytileMergeSideBit = 12u;
+POLYTILE_CONSTANT uint kPolytileKindShift = 26u;
+POLYTILE_CONSTANT uint kPolytileMergeAxisShift = 28u;
+POLYTILE_CONSTANT uint kPolytileMergeSideBit = 30u;
+POLYTILE_CONSTANT uint kPolytileTargetPatternShift = 16u;
 
 // Face table: one word per polycube surface face: stored tile | rotation << 30 (face texel x
 // = stored texel at x turned counter-clockwise `rotation` quarter turns about the centre).
@@ -84,8 +88,8 @@ struct PolytileUniforms {
   ivec4 lattice;   // xyz: lattice vertices per axis (cube dims + 1); w: up axis (0, 1, 2)
   ivec4 bricks;    // xyz: bricks per axis; w: number of surface faces
   ivec4 tiles;     // x: T, y: G, z: mip levels, w: stored tiles (layers)
-  uvec4 offsets;   // word offsets in the tables: x configs, y brick index, z brick cells,
-                   // w cell records
+  uvec4 offsets;   // word offsets in the tables: x reserved (0), y brick index, z brick
+                   // cells, w cell records
   uvec4 offsets2;  // x: facelet faces, y: face table, z: total words, w: tiles per atlas
                    // row: each array layer holds w x w stored tiles (1 unless there are more
                    // tiles than the device's array layers); tile t is in layer t / w^2, at
