@@ -244,10 +244,8 @@ vec3 polytileTexcoord(uint tile, vec2 tile_uv) {
 // The texel of a mapping, filtered with the footprint of the position's derivatives: the level
 // an isotropic filter takes from textureGrad's gradients (lambda = log2 rho, rho the longer
 // screen step in texels, Vulkan's "Scale Factor Operation"), given to textureLod. The same
-// level as textureGrad without anisotropic filtering, and cheaper on a CPU device, which
-// otherwise works out each lane's scale factor from the gradients itself (lavapipe: the
-// forward shader a tenth faster). The level is capped at the coarsest stored one so the
-// filter never reads past a gutter.
+// level as textureGrad without anisotropic filtering (and a little cheaper on a CPU device).
+// The level is capped at the coarsest stored one so the filter never reads past a gutter.
 vec4 polytileSample(PolytileMapping m) {
   if (m.kind == kPolytileUnmapped) return vec4(1.0, 0.0, 1.0, 1.0);
   const float texels_per_tile = float(polytile_uniforms.tiles.x);
