@@ -240,6 +240,41 @@ TEST(Evaluate, AxisAlignedBoxIsUndistorted) {
   EXPECT_NEAR(*e.continuation_ratio_same_cell, 1.0, 0.01);
 }
 
+// The tile-edge continuation split by how the faces meet: a box has flat and convex crossings
+// only, and its identity map no jumps; with its own tiles every part matches its seamless
+// prediction away from the corners, and with the naive ablation's the same parts see the seams.
+// The naive ablation's tiles meet at random: each part of it sees seams.
+constexpr double kMinNaiveSeamRatioPart = 1.5;
+
+TEST(Evaluate, CrossingsSplitTheTileEdgeContinuation) {
+  const Built b =
+      build(test::axisAlignedBox({0, 0, 0}, {1, 0.75f, 0.5f}), "gimp-walnut.png", 32, 32, 8);
+  EvaluationOptions options;
+  options.samples = 100000;
+  const Evaluation ours = evaluate(b.mesh, b.asset, &b.texture, options);
+  options.shader = EvaluationShader::Naive;
+  const Evaluation naive = evaluate(b.mesh, b.asset, &b.texture, options);
+  auto part = [](const Evaluation& e, SeamCrossing crossing) {
+    return e.continuation_by_crossing[size_t(crossing)];
+  };
+  uint64_t pairs = 0;
+  for (const ContinuationPart& p : ours.continuation_by_crossing) pairs += p.pairs;
+  EXPECT_GT(pairs, 0u);
+  EXPECT_LE(pairs, ours.pairs.different_faces);
+  EXPECT_GE(pairs + ours.pairs.continuation_skipped, ours.pairs.different_faces);
+  EXPECT_EQ(part(ours, SeamCrossing::Concave).pairs, 0u);
+  EXPECT_EQ(part(ours, SeamCrossing::Apart).pairs, 0u);
+  for (SeamCrossing crossing : {SeamCrossing::Coplanar, SeamCrossing::Convex}) {
+    const ContinuationPart mine = part(ours, crossing), theirs = part(naive, crossing);
+    ASSERT_TRUE(mine.ratio && theirs.ratio) << seamCrossingName(crossing);
+    std::printf("box %s: %llu pairs, continuation %.4f (naive %.4f)\n",
+                std::string(seamCrossingName(crossing)).c_str(), (unsigned long long)mine.pairs,
+                *mine.ratio, *theirs.ratio);
+    EXPECT_NEAR(*mine.ratio, 1.0, 0.02) << seamCrossingName(crossing);
+    EXPECT_GE(*theirs.ratio, kMinNaiveSeamRatioPart) << seamCrossingName(crossing);
+  }
+}
+
 // ---- shared meshes ----
 
 struct MeshCase {

@@ -35,6 +35,24 @@ std::string_view evaluationShaderName(EvaluationShader shader) {
   return "polytile";
 }
 
+std::string_view seamCrossingName(SeamCrossing crossing) {
+  switch (crossing) {
+    case SeamCrossing::Coplanar:
+      return "coplanar";
+    case SeamCrossing::Convex:
+      return "convex";
+    case SeamCrossing::Concave:
+      return "concave";
+    case SeamCrossing::Corner:
+      return "corner";
+    case SeamCrossing::Vertex:
+      return "vertex";
+    case SeamCrossing::Apart:
+      return "apart";
+  }
+  return "apart";
+}
+
 EvaluationShader parseEvaluationShader(std::string_view name) {
   for (EvaluationShader shader :
        {EvaluationShader::Polytile, EvaluationShader::Triplanar, EvaluationShader::Naive})
@@ -336,6 +354,31 @@ std::optional<double> matchedRatio(const DistanceBins& pairs, const DistanceBins
 }
 
 // Observed pair differences against the seamless prediction (see predictedDifference).
+// How faces a and b of a pair across a tile edge meet (SeamCrossing); `near_corner`: either
+// point lies within G texels of a face corner.
+SeamCrossing seamCrossing(const PolycubeSurface& surface, uint32_t a, uint32_t b,
+                          bool near_corner) {
+  const PolycubeSurface::Face& face_a = surface.faces[a];
+  const PolycubeSurface::Face& face_b = surface.faces[b];
+  auto shares = [](const std::array<uint32_t, 4>& x, const std::array<uint32_t, 4>& y) {
+    for (uint32_t i : x)
+      if (std::find(y.begin(), y.end(), i) != y.end()) return true;
+    return false;
+  };
+  if (!shares(face_a.edges, face_b.edges))
+    return shares(face_a.vertices, face_b.vertices) ? SeamCrossing::Vertex : SeamCrossing::Apart;
+  if (near_corner) return SeamCrossing::Corner;
+  if (face_a.direction == face_b.direction) return SeamCrossing::Coplanar;
+  // Convex where b's centre lies behind a's plane.
+  glm::dvec3 normal_a(0.0), normal_b(0.0);
+  normal_a[directionAxis(face_a.direction)] = directionSign(face_a.direction);
+  normal_b[directionAxis(face_b.direction)] = directionSign(face_b.direction);
+  const glm::dvec3 centre_a = glm::dvec3(face_a.cube) + 0.5 + 0.5 * normal_a;
+  const glm::dvec3 centre_b = glm::dvec3(face_b.cube) + 0.5 + 0.5 * normal_b;
+  return glm::dot(normal_a, centre_b - centre_a) > 0.0 ? SeamCrossing::Concave
+                                                       : SeamCrossing::Convex;
+}
+
 struct ContinuationTotals {
   uint64_t count = 0;
   double observed = 0, predicted = 0;
@@ -360,10 +403,13 @@ struct ChunkTotals {
   double anisotropy_sum = 0;
   DistanceBins across_faces, same_face_bins, across_cells, same_cell_bins;
   ContinuationTotals continued_faces, continued_cells, continued_same;
+  std::array<ContinuationTotals, kSeamCrossingCount> continued_crossings;
   uint64_t continuation_skipped = 0;
 
   void add(const ChunkTotals& o) {
     continued_faces.add(o.continued_faces), continued_cells.add(o.continued_cells);
+    for (size_t k = 0; k < kSeamCrossingCount; ++k)
+      continued_crossings[k].add(o.continued_crossings[k]);
     continued_same.add(o.continued_same), continuation_skipped += o.continuation_skipped;
     across_faces.add(o.across_faces), same_face_bins.add(o.same_face_bins);
     across_cells.add(o.across_cells), same_cell_bins.add(o.same_cell_bins);
@@ -663,6 +709,15 @@ Evaluation evaluate(const Mesh& input_mesh, const PolytileAsset& asset, const Im
           ++c.count;
           c.observed += difference;
           c.predicted += *predicted;
+          if (across_face) {
+            const bool near_corner = cornerDistance(here.point.face_uv) < corner_margin ||
+                                     cornerDistance(there.point.face_uv) < corner_margin;
+            ContinuationTotals& part = out.continued_crossings[size_t(
+                seamCrossing(asset.surface, here.point.face, there.point.face, near_corner))];
+            ++part.count;
+            part.observed += difference;
+            part.predicted += *predicted;
+          }
         } else {
           ++out.continuation_skipped;
         }
@@ -761,6 +816,9 @@ Evaluation evaluate(const Mesh& input_mesh, const PolytileAsset& asset, const Im
     measures.seam_ratio_tile_edges_continuation = sum.continued_faces.ratio();
     measures.seam_ratio_cell_faces_continuation = sum.continued_cells.ratio();
     measures.continuation_ratio_same_cell = sum.continued_same.ratio();
+    for (size_t k = 0; k < kSeamCrossingCount; ++k)
+      measures.continuation_by_crossing[k] = {sum.continued_crossings[k].count,
+                                              sum.continued_crossings[k].ratio()};
     pairs.continuation_skipped = sum.continuation_skipped;
     measures.seam_ratio_tile_edges_matched = matchedRatio(sum.across_faces, sum.same_face_bins);
     measures.seam_ratio_cell_faces_matched = matchedRatio(sum.across_cells, sum.same_cell_bins);
@@ -812,6 +870,16 @@ void measuresJson(Json& json, const EvaluationMeasures& e, bool tiled) {
   json["seam_ratio_tile_edges_continuation"] = optionalJson(e.seam_ratio_tile_edges_continuation);
   json["seam_ratio_cell_faces_continuation"] = optionalJson(e.seam_ratio_cell_faces_continuation);
   json["continuation_ratio_same_cell"] = optionalJson(e.continuation_ratio_same_cell);
+  if (tiled) {
+    Json& crossings = json["continuation_by_crossing"];
+    for (size_t k = 0; k < kSeamCrossingCount; ++k) {
+      Json& part = crossings[std::string(seamCrossingName(SeamCrossing(k)))];
+      part["pairs"] = e.continuation_by_crossing[k].pairs;
+      part["ratio"] = optionalJson(e.continuation_by_crossing[k].ratio);
+    }
+  } else {
+    json["continuation_by_crossing"] = nullptr;
+  }
   const std::optional<DistortionStats>& d = e.distortion;
   json["anisotropy_mean"] = d ? Json(d->anisotropy_mean) : Json(nullptr);
   json["anisotropy_p95"] = d ? optionalJson(d->anisotropy_p95) : Json(nullptr);

@@ -96,6 +96,20 @@ struct PairStats {
   double mean_difference_different_cells = 0, mean_difference_same_cell = 0;
 };
 
+// How the two faces of a pair across a tile edge meet on the polycube. Along an edge they
+// share, the pair is at a corner when either point lies within G texels (Chebyshev, face
+// coordinates) of a face corner, else the faces lie in one plane or bend convexly or
+// concavely; faces meeting only at a polycube vertex, or nowhere (the map jumps), are the
+// last two.
+enum class SeamCrossing { Coplanar, Convex, Concave, Corner, Vertex, Apart };
+inline constexpr size_t kSeamCrossingCount = 6;
+std::string_view seamCrossingName(SeamCrossing crossing);
+
+struct ContinuationPart {
+  uint64_t pairs = 0;
+  std::optional<double> ratio;  // observed / predicted differences
+};
+
 // The measures that depend on the mapped attribute (one set per positions used).
 struct EvaluationMeasures {
   // Fraction of samples mapped (fallbacks included). Triplanar colours everything: 1.
@@ -129,6 +143,9 @@ struct EvaluationMeasures {
   // within one cell, where the map is smooth: how close to 1 the first-order prediction is.
   std::optional<double> seam_ratio_tile_edges_continuation, seam_ratio_cell_faces_continuation;
   std::optional<double> continuation_ratio_same_cell;
+  // seam_ratio_tile_edges_continuation split by how the two faces meet (SeamCrossing), where
+  // seams come from: pairs (with a prediction) and their ratio, nullopt without pairs.
+  std::array<ContinuationPart, kSeamCrossingCount> continuation_by_crossing{};
   std::optional<DistortionStats> distortion;  // nullopt for triplanar
 };
 
