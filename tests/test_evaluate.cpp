@@ -196,13 +196,18 @@ TEST(TexelDistortion, AttributeDifferentialOfLinearMaps) {
   EXPECT_EQ(d[1], glm::dvec3(0.0));
 }
 
-// A box with its faces on grid planes: every cell is flat (4b) or an edge or corner whose
-// projection centre lies on the model, so the map is the identity on every face: anisotropy
-// and area scale 1.
-TEST(Evaluate, AxisAlignedBoxIsUndistorted) {
-  // Longest side 1 at resolution 32: s = 1/32, and 0.75 and 0.5 are whole cubes.
-  const Built b =
+// A box with its faces on grid planes (longest side 1 at resolution 32: s = 1/32, and 0.75
+// and 0.5 are whole cubes), built once.
+const Built& gridBox() {
+  static const Built box =
       build(test::axisAlignedBox({0, 0, 0}, {1, 0.75f, 0.5f}), "gimp-walnut.png", 32, 32, 8);
+  return box;
+}
+
+// Every cell of the grid box is flat (4b) or an edge or corner whose projection centre lies
+// on the model, so the map is the identity on every face: anisotropy and area scale 1.
+TEST(Evaluate, AxisAlignedBoxIsUndistorted) {
+  const Built& b = gridBox();
   EvaluationOptions options;
   options.samples = 100000;
   const Evaluation e = evaluate(b.mesh, b.asset, &b.texture, options);
@@ -240,15 +245,15 @@ TEST(Evaluate, AxisAlignedBoxIsUndistorted) {
   EXPECT_NEAR(*e.continuation_ratio_same_cell, 1.0, 0.01);
 }
 
-// The tile-edge continuation split by how the faces meet: a box has flat and convex crossings
-// only, and its identity map no jumps; with its own tiles every part matches its seamless
-// prediction away from the corners, and with the naive ablation's the same parts see the seams.
-// The naive ablation's tiles meet at random: each part of it sees seams.
+// The naive ablation's tiles meet at random: each crossing of it sees seams.
 constexpr double kMinNaiveSeamRatioPart = 1.5;
 
+// The tile-edge continuation split by how the faces meet: the grid box has flat and convex
+// crossings only, and its identity map no jumps; with its own tiles every part matches its
+// seamless prediction away from the corners, and with the naive ablation's the same parts see
+// the seams.
 TEST(Evaluate, CrossingsSplitTheTileEdgeContinuation) {
-  const Built b =
-      build(test::axisAlignedBox({0, 0, 0}, {1, 0.75f, 0.5f}), "gimp-walnut.png", 32, 32, 8);
+  const Built& b = gridBox();
   EvaluationOptions options;
   options.samples = 100000;
   const Evaluation ours = evaluate(b.mesh, b.asset, &b.texture, options);
