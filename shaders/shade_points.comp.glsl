@@ -1,6 +1,6 @@
 // The deferred path's compute pass (DESIGN §4): every covered G-buffer pixel's object-space
 // position, screen derivatives and normal (packed by GpuPolycellMapper::shade as texels)
-// through the polycell include, sampled with textureGrad exactly as the forward shader does,
+// through the polycell include, sampled with polytileSample exactly as the forward shader does,
 // then lit like render_polytile.frag.
 #version 460
 #extension GL_GOOGLE_include_directive : require

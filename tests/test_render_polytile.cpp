@@ -375,7 +375,7 @@ TEST(RenderPolytile, GoldenSpotPolytileLit) {
 }
 
 // The deferred path (G-buffer + compute mapping) gives the forward path's image: same
-// positions, same derivatives (both dFdxFine of the interpolated position), same textureGrad.
+// positions, same derivatives (both dFdxFine of the interpolated position), same filter level.
 TEST(RenderPolytile, DeferredMatchesForward) {
   const Fixture& f = spot();
   PolycellScene scene(f.asset, f.mesh);

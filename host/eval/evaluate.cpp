@@ -353,7 +353,6 @@ std::optional<double> matchedRatio(const DistanceBins& pairs, const DistanceBins
   return observed / expected;
 }
 
-// Observed pair differences against the seamless prediction (see predictedDifference).
 // How faces a and b of a pair across a tile edge meet (SeamCrossing); `near_corner`: either
 // point lies within G texels of a face corner.
 SeamCrossing seamCrossing(const PolycubeSurface& surface, uint32_t a, uint32_t b,
@@ -379,6 +378,7 @@ SeamCrossing seamCrossing(const PolycubeSurface& surface, uint32_t a, uint32_t b
                                                        : SeamCrossing::Convex;
 }
 
+// Observed pair differences against the seamless prediction (see predictedDifference).
 struct ContinuationTotals {
   uint64_t count = 0;
   double observed = 0, predicted = 0;

@@ -67,8 +67,8 @@ class GpuPolycellMapper {
   std::vector<GpuPolycellPoint> map(std::span<const glm::vec3> positions);
 
   // The deferred path's compute pass (shaders/shade_points.comp.glsl): per pixel of a
-  // G-buffer, the include's textureGrad sample and the renderer's lighting. All spans have
-  // one entry per pixel; positions' w = 1 marks covered pixels (others come back zero).
+  // G-buffer, the include's filtered sample (polytileSample) and the renderer's lighting. All spans
+  // have one entry per pixel; positions' w = 1 marks covered pixels (others come back zero).
   struct ShadeInput {
     std::span<const glm::vec4> positions, ddx, ddy, normals;
     bool lit = true;
