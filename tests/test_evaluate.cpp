@@ -245,8 +245,8 @@ TEST(Evaluate, AxisAlignedBoxIsUndistorted) {
   EXPECT_NEAR(*e.continuation_ratio_same_cell, 1.0, 0.01);
 }
 
-// The naive ablation's tiles meet at random: each crossing of it sees seams.
-constexpr double kMinNaiveSeamRatioPart = 1.5;
+// The naive ablation's tiles meet at random: its seam ratios reach this, each crossing's too.
+constexpr double kMinNaiveSeamRatio = 1.5;
 
 // The tile-edge continuation split by how the faces meet: the grid box has flat and convex
 // crossings only, and its identity map no jumps; with its own tiles every part matches its
@@ -276,7 +276,7 @@ TEST(Evaluate, CrossingsSplitTheTileEdgeContinuation) {
                 std::string(seamCrossingName(crossing)).c_str(), (unsigned long long)mine.pairs,
                 *mine.ratio, *theirs.ratio);
     EXPECT_NEAR(*mine.ratio, 1.0, 0.02) << seamCrossingName(crossing);
-    EXPECT_GE(*theirs.ratio, kMinNaiveSeamRatioPart) << seamCrossingName(crossing);
+    EXPECT_GE(*theirs.ratio, kMinNaiveSeamRatio) << seamCrossingName(crossing);
   }
 }
 
@@ -287,7 +287,6 @@ struct MeshCase {
   std::string texture;
   double max_seam_ratio;  // ours; the naive ablation must reach kMinNaiveSeamRatio
 };
-constexpr double kMinNaiveSeamRatio = 1.5;
 void PrintTo(const MeshCase& c, std::ostream* os) {
   *os << c.mesh << " with " << c.texture;
 }

@@ -697,10 +697,14 @@ Evaluation evaluate(const Mesh& input_mesh, const PolytileAsset& asset, const Im
         const double texels = 0.5 * double(tile_size) *
                               (glm::length(here.point.face_jacobian * attribute_step) +
                                glm::length(there.point.face_jacobian * attribute_step));
+        const bool across_face = here.point.face != there.point.face;
+        // Within G texels of a face corner, where the diamonds of a polycube vertex's edges meet.
+        const bool near_corner =
+            across_face && (cornerDistance(here.point.face_uv) < corner_margin ||
+                            cornerDistance(there.point.face_uv) < corner_margin);
+        const bool across_cell = here.point.cell != there.point.cell;
         // The seamless prediction of each end's colour from the other: its tile continued
         // along the step (through the gutter across a tile edge), to first order.
-        const bool across_face = here.point.face != there.point.face;
-        const bool across_cell = here.point.cell != there.point.cell;
         const auto predicted = predictedDifference(here, there, attribute_step);
         if (predicted) {
           ContinuationTotals& c = across_face   ? out.continued_faces
@@ -710,8 +714,6 @@ Evaluation evaluate(const Mesh& input_mesh, const PolytileAsset& asset, const Im
           c.observed += difference;
           c.predicted += *predicted;
           if (across_face) {
-            const bool near_corner = cornerDistance(here.point.face_uv) < corner_margin ||
-                                     cornerDistance(there.point.face_uv) < corner_margin;
             ContinuationTotals& part = out.continued_crossings[size_t(
                 seamCrossing(asset.surface, here.point.face, there.point.face, near_corner))];
             ++part.count;
@@ -724,8 +726,7 @@ Evaluation evaluate(const Mesh& input_mesh, const PolytileAsset& asset, const Im
         if (across_face) {
           ++out.different_faces;
           out.sum_different_faces += difference;
-          if (cornerDistance(here.point.face_uv) >= corner_margin &&
-              cornerDistance(there.point.face_uv) >= corner_margin) {
+          if (!near_corner) {
             ++out.off_corners;
             out.sum_off_corners += difference;
           }
