@@ -278,6 +278,35 @@ TEST(Evaluate, CrossingsSplitTheTileEdgeContinuation) {
     EXPECT_NEAR(*mine.ratio, 1.0, 0.02) << seamCrossingName(crossing);
     EXPECT_GE(*theirs.ratio, kMinNaiveSeamRatio) << seamCrossingName(crossing);
   }
+  // No part of the box is thinner than a cube: no pair takes the other side.
+  EXPECT_EQ(ours.continuation_by_side[size_t(ThinPartSide::Other)].pairs, 0u);
+  EXPECT_EQ(ours.continuation_by_side[size_t(ThinPartSide::Own)].pairs, pairs);
+}
+
+// The cow at 32: its ears and legs are thinner than a cube, and the few tile-edge pairs where
+// the map switches to the side a normal faces carry a large share of the excess; away from
+// them the seams are within the goal (scripts/eval-seams prints the split on every row).
+TEST(Evaluate, ThinPartSwitchIsWhereTheCowsSeamsAre) {
+  const Built b = build(test::loadSharedMesh("cow"), "gimp-crinklepaper.png", 32, 64, 8);
+  EvaluationOptions options;
+  options.samples = 100000;
+  const Evaluation e = evaluate(b.mesh, b.asset, &b.texture, options);
+  const ContinuationPart own = e.continuation_by_side[size_t(ThinPartSide::Own)];
+  const ContinuationPart other = e.continuation_by_side[size_t(ThinPartSide::Other)];
+  uint64_t pairs = 0;
+  for (const ContinuationPart& p : e.continuation_by_crossing) pairs += p.pairs;
+  EXPECT_EQ(own.pairs + other.pairs, pairs);
+  ASSERT_TRUE(own.ratio && other.ratio && own.excess_share && other.excess_share);
+  std::printf(
+      "cow 32: own side %llu pairs, %.4f; other side %llu pairs, %.3f (%.0f%% of the excess)\n",
+      (unsigned long long)own.pairs, *own.ratio, (unsigned long long)other.pairs, *other.ratio,
+      100.0 * *other.excess_share);
+  EXPECT_NEAR(*own.excess_share + *other.excess_share, 1.0, 1e-9);
+  EXPECT_GT(other.pairs, 0u);
+  EXPECT_LT(other.pairs, pairs / 20);
+  EXPECT_GE(*other.ratio, kMinNaiveSeamRatio);
+  EXPECT_GE(*other.excess_share, 0.2);
+  EXPECT_LE(*own.ratio, 1.10);
 }
 
 // ---- shared meshes ----

@@ -27,6 +27,7 @@ struct Distortion {
 Distortion measure(const Mesh& mesh, const PolycellTables& tables, const std::vector<glm::vec3>& positions,
                    double cube_size) {
   std::vector<double> anisotropy, scale;
+  const std::vector<glm::vec3> normals = vertexNormals(mesh);
   for (const SurfaceSample& sample : sampleSurface(mesh, 50000, 3)) {
     const glm::uvec3 t = mesh.triangles[sample.triangle];
     const glm::dvec3 p0(mesh.positions[t.x]), p1(mesh.positions[t.y]), p2(mesh.positions[t.z]);
@@ -37,10 +38,12 @@ Distortion measure(const Mesh& mesh, const PolycellTables& tables, const std::ve
     glm::dvec3 a0 = p0, a1 = p1, a2 = p2;
     if (!positions.empty()) a0 = positions[t.x], a1 = positions[t.y], a2 = positions[t.z];
     const glm::dvec3 a = a0 + sample.barycentric.x * (a1 - a0) + sample.barycentric.y * (a2 - a0);
-    const PolycellPoint point = mapPoint(tables, a);
+    // The side of a thin part the renderer shows: the interpolated vertex normal.
+    const glm::dvec3 normal = glm::dvec3(normals[t.x]) +
+                              sample.barycentric.x * glm::dvec3(normals[t.y] - normals[t.x]) +
+                              sample.barycentric.y * glm::dvec3(normals[t.z] - normals[t.x]);
+    const PolycellPoint point = mapPoint(tables, a, normal);
     if (!point.mapped()) continue;
-    const glm::dmat3x2 attribute(glm::dvec2(0.0), glm::dvec2(0.0), glm::dvec2(0.0));
-    (void)attribute;
     // d a / d tangent = [a1 - a0, a2 - a0] * tangent^-1 (3 x 2).
     const glm::dmat2 inverse = glm::inverse(tangent);
     const glm::dvec3 da_du = (a1 - a0) * inverse[0][0] + (a2 - a0) * inverse[0][1];

@@ -35,6 +35,10 @@ std::string_view evaluationShaderName(EvaluationShader shader) {
   return "polytile";
 }
 
+std::string_view thinPartSideName(ThinPartSide side) {
+  return side == ThinPartSide::Own ? "own_side" : "other_side";
+}
+
 std::string_view seamCrossingName(SeamCrossing crossing) {
   switch (crossing) {
     case SeamCrossing::Coplanar:
@@ -404,12 +408,14 @@ struct ChunkTotals {
   DistanceBins across_faces, same_face_bins, across_cells, same_cell_bins;
   ContinuationTotals continued_faces, continued_cells, continued_same;
   std::array<ContinuationTotals, kSeamCrossingCount> continued_crossings;
+  std::array<ContinuationTotals, kThinPartSideCount> continued_sides;
   uint64_t continuation_skipped = 0;
 
   void add(const ChunkTotals& o) {
     continued_faces.add(o.continued_faces), continued_cells.add(o.continued_cells);
     for (size_t k = 0; k < kSeamCrossingCount; ++k)
       continued_crossings[k].add(o.continued_crossings[k]);
+    for (size_t k = 0; k < kThinPartSideCount; ++k) continued_sides[k].add(o.continued_sides[k]);
     continued_same.add(o.continued_same), continuation_skipped += o.continuation_skipped;
     across_faces.add(o.across_faces), same_face_bins.add(o.same_face_bins);
     across_cells.add(o.across_cells), same_cell_bins.add(o.same_cell_bins);
@@ -719,6 +725,13 @@ Evaluation evaluate(const Mesh& input_mesh, const PolytileAsset& asset, const Im
             ++part.count;
             part.observed += difference;
             part.predicted += *predicted;
+            const ThinPartSide side = here.point.other_side || there.point.other_side
+                                          ? ThinPartSide::Other
+                                          : ThinPartSide::Own;
+            ContinuationTotals& by_side = out.continued_sides[size_t(side)];
+            ++by_side.count;
+            by_side.observed += difference;
+            by_side.predicted += *predicted;
           }
         } else {
           ++out.continuation_skipped;
@@ -817,9 +830,16 @@ Evaluation evaluate(const Mesh& input_mesh, const PolytileAsset& asset, const Im
     measures.seam_ratio_tile_edges_continuation = sum.continued_faces.ratio();
     measures.seam_ratio_cell_faces_continuation = sum.continued_cells.ratio();
     measures.continuation_ratio_same_cell = sum.continued_same.ratio();
+    const double excess = sum.continued_faces.observed - sum.continued_faces.predicted;
+    auto part = [&](const ContinuationTotals& totals) {
+      ContinuationPart split{totals.count, totals.ratio(), std::nullopt};
+      if (excess > 0) split.excess_share = (totals.observed - totals.predicted) / excess;
+      return split;
+    };
     for (size_t k = 0; k < kSeamCrossingCount; ++k)
-      measures.continuation_by_crossing[k] = {sum.continued_crossings[k].count,
-                                              sum.continued_crossings[k].ratio()};
+      measures.continuation_by_crossing[k] = part(sum.continued_crossings[k]);
+    for (size_t k = 0; k < kThinPartSideCount; ++k)
+      measures.continuation_by_side[k] = part(sum.continued_sides[k]);
     pairs.continuation_skipped = sum.continuation_skipped;
     measures.seam_ratio_tile_edges_matched = matchedRatio(sum.across_faces, sum.same_face_bins);
     measures.seam_ratio_cell_faces_matched = matchedRatio(sum.across_cells, sum.same_cell_bins);
@@ -871,15 +891,24 @@ void measuresJson(Json& json, const EvaluationMeasures& e, bool tiled) {
   json["seam_ratio_tile_edges_continuation"] = optionalJson(e.seam_ratio_tile_edges_continuation);
   json["seam_ratio_cell_faces_continuation"] = optionalJson(e.seam_ratio_cell_faces_continuation);
   json["continuation_ratio_same_cell"] = optionalJson(e.continuation_ratio_same_cell);
+  auto partJson = [](const ContinuationPart& part) {
+    Json result;
+    result["pairs"] = part.pairs;
+    result["ratio"] = optionalJson(part.ratio);
+    result["excess_share"] = optionalJson(part.excess_share);
+    return result;
+  };
   if (tiled) {
     Json& crossings = json["continuation_by_crossing"];
-    for (size_t k = 0; k < kSeamCrossingCount; ++k) {
-      Json& part = crossings[std::string(seamCrossingName(SeamCrossing(k)))];
-      part["pairs"] = e.continuation_by_crossing[k].pairs;
-      part["ratio"] = optionalJson(e.continuation_by_crossing[k].ratio);
-    }
+    for (size_t k = 0; k < kSeamCrossingCount; ++k)
+      crossings[std::string(seamCrossingName(SeamCrossing(k)))] =
+          partJson(e.continuation_by_crossing[k]);
+    Json& sides = json["continuation_by_side"];
+    for (size_t k = 0; k < kThinPartSideCount; ++k)
+      sides[std::string(thinPartSideName(ThinPartSide(k)))] = partJson(e.continuation_by_side[k]);
   } else {
     json["continuation_by_crossing"] = nullptr;
+    json["continuation_by_side"] = nullptr;
   }
   const std::optional<DistortionStats>& d = e.distortion;
   json["anisotropy_mean"] = d ? Json(d->anisotropy_mean) : Json(nullptr);

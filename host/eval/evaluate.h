@@ -108,7 +108,17 @@ std::string_view seamCrossingName(SeamCrossing crossing);
 struct ContinuationPart {
   uint64_t pairs = 0;
   std::optional<double> ratio;  // observed / predicted differences
+  // The part's share of the excess of all tile-edge pairs, sum (observed - predicted) over
+  // the part / over all; nullopt when the whole has no excess.
+  std::optional<double> excess_share;
 };
+
+// Pairs across tile edges by the side of a thin part they map to: `own` when both ends map
+// through their own cell, `other` when an end takes the cell across (the thin-part rule,
+// PolycellPoint::other_side), where the map switches between the part's two sides.
+enum class ThinPartSide { Own, Other };
+inline constexpr size_t kThinPartSideCount = 2;
+std::string_view thinPartSideName(ThinPartSide side);
 
 // The measures that depend on the mapped attribute (one set per positions used).
 struct EvaluationMeasures {
@@ -146,6 +156,8 @@ struct EvaluationMeasures {
   // seam_ratio_tile_edges_continuation split by how the two faces meet (SeamCrossing), where
   // seams come from: pairs (with a prediction) and their ratio, nullopt without pairs.
   std::array<ContinuationPart, kSeamCrossingCount> continuation_by_crossing{};
+  // The same ratio split by ThinPartSide.
+  std::array<ContinuationPart, kThinPartSideCount> continuation_by_side{};
   std::optional<DistortionStats> distortion;  // nullopt for triplanar
 };
 
