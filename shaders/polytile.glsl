@@ -168,41 +168,58 @@ PolytileMapping polytileMapThroughCell(vec3 g, ivec3 v, bool outside, vec3 dpdx,
   return m;
 }
 
+// The lattice vertex of grid point g (cube edge 1), or -1 outside the lattice.
+ivec3 polytileNearestCell(vec3 g) {
+  const vec3 rounded = floor(g + 0.5);
+  return any(lessThan(rounded, vec3(0.0))) || any(greaterThanEqual(rounded, vec3(polytile_uniforms.lattice.xyz)))
+             ? ivec3(-1)
+             : ivec3(rounded);
+}
+
 // The mapping of an object-space position (the asset's build space, or _POLYTILE_POS) with
 // its screen derivatives.
 PolytileMapping polytileMap(vec3 position, vec3 dpdx, vec3 dpdy) {
   const vec3 g = (position - polytile_uniforms.origin.xyz) * polytile_uniforms.origin.w;
-  const vec3 rounded = floor(g + 0.5);
-  if (any(lessThan(rounded, vec3(0.0))) || any(greaterThanEqual(rounded, vec3(polytile_uniforms.lattice.xyz)))) {
-    PolytileMapping m = polytileMapThroughCell(g, ivec3(-1), false, dpdx, dpdy);
-    return m;
-  }
-  return polytileMapThroughCell(g, ivec3(rounded), false, dpdx, dpdy);
+  return polytileMapThroughCell(g, polytileNearestCell(g), false, dpdx, dpdy);
 }
 
-// The same with the surface normal (object space, any length): a side of a part thinner than
-// a cube shares its cells with the other side, so where the face found faces clearly away
-// from the normal, the cell across that face's plane maps it, if its face faces the normal's
-// way (mapPoint in host/mapping/polycell_map.cpp, kPolytileFacingAway there).
+// Thin parts: a side of a part thinner than a cube shares its cells with the other side, so
+// where the face found faces away from the surface normal, the cell across that face's plane
+// maps it too, and the colour blends the two (rather than switching, a jump wherever the normal
+// turns) with this weight of the cell across, from the cosines of the face found (`away`) and
+// of the face across (`facing`) with the unit normal (mapPointBlend in
+// host/mapping/polycell_map.cpp).
+float polytileAcrossWeight(float away, float facing) {
+  return smoothstep(kPolytileAwayNear, kPolytileAwayFar, -away) *
+         smoothstep(kPolytileAcrossLow, kPolytileAcrossHigh, facing);
+}
+
+// With the surface normal (object space, any length): the mapping that weighs more in the
+// thin-part blend (the cell across from weight 1/2), for shaders that want one mapping.
 PolytileMapping polytileMapOriented(vec3 position, vec3 normal, vec3 dpdx, vec3 dpdy) {
   // One call site of polytileMapThroughCell in a two-pass loop rather than two calls: the
   // mapping is inlined once, which keeps the fragment shader small (lavapipe: a quarter
   // faster than with the second call written out).
   const vec3 g = (position - polytile_uniforms.origin.xyz) * polytile_uniforms.origin.w;
-  const vec3 rounded = floor(g + 0.5);
-  ivec3 cell = any(lessThan(rounded, vec3(0.0))) || any(greaterThanEqual(rounded, vec3(polytile_uniforms.lattice.xyz)))
-                   ? ivec3(-1)
-                   : ivec3(rounded);
-  PolytileMapping first;
+  ivec3 cell = polytileNearestCell(g);
+  const float normal_length = length(normal);
+  PolytileMapping own;
+  float away = 0.0;
   for (int pass = 0; pass < 2; ++pass) {
     const PolytileMapping m = polytileMapThroughCell(g, cell, pass == 1, dpdx, dpdy);
-    if (pass == 1) return m.kind != kPolytileUnmapped && dot(m.facelet_normal, normal) > 0.0 ? m : first;
-    if (m.kind == kPolytileUnmapped || dot(m.facelet_normal, normal) >= -0.5 * length(normal)) return m;
-    first = m;
+    if (pass == 1)
+      return m.kind != kPolytileUnmapped &&
+                     polytileAcrossWeight(away, dot(m.facelet_normal, normal) / normal_length) >= 0.5
+                 ? m
+                 : own;
+    own = m;
+    if (m.kind == kPolytileUnmapped || !(normal_length > 0.0)) return m;
+    away = dot(m.facelet_normal, normal) / normal_length;
+    if (!(away < -kPolytileAwayNear)) return m;
     cell = m.cell;
     cell[m.facelet_axis] += normal[m.facelet_axis] > 0.0 ? 1 : -1;
   }
-  return first;
+  return own;
 }
 
 // Texture coordinate inside the stored tile image (gutters included), pinned to the circle of
@@ -259,9 +276,45 @@ vec4 polytileTexture(vec3 position, vec3 dpdx, vec3 dpdy) {
   return polytileSample(polytileMap(position, dpdx, dpdy));
 }
 
-// With the surface normal: thin parts show each side its own face (polytileMapOriented).
+// The texel with the surface normal: on the far side of a thin part, the blend of the two
+// mappings (polytileAcrossWeight), and in `dominant` the one that weighs more
+// (polytileMapOriented's). One two-pass loop that maps and samples (one call site of each,
+// inlined once; a lane leaves after the first pass unless the face it found faces away from
+// its normal). With `level0`, the sample reads level 0 only (a zero footprint); `dominant`
+// keeps its derivatives.
+vec4 polytileTextureBlend(vec3 position, vec3 normal, vec3 dpdx, vec3 dpdy, bool level0,
+                          out PolytileMapping dominant) {
+  const vec3 g = (position - polytile_uniforms.origin.xyz) * polytile_uniforms.origin.w;
+  ivec3 cell = polytileNearestCell(g);
+  const float normal_length = length(normal);
+  vec4 own_colour = vec4(0.0);
+  float away = 0.0;
+  for (int pass = 0; pass < 2; ++pass) {
+    PolytileMapping m = polytileMapThroughCell(g, cell, pass == 1, dpdx, dpdy);
+    PolytileMapping sampled = m;
+    if (level0) sampled.duv_dx = sampled.duv_dy = vec2(0.0);
+    const vec4 colour = polytileSample(sampled);
+    if (pass == 0) {
+      dominant = m;
+      own_colour = colour;
+      if (m.kind == kPolytileUnmapped || !(normal_length > 0.0)) return colour;
+      away = dot(m.facelet_normal, normal) / normal_length;
+      if (!(away < -kPolytileAwayNear)) return colour;
+      cell = m.cell;
+      cell[m.facelet_axis] += normal[m.facelet_axis] > 0.0 ? 1 : -1;
+    } else if (m.kind != kPolytileUnmapped) {
+      const float weight = polytileAcrossWeight(away, dot(m.facelet_normal, normal) / normal_length);
+      if (weight >= 0.5) dominant = m;
+      return mix(own_colour, colour, weight);
+    }
+  }
+  return own_colour;
+}
+
+// With the surface normal: thin parts show each side its own face (polytileTextureBlend).
 vec4 polytileTextureOriented(vec3 position, vec3 normal, vec3 dpdx, vec3 dpdy) {
-  return polytileSample(polytileMapOriented(position, normal, dpdx, dpdy));
+  PolytileMapping dominant;
+  return polytileTextureBlend(position, normal, dpdx, dpdy, false, dominant);
 }
 #endif
 

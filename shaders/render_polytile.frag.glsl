@@ -58,8 +58,9 @@ float anisotropy(vec3 dpdx, vec3 dpdy, vec2 duv_dx, vec2 duv_dy) {
 }
 
 void main() {
-  const PolytileMapping m =
-      polytileMapOriented(polytile_position, object_normal, dFdxFine(polytile_position), dFdyFine(polytile_position));
+  PolytileMapping m;
+  const vec4 texel = polytileTextureBlend(polytile_position, object_normal, dFdxFine(polytile_position),
+                                          dFdyFine(polytile_position), kLevel0, m);
   // The real surface's footprint, for the distortion view (outside the branches below, which
   // depend on the mapping: derivatives need uniform control flow).
   const vec3 dsdx = dFdxFine(object_position), dsdy = dFdyFine(object_position);
@@ -72,9 +73,7 @@ void main() {
   } else if (view == 2u) {
     albedo = heat(anisotropy(dsdx, dsdy, m.duv_dx, m.duv_dy));  // surface -> tile
   } else {
-    albedo = kLevel0
-                 ? textureLod(polytile_tiles, polytileTexcoord(m.tile, m.tile_uv), 0.0).rgb
-                 : polytileSample(m).rgb;
+    albedo = texel.rgb;
     if (view == 3u) {
       // Tile borders: about one pixel wide, from the tile coordinate's screen footprint.
       const vec2 footprint = abs(m.duv_dx) + abs(m.duv_dy);

@@ -28,14 +28,10 @@ void main() {
   if (i >= shade.count) return;
   vec3 p, dx, dy, normal;
   unpackShadeInput(shade_input, i, p, dx, dy, normal);
-  PolytileMapping m = polytileMapOriented(p, normal, dx, dy);
   // Level 0 only: a zero footprint samples level 0 bilinearly, as textureLod(..., 0) would, with
   // one texture instruction rather than two (a CPU device runs both sides of a branch).
-  if (shade.mip0 != 0u) {
-    m.duv_dx = vec2(0.0);
-    m.duv_dy = vec2(0.0);
-  }
-  const vec3 albedo = polytileSample(m).rgb;  // magenta where unmapped
+  PolytileMapping dominant;
+  const vec3 albedo = polytileTextureBlend(p, normal, dx, dy, shade.mip0 != 0u, dominant).rgb;  // magenta where unmapped
   const float length_n = length(normal);
   const vec3 n = length_n > 0.0 ? normal / length_n : vec3(0.0, 1.0, 0.0);
   colours[i] = vec4(renderLight(albedo, n, shade.camera_position.xyz - p, shade.light_direction.xyz, shade.lit != 0u),

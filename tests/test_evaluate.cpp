@@ -283,10 +283,11 @@ TEST(Evaluate, CrossingsSplitTheTileEdgeContinuation) {
   EXPECT_EQ(ours.continuation_by_side[size_t(ThinPartSide::Own)].pairs, pairs);
 }
 
-// The cow at 32: its ears and legs are thinner than a cube, and the few tile-edge pairs where
-// the map switches to the side a normal faces carry a large share of the excess; away from
-// them the seams are within the goal (scripts/eval-seams prints the split on every row).
-TEST(Evaluate, ThinPartSwitchIsWhereTheCowsSeamsAre) {
+// The cow at 32: its ears and legs are thinner than a cube, so their two sides share cells and
+// the side facing away maps through the cells across. Blended there rather than switched
+// (ThinPartBlend), the texture stays within the seam goal; the pairs through the cells across
+// are few and still above the rest (where the found face changes inside the blend's band).
+TEST(Evaluate, ThinPartBlendKeepsTheCowWithinTheSeamGoal) {
   const Built b = build(test::loadSharedMesh("cow"), "gimp-crinklepaper.png", 32, 64, 8);
   EvaluationOptions options;
   options.samples = 100000;
@@ -296,17 +297,20 @@ TEST(Evaluate, ThinPartSwitchIsWhereTheCowsSeamsAre) {
   uint64_t pairs = 0;
   for (const ContinuationPart& p : e.continuation_by_crossing) pairs += p.pairs;
   EXPECT_EQ(own.pairs + other.pairs, pairs);
+  ASSERT_TRUE(e.seam_ratio_tile_edges_continuation && e.thin_part_blend_area_fraction);
   ASSERT_TRUE(own.ratio && other.ratio && own.excess_share && other.excess_share);
   std::printf(
-      "cow 32: own side %llu pairs, %.4f; other side %llu pairs, %.3f (%.0f%% of the excess)\n",
-      (unsigned long long)own.pairs, *own.ratio, (unsigned long long)other.pairs, *other.ratio,
-      100.0 * *other.excess_share);
+      "cow 32: tile edges %.4f; own side %llu pairs, %.4f; other side %llu pairs, %.3f (%.0f%% "
+      "of the excess); blended area %.4f\n",
+      *e.seam_ratio_tile_edges_continuation, (unsigned long long)own.pairs, *own.ratio,
+      (unsigned long long)other.pairs, *other.ratio, 100.0 * *other.excess_share,
+      *e.thin_part_blend_area_fraction);
+  EXPECT_LE(*e.seam_ratio_tile_edges_continuation, 1.10);
   EXPECT_NEAR(*own.excess_share + *other.excess_share, 1.0, 1e-9);
-  EXPECT_GT(other.pairs, 0u);
+  EXPECT_GT(other.pairs, 0u) << "no pair maps through the cells across: no thin part seen";
   EXPECT_LT(other.pairs, pairs / 20);
-  EXPECT_GE(*other.ratio, kMinNaiveSeamRatio);
-  EXPECT_GE(*other.excess_share, 0.2);
-  EXPECT_LE(*own.ratio, 1.10);
+  EXPECT_GT(*e.thin_part_blend_area_fraction, 0.0);
+  EXPECT_LT(*e.thin_part_blend_area_fraction, 0.05);
 }
 
 // ---- shared meshes ----
@@ -431,9 +435,9 @@ INSTANTIATE_TEST_SUITE_P(SharedMeshes, EvaluateOnMesh,
 // Every shared mesh, the textures taken in turn, against the seamless prediction alone: the
 // goal (1.10 closed, 1.25 open or thin), the naive ablation far above it, cell faces within
 // the goal, and the optimized positions no worse than raw ones on the same pairs. At 64 cubes
-// with the default tiles (T = 64): at 32 the cow's ears and legs are thinner than a cube, and
-// where a thin part's two sides share cells the switch to the side a normal faces is a seam
-// (cow with crinkle paper: 1.13 at 32, 1.07 at 64; scripts/eval-seams has the whole matrix).
+// with the default tiles (T = 64): at 32 the penguin's flippers are one cube thick, and where
+// their rim crosses the cell face in the middle of the slab the map jumps between the two
+// sides (penguin with crinkle paper: 1.16 at 32; scripts/eval-seams has the whole matrix).
 class SeamsOnMesh : public ::testing::TestWithParam<MeshCase> {};
 
 TEST_P(SeamsOnMesh, MatchTheSeamlessPrediction) {

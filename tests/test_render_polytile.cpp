@@ -264,17 +264,25 @@ size_t expectForwardMatchesCpu(PolycellScene& scene, const PolytileAsset& asset,
   options.mipmaps = false;
   const Image image = scene.renderer.render(options).image;
   const GBuffer gbuffer = scene.renderer.renderGBuffer(options);
-  size_t covered = 0, far = 0, other_side = 0;
+  size_t covered = 0, far = 0, other_side = 0, blended = 0;
   double total = 0.0;
   for (size_t i = 0; i < gbuffer.coverage.size(); ++i) {
     if (!gbuffer.coverage[i]) continue;
-    const PolycellPoint point = mapPoint(scene.tables, glm::dvec3(glm::vec3(gbuffer.position[i])),
-                                         glm::dvec3(glm::vec3(gbuffer.normal[i])));
+    const ThinPartBlend blend =
+        mapPointBlend(scene.tables, glm::dvec3(glm::vec3(gbuffer.position[i])),
+                      glm::dvec3(glm::vec3(gbuffer.normal[i])));
+    const PolycellPoint& point = blend.dominant();
     EXPECT_TRUE(point.mapped()) << what;
     if (!point.mapped()) return other_side;
     other_side += point.other_side;
-    const glm::dvec3 expected =
-        fetchLevel0(asset, point.tile, storedTexcoord(scene.tables.uniforms, point.tile_uv));
+    blended += blend.across_weight > 0.0 && blend.across_weight < 1.0;
+    auto fetch = [&](const PolycellPoint& p) {
+      return fetchLevel0(asset, p.tile, storedTexcoord(scene.tables.uniforms, p.tile_uv));
+    };
+    const double w = blend.across_weight;
+    const glm::dvec3 expected = w >= 1.0  ? fetch(blend.across)
+                                : w > 0.0 ? (1.0 - w) * fetch(blend.own) + w * fetch(blend.across)
+                                          : fetch(blend.own);
     double difference = 0.0;
     for (int c = 0; c < 3; ++c)
       difference = std::max(difference, std::fabs(linearToSrgb(expected[c]) * 255.0 -
@@ -289,8 +297,8 @@ size_t expectForwardMatchesCpu(PolycellScene& scene, const PolytileAsset& asset,
       << what << ": " << far << " of " << covered << " pixels differ by more than 8/255";
   std::printf(
       "%s, forward vs CPU: mean max-channel difference %.3f / 255, %zu of %zu pixels over "
-      "8, %zu mapped through the cell across\n",
-      what, total / double(covered), far, covered, other_side);
+      "8, %zu mapped through the cell across, %zu blended\n",
+      what, total / double(covered), far, covered, other_side, blended);
   return other_side;
 }
 
@@ -304,7 +312,7 @@ TEST(RenderPolytile, ForwardMatchesTheCpuReference) {
 }
 
 // A slab thinner than a cube: both sides share cells, so one side maps through the cells
-// across (polytileMapOriented's second pass); the include must do what the CPU does there.
+// across (polytileTextureBlend); the include must do what the CPU does there.
 TEST(RenderPolytile, ThinPartsMatchTheCpuReferenceFromBothSides) {
   // Cubes of 0.25 (8 along x); the grid starts 2 cubes below the lowest point, z = -0.43 (a
   // small block in a corner), so lattice planes run at z = -0.18 and 0.07 and both faces of

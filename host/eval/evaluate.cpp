@@ -396,7 +396,7 @@ struct ContinuationTotals {
 };
 
 struct ChunkTotals {
-  uint64_t mapped = 0, rectangular = 0, nearest = 0;
+  uint64_t mapped = 0, rectangular = 0, nearest = 0, blended = 0;
   uint64_t dropped = 0, unmapped_pairs = 0, measured = 0;
   uint64_t different_faces = 0, same_face = 0, different_cells = 0, same_cell = 0;
   uint64_t off_corners = 0, per_texel_different = 0, per_texel_same = 0;
@@ -420,6 +420,7 @@ struct ChunkTotals {
     across_faces.add(o.across_faces), same_face_bins.add(o.same_face_bins);
     across_cells.add(o.across_cells), same_cell_bins.add(o.same_cell_bins);
     mapped += o.mapped, rectangular += o.rectangular, nearest += o.nearest;
+    blended += o.blended;
     dropped += o.dropped, unmapped_pairs += o.unmapped_pairs, measured += o.measured;
     different_faces += o.different_faces, same_face += o.same_face;
     different_cells += o.different_cells, same_cell += o.same_cell;
@@ -567,7 +568,8 @@ Evaluation evaluate(const Mesh& input_mesh, const PolytileAsset& asset, const Im
   struct Colour {
     bool valid = false;
     glm::dvec3 rgb{0.0};
-    PolycellPoint point;
+    ThinPartBlend blend;  // the colour mixes its two mappings (thin parts)
+    PolycellPoint point;  // the one that weighs more
   };
   auto attributeAt = [&](const AttributeSet& set, const glm::uvec3& tri, const glm::dvec3& lambda) {
     const std::vector<glm::vec3>& a = *set.attribute;
@@ -597,9 +599,16 @@ Evaluation evaluate(const Mesh& input_mesh, const PolytileAsset& asset, const Im
     const glm::dvec3 normal = lambda.x * glm::dvec3(vertex_normals[tri.x]) +
                               lambda.y * glm::dvec3(vertex_normals[tri.y]) +
                               lambda.z * glm::dvec3(vertex_normals[tri.z]);
-    c.point = mapPoint(tables, attributeAt(set, tri, lambda), normal);
+    c.blend = mapPointBlend(tables, attributeAt(set, tri, lambda), normal);
+    c.point = c.blend.dominant();
     if (!c.point.mapped()) return c;
-    c.rgb = tiles->bilinear(c.point.tile, storedTexcoord(tables.uniforms, c.point.tile_uv));
+    auto fetch = [&](const PolycellPoint& point) {
+      return tiles->bilinear(point.tile, storedTexcoord(tables.uniforms, point.tile_uv));
+    };
+    const double w = c.blend.across_weight;
+    c.rgb = w >= 1.0  ? fetch(c.blend.across)
+            : w > 0.0 ? (1.0 - w) * fetch(c.blend.own) + w * fetch(c.blend.across)
+                      : fetch(c.blend.own);
     c.valid = true;
     return c;
   };
@@ -614,15 +623,27 @@ Evaluation evaluate(const Mesh& input_mesh, const PolytileAsset& asset, const Im
   // The colour `from`'s tile shows `delta` (object units of the mapped attribute) away from
   // `from`, the map continued to first order; nullopt where that leaves the gutter.
   const double gutter_texels = double(asset.gutter);
-  auto continuedColour = [&](const Colour& from,
-                             const glm::dvec3& delta) -> std::optional<glm::dvec3> {
-    glm::dvec2 d = from.point.face_jacobian * delta;
-    for (uint32_t r = 0; r < from.point.rotation; ++r) d = glm::dvec2(-d.y, d.x);
-    const glm::dvec2 uv = from.point.tile_uv + d;
+  auto continuedPoint = [&](const PolycellPoint& point,
+                            const glm::dvec3& delta) -> std::optional<glm::dvec3> {
+    glm::dvec2 d = point.face_jacobian * delta;
+    for (uint32_t r = 0; r < point.rotation; ++r) d = glm::dvec2(-d.y, d.x);
+    const glm::dvec2 uv = point.tile_uv + d;
     const glm::dvec2 outside = glm::abs(uv - glm::clamp(uv, 0.0, 1.0)) * double(tile_size);
     // Bilinear reads one texel further out.
     if (std::max(outside.x, outside.y) > gutter_texels - 1.0) return std::nullopt;
-    return tiles->bilinear(from.point.tile, storedTexcoord(tables.uniforms, uv));
+    return tiles->bilinear(point.tile, storedTexcoord(tables.uniforms, uv));
+  };
+  // A blended colour continues both its mappings, mixed with the same weight (the weight's own
+  // change over the step, gradual across the blend's band, is not predicted).
+  auto continuedColour = [&](const Colour& from,
+                             const glm::dvec3& delta) -> std::optional<glm::dvec3> {
+    const double w = from.blend.across_weight;
+    if (w >= 1.0) return continuedPoint(from.blend.across, delta);
+    const auto own = continuedPoint(from.blend.own, delta);
+    if (!own || !(w > 0.0)) return own;
+    const auto across = continuedPoint(from.blend.across, delta);
+    if (!across) return std::nullopt;
+    return (1.0 - w) * *own + w * *across;
   };
   auto predictedDifference = [&](const Colour& here, const Colour& there,
                                  const glm::dvec3& attribute_step) -> std::optional<double> {
@@ -657,6 +678,7 @@ Evaluation evaluate(const Mesh& input_mesh, const PolytileAsset& asset, const Im
           ++out.mapped;
           out.rectangular += here.point.kind == PolycellKind::Rectangular;
           out.nearest += here.point.kind == PolycellKind::Nearest;
+          out.blended += here.blend.across_weight > 0.0 && here.blend.across_weight < 1.0;
           // surface -> texels = face_jacobian(at the attribute) x d attribute / d surface.
           const std::array<glm::dvec3, 3> values = {glm::dvec3((*set.attribute)[tri.x]),
                                                     glm::dvec3((*set.attribute)[tri.y]),
@@ -808,6 +830,7 @@ Evaluation evaluate(const Mesh& input_mesh, const PolytileAsset& asset, const Im
     measures.rectangular_area_fraction = double(sum.rectangular) / m;
     measures.nearest_area_fraction = double(sum.nearest) / m;
     measures.fallback_area_fraction = double(sum.rectangular + sum.nearest) / m;
+    measures.thin_part_blend_area_fraction = double(sum.blended) / m;
     pairs.different_faces = sum.different_faces;
     pairs.same_face = sum.same_face;
     pairs.different_cells = sum.different_cells;
@@ -921,6 +944,7 @@ void measuresJson(Json& json, const EvaluationMeasures& e, bool tiled) {
   json["fallback_area_fraction"] = optionalJson(e.fallback_area_fraction);
   json["rectangular_area_fraction"] = optionalJson(e.rectangular_area_fraction);
   json["nearest_area_fraction"] = optionalJson(e.nearest_area_fraction);
+  json["thin_part_blend_area_fraction"] = optionalJson(e.thin_part_blend_area_fraction);
   const PairStats& p = e.pairs;
   Json& pairs = json["pairs"];
   pairs["walked"] = p.walked;

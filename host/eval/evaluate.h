@@ -127,6 +127,9 @@ struct EvaluationMeasures {
   // Fractions of samples mapped through a rectangular cell / the nearest-cell last resort;
   // nullopt for triplanar.
   std::optional<double> fallback_area_fraction, rectangular_area_fraction, nearest_area_fraction;
+  // Fraction of samples whose colour mixes a thin part's two mappings (ThinPartBlend weight
+  // strictly between 0 and 1); nullopt for triplanar.
+  std::optional<double> thin_part_blend_area_fraction;
   PairStats pairs;
   // mean difference over different faces (cells) / over the same face (cell); nullopt for
   // triplanar or when a group is empty or its mean is 0.

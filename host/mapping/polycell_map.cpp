@@ -358,41 +358,55 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
   return result;
 }
 
-PolycellPoint mapPointThrough(const PolycellTables& tables, const glm::dvec3& object_position,
-                              const glm::dvec3& normal, bool full) {
+double smoothStep(double low, double high, double x) {
+  const double t = std::clamp((x - low) / (high - low), 0.0, 1.0);
+  return t * t * (3.0 - 2.0 * t);
+}
+
+ThinPartBlend blendThrough(const PolycellTables& tables, const glm::dvec3& object_position,
+                           const glm::dvec3& normal, bool full) {
   const gpu::PolytileUniforms& u = tables.uniforms;
+  ThinPartBlend blend;
   const glm::dvec3 g = (object_position - glm::dvec3(u.origin)) * double(u.origin.w);
   const glm::dvec3 rounded = glm::floor(g + 0.5);
   if (!(glm::all(glm::greaterThanEqual(rounded, glm::dvec3(0.0))) &&
         glm::all(glm::lessThan(rounded, glm::dvec3(glm::ivec3(u.lattice))))))
-    return {};
-  PolycellPoint point = mapThroughCell(tables, g, glm::ivec3(rounded), false, full);
-  if (!point.mapped() || normal == glm::dvec3(0.0)) return point;
-  // Thin parts: both sides of a part thinner than a cube share cells, and the side facing
-  // away from its facelet takes the cell across the facelet's plane instead, whose surface
-  // faces its way (kPolytileFacingAway: clearly opposite, never a staircase's oblique facelet).
-  const int axis = point.facelet_axis;
-  if (glm::dot(point.facelet_normal, normal) >= kPolytileFacingAway * glm::length(normal)) return point;
-  glm::ivec3 across = point.cell;
+    return blend;
+  blend.own = mapThroughCell(tables, g, glm::ivec3(rounded), false, full);
+  const double length = glm::length(normal);
+  if (!blend.own.mapped() || !(length > 0.0)) return blend;
+  const double away = glm::dot(blend.own.facelet_normal, normal) / length;
+  if (!(away < -double(gpu::kPolytileAwayNear))) return blend;
+  const int axis = blend.own.facelet_axis;
+  glm::ivec3 across = blend.own.cell;
   across[axis] += normal[axis] > 0.0 ? 1 : -1;
   PolycellPoint other = mapThroughCell(tables, g, across, true, full);
-  if (other.mapped() && glm::dot(other.facelet_normal, normal) > 0.0) {
-    other.other_side = true;
-    return other;
-  }
-  return point;
+  if (!other.mapped()) return blend;
+  const double facing = glm::dot(other.facelet_normal, normal) / length;
+  const double weight = smoothStep(gpu::kPolytileAwayNear, gpu::kPolytileAwayFar, -away) *
+                        smoothStep(gpu::kPolytileAcrossLow, gpu::kPolytileAcrossHigh, facing);
+  if (!(weight > 0.0)) return blend;
+  other.other_side = true;
+  blend.across = other;
+  blend.across_weight = weight;
+  return blend;
 }
 
 }  // namespace
 
+ThinPartBlend mapPointBlend(const PolycellTables& tables, const glm::dvec3& object_position,
+                            const glm::dvec3& normal) {
+  return blendThrough(tables, object_position, normal, true);
+}
+
 PolycellPoint mapPoint(const PolycellTables& tables, const glm::dvec3& object_position,
                        const glm::dvec3& normal) {
-  return mapPointThrough(tables, object_position, normal, true);
+  return blendThrough(tables, object_position, normal, true).dominant();
 }
 
 PolycellPoint mapSurfacePoint(const PolycellTables& tables, const glm::dvec3& object_position,
                               const glm::dvec3& normal) {
-  return mapPointThrough(tables, object_position, normal, false);
+  return blendThrough(tables, object_position, normal, false).dominant();
 }
 
 }  // namespace polytile

@@ -68,13 +68,26 @@ struct PolycellPoint {
   bool mapped() const { return kind != PolycellKind::Unmapped; }
 };
 
-// A face "faces away" from a surface normal n when dot(face normal, n) < this * |n|.
-inline constexpr double kPolytileFacingAway = -0.5;
+// A point mapped through its own cell and, on a side of a part thinner than a cube (sharing
+// its cells with the other side: the face found faces away from the surface normal), through
+// the cell across that face's plane, where the surface faces its way, with the weight the
+// colour gives the latter (the smoothsteps of gpu::kPolytileAwayNear .. kPolytileAcrossHigh):
+// blended, not switched, so the texture stays continuous where the normal turns.
+struct ThinPartBlend {
+  PolycellPoint own;
+  PolycellPoint across;      // unmapped where it has no weight; other_side set
+  double across_weight = 0;  // in [0, 1]
+  // The mapping that weighs more (`across` from weight 1/2): mapPoint's.
+  const PolycellPoint& dominant() const { return across_weight >= 0.5 ? across : own; }
+};
 
-// Maps an object-space point through the tables (the reference for polytile.glsl). With a
-// surface normal (non-zero; any length), a point whose face faces away from it (a side of a
-// part thinner than a cube, sharing its cells with the other side) is mapped through the cell
-// across that face's plane, where the surface faces its way, when that cell has one.
+// Maps an object-space point through the tables (the reference for polytileTextureBlend in
+// polytile.glsl). Without a normal (zero) only through its own cell.
+ThinPartBlend mapPointBlend(const PolycellTables& tables, const glm::dvec3& object_position,
+                            const glm::dvec3& normal);
+
+// The mapping that weighs more (the reference for polytileMapOriented and, without a normal,
+// polytileMap).
 PolycellPoint mapPoint(const PolycellTables& tables, const glm::dvec3& object_position,
                        const glm::dvec3& normal = glm::dvec3(0.0));
 

@@ -83,6 +83,18 @@ POLYTILE_CONSTANT uint kPolytileRotationShift = 30u;
 // on their shared edge, so the texture is continuous there up to the polycube vertex itself.
 POLYTILE_CONSTANT float kPolytileCornerRadius = 1.5f;
 
+// Thin parts: a side of a part thinner than a cube shares its cells with the other side, so
+// where the face found faces away from the surface normal, the cell across that face's plane
+// maps it instead. The two are blended rather than switched, so the texture stays continuous
+// where the normal turns: the cell across weighs smoothstep in how far the found face faces
+// away (cosine with the unit normal from -kPolytileAwayNear, weight 0, to -kPolytileAwayFar,
+// weight 1) times smoothstep in how well the face across faces the normal's way (cosine from
+// kPolytileAcrossLow, 0, to kPolytileAcrossHigh, 1).
+POLYTILE_CONSTANT float kPolytileAwayNear = 0.3f;
+POLYTILE_CONSTANT float kPolytileAwayFar = 0.7f;
+POLYTILE_CONSTANT float kPolytileAcrossLow = -0.5f;
+POLYTILE_CONSTANT float kPolytileAcrossHigh = 0.5f;
+
 struct PolytileUniforms {
   vec4 origin;     // xyz: object-space position of lattice vertex (0,0,0); w: 1 / cube size
   ivec4 lattice;   // xyz: lattice vertices per axis (cube dims + 1); w: up axis (0, 1, 2)
