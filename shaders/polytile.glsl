@@ -194,34 +194,6 @@ float polytileAcrossWeight(float away, float facing) {
          smoothstep(kPolytileAcrossLow, kPolytileAcrossHigh, facing);
 }
 
-// With the surface normal (object space, any length): the mapping that weighs more in the
-// thin-part blend (the cell across from weight 1/2), for shaders that want one mapping.
-PolytileMapping polytileMapOriented(vec3 position, vec3 normal, vec3 dpdx, vec3 dpdy) {
-  // One call site of polytileMapThroughCell in a two-pass loop rather than two calls: the
-  // mapping is inlined once, which keeps the fragment shader small (lavapipe: a quarter
-  // faster than with the second call written out).
-  const vec3 g = (position - polytile_uniforms.origin.xyz) * polytile_uniforms.origin.w;
-  ivec3 cell = polytileNearestCell(g);
-  const float normal_length = length(normal);
-  PolytileMapping own;
-  float away = 0.0;
-  for (int pass = 0; pass < 2; ++pass) {
-    const PolytileMapping m = polytileMapThroughCell(g, cell, pass == 1, dpdx, dpdy);
-    if (pass == 1)
-      return m.kind != kPolytileUnmapped &&
-                     polytileAcrossWeight(away, dot(m.facelet_normal, normal) / normal_length) >= 0.5
-                 ? m
-                 : own;
-    own = m;
-    if (m.kind == kPolytileUnmapped || !(normal_length > 0.0)) return m;
-    away = dot(m.facelet_normal, normal) / normal_length;
-    if (!(away < -kPolytileAwayNear)) return m;
-    cell = m.cell;
-    cell[m.facelet_axis] += normal[m.facelet_axis] > 0.0 ? 1 : -1;
-  }
-  return own;
-}
-
 // Texture coordinate inside the stored tile image (gutters included), pinned to the circle of
 // kPolytileCornerRadius texels around a tile corner within it.
 vec2 polytileStoredTexcoord(vec2 tile_uv) {
@@ -276,12 +248,14 @@ vec4 polytileTexture(vec3 position, vec3 dpdx, vec3 dpdy) {
   return polytileSample(polytileMap(position, dpdx, dpdy));
 }
 
-// The texel with the surface normal: on the far side of a thin part, the blend of the two
-// mappings (polytileAcrossWeight), and in `dominant` the one that weighs more
-// (polytileMapOriented's). One two-pass loop that maps and samples (one call site of each,
-// inlined once; a lane leaves after the first pass unless the face it found faces away from
-// its normal). With `level0`, the sample reads level 0 only (a zero footprint); `dominant`
-// keeps its derivatives.
+// The texel with the surface normal (object space, any length): on the far side of a thin
+// part, the blend of the two mappings (polytileAcrossWeight), and in `dominant` the one that
+// weighs more (the cell across from weight 1/2), for what shows one mapping (a view of the
+// cells, the distortion). One two-pass loop that maps and samples, one call site of each
+// (inlined once: lavapipe runs a quarter faster than with the second pass written out; a lane
+// leaves after the first pass unless the face it found faces away from its normal). With
+// `level0`, the sample reads level 0 only (a zero footprint); `dominant` keeps its
+// derivatives.
 vec4 polytileTextureBlend(vec3 position, vec3 normal, vec3 dpdx, vec3 dpdy, bool level0,
                           out PolytileMapping dominant) {
   const vec3 g = (position - polytile_uniforms.origin.xyz) * polytile_uniforms.origin.w;

@@ -113,9 +113,9 @@ struct ContinuationPart {
   std::optional<double> excess_share;
 };
 
-// Pairs across tile edges by the side of a thin part they map to: `own` when both ends map
-// through their own cell, `other` when an end takes the cell across (the thin-part rule,
-// PolycellPoint::other_side), where the map switches between the part's two sides.
+// Pairs across tile edges by the side of a thin part they map to: `own` when both ends'
+// mappings that weigh more go through their own cell, `other` when an end's goes through the
+// cell across (PolycellPoint::other_side: a side of a part thinner than a cube, ThinPartBlend).
 enum class ThinPartSide { Own, Other };
 inline constexpr size_t kThinPartSideCount = 2;
 std::string_view thinPartSideName(ThinPartSide side);

@@ -86,8 +86,8 @@ struct ThinPartBlend {
 ThinPartBlend mapPointBlend(const PolycellTables& tables, const glm::dvec3& object_position,
                             const glm::dvec3& normal);
 
-// The mapping that weighs more (the reference for polytileMapOriented and, without a normal,
-// polytileMap).
+// The mapping that weighs more (polytileTextureBlend's `dominant`; without a normal,
+// polytileMap's).
 PolycellPoint mapPoint(const PolycellTables& tables, const glm::dvec3& object_position,
                        const glm::dvec3& normal = glm::dvec3(0.0));
 
