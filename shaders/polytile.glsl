@@ -188,7 +188,9 @@ PolytileMapping polytileMap(vec3 position, vec3 dpdx, vec3 dpdy) {
 // maps it too, and the colour blends the two (rather than switching, a jump wherever the normal
 // turns) with this weight of the cell across, from the cosines of the face found (`away`) and
 // of the face across (`facing`) with the unit normal (mapPointBlend in
-// host/mapping/polycell_map.cpp).
+// host/mapping/polycell_map.cpp). Where the two faces are opposite (a slab one cube thick),
+// what these weights of the two cells leave to neither fades across the cell face between them
+// (kPolytileSlabBand).
 float polytileAcrossWeight(float away, float facing) {
   return smoothstep(kPolytileAwayNear, kPolytileAwayFar, -away) *
          smoothstep(kPolytileAcrossLow, kPolytileAcrossHigh, facing);
@@ -253,7 +255,8 @@ vec4 polytileTexture(vec3 position, vec3 dpdx, vec3 dpdy) {
 // weighs more (the cell across from weight 1/2), for what shows one mapping (a view of the
 // cells, the distortion). One two-pass loop that maps and samples, one call site of each
 // (inlined once: lavapipe runs a quarter faster than with the second pass written out; a lane
-// leaves after the first pass unless the face it found faces away from its normal). With
+// leaves after the first pass unless the face it found faces away from its normal or it lies
+// in the slab band next to the cell across). With
 // `level0`, the sample reads level 0 only (a zero footprint); `dominant` keeps its
 // derivatives.
 vec4 polytileTextureBlend(vec3 position, vec3 normal, vec3 dpdx, vec3 dpdy, bool level0,
@@ -262,7 +265,9 @@ vec4 polytileTextureBlend(vec3 position, vec3 normal, vec3 dpdx, vec3 dpdy, bool
   ivec3 cell = polytileNearestCell(g);
   const float normal_length = length(normal);
   vec4 own_colour = vec4(0.0);
+  vec3 own_normal = vec3(0.0);
   float away = 0.0;
+  float towards_across = 0.0;
   for (int pass = 0; pass < 2; ++pass) {
     PolytileMapping m = polytileMapThroughCell(g, cell, pass == 1, dpdx, dpdy);
     PolytileMapping sampled = m;
@@ -272,12 +277,21 @@ vec4 polytileTextureBlend(vec3 position, vec3 normal, vec3 dpdx, vec3 dpdy, bool
       dominant = m;
       own_colour = colour;
       if (m.kind == kPolytileUnmapped || !(normal_length > 0.0)) return colour;
-      away = dot(m.facelet_normal, normal) / normal_length;
-      if (!(away < -kPolytileAwayNear)) return colour;
+      const int axis = m.facelet_axis;
+      own_normal = m.facelet_normal;
+      away = dot(own_normal, normal) / normal_length;
+      towards_across = -(g[axis] - float(m.cell[axis])) * own_normal[axis];
+      const bool in_band = towards_across > 0.5 - kPolytileSlabBand && away < kPolytileAwayFar;
+      if (!(away < -kPolytileAwayNear) && !in_band) return colour;
       cell = m.cell;
-      cell[m.facelet_axis] += normal[m.facelet_axis] > 0.0 ? 1 : -1;
+      cell[axis] += own_normal[axis] > 0.0 ? -1 : 1;
     } else if (m.kind != kPolytileUnmapped) {
-      const float weight = polytileAcrossWeight(away, dot(m.facelet_normal, normal) / normal_length);
+      const float facing = dot(m.facelet_normal, normal) / normal_length;
+      float weight = polytileAcrossWeight(away, facing);
+      if (dot(m.facelet_normal, own_normal) < -0.5) {
+        const float unclaimed = 1.0 - weight - polytileAcrossWeight(facing, away);
+        weight += unclaimed * smoothstep(0.5 - kPolytileSlabBand, 0.5 + kPolytileSlabBand, towards_across);
+      }
       if (weight >= 0.5) dominant = m;
       return mix(own_colour, colour, weight);
     }

@@ -313,6 +313,35 @@ TEST(Evaluate, ThinPartBlendKeepsTheCowWithinTheSeamGoal) {
   EXPECT_LT(*e.thin_part_blend_area_fraction, 0.05);
 }
 
+// At 32 the penguin's flippers are slabs one cube thick: the cell across is the slab's other
+// side, and where the rim crosses the cell face between the two cells in the middle of the
+// slab the mapping jumps from one side to the other unless the colour fades across that face
+// (kPolytileSlabBand: 1.056 and 1.076 here; without the fade, 1.141 with crinkle paper and
+// 1.152 with water).
+TEST(Evaluate, SlabFadeKeepsThePenguinWithinTheSeamGoal) {
+  const Mesh mesh = test::loadSharedMesh("penguin");
+  for (const char* texture : {"gimp-crinklepaper.png", "unsplash-water.jpg"}) {
+    const Built b = build(mesh, texture, 32, 64, 8);
+    EvaluationOptions options;
+    options.samples = 100000;
+    const Evaluation e = evaluate(b.mesh, b.asset, &b.texture, options);
+    ASSERT_TRUE(e.seam_ratio_tile_edges_continuation && e.seam_ratio_cell_faces_continuation &&
+                e.thin_part_blend_area_fraction)
+        << texture;
+    const ContinuationPart other = e.continuation_by_side[size_t(ThinPartSide::Other)];
+    std::printf(
+        "penguin 32 with %s: tile edges %.4f, cell faces %.4f, other side %llu pairs, "
+        "blended area %.4f\n",
+        texture, *e.seam_ratio_tile_edges_continuation, *e.seam_ratio_cell_faces_continuation,
+        (unsigned long long)other.pairs, *e.thin_part_blend_area_fraction);
+    EXPECT_EQ(e.coverage, 1.0) << texture;
+    EXPECT_LE(*e.seam_ratio_tile_edges_continuation, 1.10) << texture;
+    EXPECT_LE(*e.seam_ratio_cell_faces_continuation, 1.10) << texture;
+    EXPECT_GT(other.pairs, 0u) << texture << ": no pair maps through the cells across";
+    EXPECT_LT(*e.thin_part_blend_area_fraction, 0.05) << texture;
+  }
+}
+
 // ---- shared meshes ----
 
 struct MeshCase {
@@ -435,9 +464,8 @@ INSTANTIATE_TEST_SUITE_P(SharedMeshes, EvaluateOnMesh,
 // Every shared mesh, the textures taken in turn, against the seamless prediction alone: the
 // goal (1.10 closed, 1.25 open or thin), the naive ablation far above it, cell faces within
 // the goal, and the optimized positions no worse than raw ones on the same pairs. At 64 cubes
-// with the default tiles (T = 64): at 32 the penguin's flippers are one cube thick, and where
-// their rim crosses the cell face in the middle of the slab the map jumps between the two
-// sides (penguin with crinkle paper: 1.16 at 32; scripts/eval-seams has the whole matrix).
+// with the default tiles (T = 64); the penguin at 32, whose flippers are one cube thick, has a
+// test of its own above (scripts/eval-seams has the whole matrix).
 class SeamsOnMesh : public ::testing::TestWithParam<MeshCase> {};
 
 TEST_P(SeamsOnMesh, MatchTheSeamlessPrediction) {

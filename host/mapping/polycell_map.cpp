@@ -376,15 +376,30 @@ ThinPartBlend blendThrough(const PolycellTables& tables, const glm::dvec3& objec
   const double length = glm::length(normal);
   if (!blend.own.mapped() || !(length > 0.0)) return blend;
   const double away = glm::dot(blend.own.facelet_normal, normal) / length;
-  if (!(away < -double(gpu::kPolytileAwayNear))) return blend;
+  // How far into the band at the cell face towards the cell across (0 outside, 1 on the face).
   const int axis = blend.own.facelet_axis;
+  const double towards_across =
+      -(g[axis] - double(blend.own.cell[axis])) * blend.own.facelet_normal[axis];
+  const double band = double(gpu::kPolytileSlabBand);
+  const bool in_band = towards_across > 0.5 - band && away < double(gpu::kPolytileAwayFar);
+  if (!(away < -double(gpu::kPolytileAwayNear)) && !in_band) return blend;
+  // The cell across the face's plane, on the far side from the face found.
   glm::ivec3 across = blend.own.cell;
-  across[axis] += normal[axis] > 0.0 ? 1 : -1;
+  across[axis] += blend.own.facelet_normal[axis] > 0.0 ? -1 : 1;
   PolycellPoint other = mapThroughCell(tables, g, across, true, full);
   if (!other.mapped()) return blend;
   const double facing = glm::dot(other.facelet_normal, normal) / length;
-  const double weight = smoothStep(gpu::kPolytileAwayNear, gpu::kPolytileAwayFar, -away) *
-                        smoothStep(gpu::kPolytileAcrossLow, gpu::kPolytileAcrossHigh, facing);
+  const auto thin_weight = [](double found, double towards) {
+    return smoothStep(gpu::kPolytileAwayNear, gpu::kPolytileAwayFar, -found) *
+           smoothStep(gpu::kPolytileAcrossLow, gpu::kPolytileAcrossHigh, towards);
+  };
+  double weight = thin_weight(away, facing);
+  if (glm::dot(other.facelet_normal, blend.own.facelet_normal) < -0.5) {
+    // Opposite faces: what the thin-part weights of the two cells leave to neither fades
+    // across the cell face (symmetric: the two cells' weights at the face add up to 1).
+    const double unclaimed = 1.0 - weight - thin_weight(facing, away);
+    weight += unclaimed * smoothStep(0.5 - band, 0.5 + band, towards_across);
+  }
   if (!(weight > 0.0)) return blend;
   other.other_side = true;
   blend.across = other;

@@ -72,7 +72,10 @@ struct PolycellPoint {
 // its cells with the other side: the face found faces away from the surface normal), through
 // the cell across that face's plane, where the surface faces its way, with the weight the
 // colour gives the latter (the smoothsteps of gpu::kPolytileAwayNear .. kPolytileAcrossHigh):
-// blended, not switched, so the texture stays continuous where the normal turns.
+// blended, not switched, so the texture stays continuous where the normal turns. Where the
+// face across is opposite the face found (a slab one cube thick), what the two cells' weights
+// leave to neither fades over gpu::kPolytileSlabBand across the cell face between them, so the
+// colour is continuous there too (the two cells' weights on that face add up to 1).
 struct ThinPartBlend {
   PolycellPoint own;
   PolycellPoint across;      // unmapped where it has no weight; other_side set

@@ -94,6 +94,13 @@ POLYTILE_CONSTANT float kPolytileAwayNear = 0.3f;
 POLYTILE_CONSTANT float kPolytileAwayFar = 0.7f;
 POLYTILE_CONSTANT float kPolytileAcrossLow = -0.5f;
 POLYTILE_CONSTANT float kPolytileAcrossHigh = 0.5f;
+// Where the cell across projects onto the opposite face (a slab one cube thick: the face found
+// is one side of it, the face across the other), the rim of the slab, whose normal is
+// neither's, crosses the cell face between the two cells in the middle of the slab, and there
+// the mapping jumps from one side to the other. Within kPolytileSlabBand cubes of that cell
+// face the colour fades from one side into the other (weight 1/2 on the face itself), as far
+// as the normal leaves the thin-part weights short of 1 (they take over where it faces a side).
+POLYTILE_CONSTANT float kPolytileSlabBand = 0.2f;
 
 struct PolytileUniforms {
   vec4 origin;     // xyz: object-space position of lattice vertex (0,0,0); w: 1 / cube size
