@@ -256,9 +256,9 @@ vec4 polytileTexture(vec3 position, vec3 dpdx, vec3 dpdy) {
 // cells, the distortion). One two-pass loop that maps and samples, one call site of each
 // (inlined once: lavapipe runs a quarter faster than with the second pass written out; a lane
 // leaves after the first pass unless the face it found faces away from its normal or it lies
-// in the slab band next to the cell across). With
-// `level0`, the sample reads level 0 only (a zero footprint); `dominant` keeps its
-// derivatives.
+// in the slab band next to the cell across, and samples the second mapping only where it has
+// weight). With `level0`, the sample reads level 0 only (a zero footprint); `dominant` keeps
+// its derivatives.
 vec4 polytileTextureBlend(vec3 position, vec3 normal, vec3 dpdx, vec3 dpdy, bool level0,
                           out PolytileMapping dominant) {
   const vec3 g = (position - polytile_uniforms.origin.xyz) * polytile_uniforms.origin.w;
@@ -270,31 +270,38 @@ vec4 polytileTextureBlend(vec3 position, vec3 normal, vec3 dpdx, vec3 dpdy, bool
   float towards_across = 0.0;
   for (int pass = 0; pass < 2; ++pass) {
     PolytileMapping m = polytileMapThroughCell(g, cell, pass == 1, dpdx, dpdy);
-    PolytileMapping sampled = m;
-    if (level0) sampled.duv_dx = sampled.duv_dy = vec2(0.0);
-    const vec4 colour = polytileSample(sampled);
+    bool second_pass = false;
+    float weight = 0.0;
     if (pass == 0) {
       dominant = m;
-      own_colour = colour;
-      if (m.kind == kPolytileUnmapped || !(normal_length > 0.0)) return colour;
-      const int axis = m.facelet_axis;
-      own_normal = m.facelet_normal;
-      away = dot(own_normal, normal) / normal_length;
-      towards_across = -(g[axis] - float(m.cell[axis])) * own_normal[axis];
-      const bool in_band = towards_across > 0.5 - kPolytileSlabBand && away < kPolytileAwayFar;
-      if (!(away < -kPolytileAwayNear) && !in_band) return colour;
-      cell = m.cell;
-      cell[axis] += own_normal[axis] > 0.0 ? -1 : 1;
-    } else if (m.kind != kPolytileUnmapped) {
+      if (m.kind != kPolytileUnmapped && normal_length > 0.0) {
+        const int axis = m.facelet_axis;
+        own_normal = m.facelet_normal;
+        away = dot(own_normal, normal) / normal_length;
+        towards_across = -(g[axis] - float(m.cell[axis])) * own_normal[axis];
+        const bool in_band = towards_across > 0.5 - kPolytileSlabBand && away < kPolytileAwayFar;
+        second_pass = away < -kPolytileAwayNear || in_band;
+        cell = m.cell;
+        cell[axis] += own_normal[axis] > 0.0 ? -1 : 1;
+      }
+    } else {
+      // Decided before the sample: most lanes that try the cell across give it no weight.
+      if (m.kind == kPolytileUnmapped) break;
       const float facing = dot(m.facelet_normal, normal) / normal_length;
-      float weight = polytileAcrossWeight(away, facing);
+      weight = polytileAcrossWeight(away, facing);
       if (dot(m.facelet_normal, own_normal) < -0.5) {
         const float unclaimed = 1.0 - weight - polytileAcrossWeight(facing, away);
         weight += unclaimed * smoothstep(0.5 - kPolytileSlabBand, 0.5 + kPolytileSlabBand, towards_across);
       }
+      if (!(weight > 0.0)) break;
       if (weight >= 0.5) dominant = m;
-      return mix(own_colour, colour, weight);
     }
+    PolytileMapping sampled = m;
+    if (level0) sampled.duv_dx = sampled.duv_dy = vec2(0.0);
+    const vec4 colour = polytileSample(sampled);
+    if (pass == 1) return mix(own_colour, colour, weight);
+    own_colour = colour;
+    if (!second_pass) return colour;
   }
   return own_colour;
 }
