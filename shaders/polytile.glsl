@@ -43,6 +43,7 @@ struct PolytileMapping {
   vec2 duv_dy;
   int facelet_axis;  // the face's axis and outward normal
   vec3 facelet_normal;
+  bool slab_across;  // the cell across the face's plane can map to the opposite face
 };
 
 const uint kPolytileUnmapped = 0u;
@@ -74,6 +75,7 @@ PolytileMapping polytileMapThroughCell(vec3 g, ivec3 v, bool outside, vec3 dpdx,
   m.duv_dy = vec2(0.0);
   m.facelet_axis = 0;
   m.facelet_normal = vec3(0.0);
+  m.slab_across = false;
 
   const float inverse_size = polytile_uniforms.origin.w;
   if (any(lessThan(v, ivec3(0))) || any(greaterThanEqual(v, polytile_uniforms.lattice.xyz))) return m;
@@ -89,7 +91,8 @@ PolytileMapping polytileMapThroughCell(vec3 g, ivec3 v, bool outside, vec3 dpdx,
   if (record_index == kPolytileNoCell) return m;
   const uint record_base = polytile_uniforms.offsets.w + record_index * kPolytileRecordWords;
   const uint head = polytileWord(record_base);
-  const uint facelet_base = polytileWord(record_base + 1u);
+  const uint facelet_word = polytileWord(record_base + 1u);
+  const uint facelet_base = facelet_word & kPolytileFaceletBaseMask;
   const uint config = head & kPolytileRecordConfigMask;
   const uint kind = (head >> kPolytileKindShift) & 3u;
   // A direct record's target is the cell itself; only fallbacks (rare) read theirs.
@@ -140,6 +143,7 @@ PolytileMapping polytileMapThroughCell(vec3 g, ivec3 v, bool outside, vec3 dpdx,
   const vec3 n = polytileAxis(axis, solid_on_plus ? -1.0 : 1.0);
   m.facelet_axis = axis;
   m.facelet_normal = n;
+  m.slab_across = ((facelet_word >> (kPolytileSlabShift + uint(2 * axis) + (solid_on_plus ? 1u : 0u))) & 1u) != 0u;
   const int up = polytile_uniforms.lattice.w;
   vec3 fu, fv;
   if (axis != up) {
@@ -279,7 +283,8 @@ vec4 polytileTextureBlend(vec3 position, vec3 normal, vec3 dpdx, vec3 dpdy, bool
         own_normal = m.facelet_normal;
         away = dot(own_normal, normal) / normal_length;
         towards_across = -(g[axis] - float(m.cell[axis])) * own_normal[axis];
-        const bool in_band = towards_across > 0.5 - kPolytileSlabBand && away < kPolytileAwayFar;
+        const bool in_band =
+            m.slab_across && towards_across > 0.5 - kPolytileSlabBand && away < kPolytileAwayFar;
         second_pass = away < -kPolytileAwayNear || in_band;
         cell = m.cell;
         cell[axis] += own_normal[axis] > 0.0 ? -1 : 1;

@@ -246,5 +246,49 @@ INSTANTIATE_TEST_SUITE_P(SharedMeshes, PolycellMapOnMesh,
                            return std::get<0>(test_info.param) + "_" + std::to_string(std::get<1>(test_info.param));
                          });
 
+// The records' slab bits let the include skip the slab band's second mapping: they must be set
+// wherever the reference gives that mapping weight outside the thin-part rule (else the
+// include would lose the fade), and off most of the band where the mesh has no slabs (else
+// they would skip nothing).
+TEST(PolycellMap, SlabBitsCoverEveryWeightedSlabBandSample) {
+  for (const char* name : {"penguin", "spot"}) {
+    const Built& b = built(name, 32);
+    const auto samples = sampleSurface(b.mesh, 40000, 13);
+    const double inverse_size = double(b.tables.uniforms.origin.w);
+    const glm::dvec3 origin(b.tables.uniforms.origin);
+    size_t band = 0, band_slab = 0, weighted = 0;
+    for (const SurfaceSample& sample : samples) {
+      const ThinPartBlend blend = mapPointBlend(b.tables, sample.position, sample.normal);
+      const PolycellPoint& own = blend.own;
+      ASSERT_TRUE(own.mapped()) << name;
+      const double away = glm::dot(own.facelet_normal, sample.normal);
+      if (away < -double(gpu::kPolytileAwayNear)) continue;  // the thin-part rule's own lanes
+      const int axis = own.facelet_axis;
+      const double g = (sample.position[axis] - origin[axis]) * inverse_size;
+      const double towards_across = -(g - double(own.cell[axis])) * own.facelet_normal[axis];
+      if (!(towards_across > 0.5 - double(gpu::kPolytileSlabBand) &&
+            away < double(gpu::kPolytileAwayFar)))
+        continue;
+      ++band;
+      band_slab += own.slab_across;
+      if (blend.across_weight > 0.0) {
+        ++weighted;
+        EXPECT_TRUE(own.slab_across) << name << ": weighted band sample at cell " << own.cell.x
+                                     << " " << own.cell.y << " " << own.cell.z;
+      }
+    }
+    std::printf(
+        "%s 32: %zu of %zu samples in the slab band, %zu of them with the slab bit, %zu "
+        "weighted\n",
+        name, band, samples.size(), band_slab, weighted);
+    EXPECT_GT(band, samples.size() / 200) << name;
+    if (std::string(name) == "penguin") {
+      EXPECT_GT(weighted, 0u) << "no slab seen";  // its flippers: half the band is slab
+    } else {
+      EXPECT_LT(band_slab, band / 3) << name;  // 186 of 1089 measured
+    }
+  }
+}
+
 }  // namespace
 }  // namespace polytile

@@ -264,7 +264,7 @@ size_t expectForwardMatchesCpu(PolycellScene& scene, const PolytileAsset& asset,
   options.mipmaps = false;
   const Image image = scene.renderer.render(options).image;
   const GBuffer gbuffer = scene.renderer.renderGBuffer(options);
-  size_t covered = 0, far = 0, other_side = 0, blended = 0;
+  size_t covered = 0, far = 0, other_side = 0, blended = 0, blended_far = 0;
   double total = 0.0;
   for (size_t i = 0; i < gbuffer.coverage.size(); ++i) {
     if (!gbuffer.coverage[i]) continue;
@@ -290,11 +290,16 @@ size_t expectForwardMatchesCpu(PolycellScene& scene, const PolytileAsset& asset,
     ++covered;
     total += difference;
     far += difference > 8.0;
+    blended_far += w > 0.0 && w < 1.0 && difference > 8.0;
   }
   EXPECT_GT(covered, 5000u) << what;
   EXPECT_LT(total / double(covered), 1.0) << what;
   EXPECT_LT(double(far), 0.002 * double(covered))
       << what << ": " << far << " of " << covered << " pixels differ by more than 8/255";
+  // The blends on their own, too few to move the figures above.
+  EXPECT_LE(double(blended_far), 0.02 * double(blended))
+      << what << ": " << blended_far << " of " << blended
+      << " blended pixels differ by more than 8/255";
   std::printf(
       "%s, forward vs CPU: mean max-channel difference %.3f / 255, %zu of %zu pixels over "
       "8, %zu mapped through the cell across, %zu blended\n",
@@ -309,6 +314,22 @@ TEST(RenderPolytile, ForwardMatchesTheCpuReference) {
   options.width = 320;
   options.height = 240;
   expectForwardMatchesCpu(scene, f.asset, options, "spot");
+}
+
+// The penguin at 32: its flippers are slabs one cube thick, whose rims fade from one side
+// into the other across the cell face between them (kPolytileSlabBand).
+TEST(RenderPolytile, SlabRimsMatchTheCpuReference) {
+  const Mesh mesh = test::loadSharedMesh("penguin");
+  const Image texture = loadImage(test::sharedAsset("textures/gimp-brick.png"));
+  const PolytileAsset asset = test::buildTestAsset(mesh, texture, 32);
+  PolycellScene scene(asset, mesh);
+  RenderOptions options;
+  options.width = 320;
+  options.height = 240;
+  for (double yaw : {30.0, 120.0}) {
+    options.camera.yaw_degrees = yaw;
+    expectForwardMatchesCpu(scene, asset, options, yaw < 90 ? "penguin, front" : "penguin, side");
+  }
 }
 
 // A slab thinner than a cube: both sides share cells, so one side maps through the cells

@@ -189,6 +189,37 @@ PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh)
   for (size_t r = stats.direct_cells; r < records.size(); ++r)
     facelet_base[r] = facelet_base[record_of.at(vertexIndex(records[r].target))];
   stats.facelet_words = facelet_faces.size();
+  if (facelet_faces.size() > gpu::kPolytileFaceletBaseMask)
+    throw Error("polycell tables: " + std::to_string(facelet_faces.size()) +
+                " facelet words exceed the record's 26-bit index");
+
+  // Slab bits: the directions of each record's facelets (2 axis + 1 for the normal -e_axis,
+  // from its target's pattern), then, per direction, whether the cell one step against the
+  // normal has a record with a facelet of the opposite direction.
+  std::vector<uint8_t> directions(records.size(), 0);
+  for (size_t r = 0; r < records.size(); ++r) {
+    const uint8_t pattern = occupancy.pattern(records[r].target);
+    for (int corner = 0; corner < 8; ++corner)
+      for (int axis = 0; axis < 3; ++axis) {
+        const int neighbour = corner ^ (1 << axis);
+        const bool solid = (pattern >> corner) & 1, empty = !((pattern >> neighbour) & 1);
+        // A solid cube on the + side of the facelet faces -axis.
+        if (solid && empty) directions[r] |= uint8_t(1u << (2 * axis + ((corner >> axis) & 1)));
+      }
+  }
+  std::vector<uint8_t> slab_directions(records.size(), 0);
+  for (size_t r = 0; r < records.size(); ++r)
+    for (int direction = 0; direction < 6; ++direction) {
+      if (!((directions[r] >> direction) & 1)) continue;
+      glm::ivec3 across = record_cells[r];
+      across[direction / 2] += (direction & 1) ? 1 : -1;  // one step against the normal
+      if (!(glm::all(glm::greaterThanEqual(across, glm::ivec3(0))) &&
+            glm::all(glm::lessThan(across, lattice))))
+        continue;
+      const auto found = record_of.find(vertexIndex(across));
+      if (found != record_of.end() && ((directions[found->second] >> (direction ^ 1)) & 1))
+        slab_directions[r] |= uint8_t(1u << direction);
+    }
 
   // Bricks that hold a record, in brick index order.
   const glm::ivec3 bricks = (lattice + int(gpu::kPolytileBrickSize) - 1) >> int(gpu::kPolytileBrickShift);
@@ -241,7 +272,7 @@ PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh)
     out[0] = polycellConfigWord(target_pattern) | (record.kind << gpu::kPolytileKindShift) |
              (uint32_t(record.merge_axis) << gpu::kPolytileMergeAxisShift) |
              (record.merge_positive ? 1u << gpu::kPolytileMergeSideBit : 0u);
-    out[1] = facelet_base[r];
+    out[1] = facelet_base[r] | (uint32_t(slab_directions[r]) << gpu::kPolytileSlabShift);
     out[2] = uint32_t(record.target.x) | (uint32_t(record.target.y) << 16);
     out[3] =
         uint32_t(record.target.z) | (uint32_t(target_pattern) << gpu::kPolytileTargetPatternShift);
@@ -309,6 +340,8 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
   result.facelet_axis = axis;
   result.facelet_normal = glm::dvec3(0.0);
   result.facelet_normal[axis] = ((octant >> axis) & 1) ? -1.0 : 1.0;  // out of the solid cube
+  result.slab_across =
+      (record[1] >> (gpu::kPolytileSlabShift + 2 * axis + ((octant >> axis) & 1))) & 1u;
   const PolycellKind mapped_kind = kind == gpu::kPolytileKindDirect ? PolycellKind::Direct
                                    : kind == gpu::kPolytileKindRectangular
                                        ? PolycellKind::Rectangular
@@ -323,7 +356,7 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
   const uint32_t bit = uint32_t(4 * axis + ((octant >> lower) & 1) + 2 * ((octant >> higher) & 1));
   const uint32_t mask = polycellFaceletMask(pattern);
   const uint32_t facelet = uint32_t(std::popcount(mask & ((1u << bit) - 1u)));
-  result.face = w[u.offsets2.x + record[1] + facelet];
+  result.face = w[u.offsets2.x + (record[1] & gpu::kPolytileFaceletBaseMask) + facelet];
   const uint32_t face_word = w[u.offsets2.y + result.face];
   result.tile = face_word & ((1u << gpu::kPolytileRotationShift) - 1u);
   result.rotation = face_word >> gpu::kPolytileRotationShift;

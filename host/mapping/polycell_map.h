@@ -65,6 +65,9 @@ struct PolycellPoint {
   int facelet_axis = 0;            // the face's axis
   glm::dvec3 facelet_normal{0.0};  // its outward unit normal
   bool other_side = false;         // mapped through the cell across (thin parts, see mapPoint)
+  // The cell across the facelet's plane can map to the opposite face (a slab one cube thick):
+  // the record's slab bit, which lets the include skip the slab band's second mapping elsewhere.
+  bool slab_across = false;
   bool mapped() const { return kind != PolycellKind::Unmapped; }
 };
 

@@ -56,8 +56,12 @@ POLYTILE_CONSTANT uint kPolytileConfigFaceletShift = 14u;
 //   x: bits 0..25 the configuration word of the cell whose projection is used (the target),
 //      bits 26..27 kind, bits 28..29 merge axis and bit 30 merge side (1 = the target is on
 //      the + side) of a rectangular cell
-//   y: index of the target's first facelet word: its surface faces, one word per set bit of
-//      its facelet mask in bit order
+//   y: bits 0..25 index of the target's first facelet word: its surface faces, one word per
+//      set bit of its facelet mask in bit order; bits 26..31 one bit per facelet direction
+//      (2 axis + 1 for the normal -e_axis): set where the cell across that facelet's plane (one
+//      step against the normal) has a record whose target has a facelet of the opposite
+//      direction, a slab one cube thick (kPolytileSlabBand: elsewhere the band's second
+//      mapping would weigh nothing, so the include does not look)
 //   z: target lattice vertex x | y << 16;  w: target lattice vertex z | its pattern << 16
 // A direct record's target is its own cell, so the include reads z and w only for the
 // fallbacks: two words a lookup, the configuration inline (a CPU device gathers every word).
@@ -70,6 +74,8 @@ POLYTILE_CONSTANT uint kPolytileKindShift = 26u;
 POLYTILE_CONSTANT uint kPolytileMergeAxisShift = 28u;
 POLYTILE_CONSTANT uint kPolytileMergeSideBit = 30u;
 POLYTILE_CONSTANT uint kPolytileTargetPatternShift = 16u;
+POLYTILE_CONSTANT uint kPolytileFaceletBaseMask = 0x3FFFFFFu;
+POLYTILE_CONSTANT uint kPolytileSlabShift = 26u;
 
 // Face table: one word per polycube surface face: stored tile | rotation << 30 (face texel x
 // = stored texel at x turned counter-clockwise `rotation` quarter turns about the centre).
