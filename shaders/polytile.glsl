@@ -132,8 +132,10 @@ PolytileMapping polytileMapThroughCell(vec3 g, ivec3 v, bool outside, vec3 dpdx,
   const uint bit = uint(4 * axis + ((octant >> lower) & 1) + 2 * ((octant >> higher) & 1));
   const uint mask = config >> kPolytileConfigFaceletShift;
   const uint facelet = uint(bitCount(mask & ((1u << bit) - 1u)));
+  // The face and its (tile, rotation) side by side: a caller that wants only the tile does not
+  // wait for the face (the compiler drops its fetch).
   m.face = polytileWord(polytile_uniforms.offsets2.x + facelet_base + facelet);
-  const uint face_word = polytileWord(polytile_uniforms.offsets2.y + m.face);
+  const uint face_word = polytileWord(polytile_uniforms.offsets2.y + facelet_base + facelet);
   m.tile = face_word & ((1u << kPolytileRotationShift) - 1u);
   m.rotation = face_word >> kPolytileRotationShift;
 

@@ -506,9 +506,12 @@ Evaluation evaluate(const Mesh& input_mesh, const PolytileAsset& asset, const Im
       TileSetOptions tile_options = tileSetOptionsOf(asset, int(threads));
       tile_options.colouring.naive = true;
       const TileSet set = buildTileSet(asset.surface, *texture, tile_options);
-      for (size_t f = 0; f < set.faces.size(); ++f)
-        tables.words[tables.uniforms.offsets2.y + f] =
-            set.faces[f].tile | (uint32_t(set.faces[f].rotation) << gpu::kPolytileRotationShift);
+      const gpu::PolytileUniforms& u = tables.uniforms;
+      for (uint32_t i = 0; i < u.offsets2.y - u.offsets2.x; ++i) {
+        const auto& face = set.faces.at(tables.words[u.offsets2.x + i]);
+        tables.words[u.offsets2.y + i] =
+            face.tile | (uint32_t(face.rotation) << gpu::kPolytileRotationShift);
+      }
       tables.uniforms.tiles.w = int(set.tiles.size());
       std::vector<const uint8_t*> pointers;
       for (const TileImage& tile : set.tiles) pointers.push_back(tile.mips[0].data());

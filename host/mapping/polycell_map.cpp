@@ -237,7 +237,7 @@ PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh)
 
   const uint64_t total = brick_count + uint64_t(used_bricks) * kBrickVolume +
                          uint64_t(records.size()) * gpu::kPolytileRecordWords +
-                         facelet_faces.size() + surface.faces.size();
+                         2 * uint64_t(facelet_faces.size());
   if (total >= (uint64_t(1) << 32))
     throw Error("polycell tables: " + std::to_string(total) + " words exceed 32-bit offsets");
 
@@ -278,8 +278,10 @@ PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh)
         uint32_t(record.target.z) | (uint32_t(target_pattern) << gpu::kPolytileTargetPatternShift);
   }
   std::copy(facelet_faces.begin(), facelet_faces.end(), w.begin() + u.offsets2.x);
-  for (size_t f = 0; f < surface.faces.size(); ++f)
-    w[u.offsets2.y + f] = asset.faces[f].tile | (uint32_t(asset.faces[f].rotation) << gpu::kPolytileRotationShift);
+  for (size_t i = 0; i < facelet_faces.size(); ++i) {
+    const AssetFace& face = asset.faces[facelet_faces[i]];
+    w[u.offsets2.y + i] = face.tile | (uint32_t(face.rotation) << gpu::kPolytileRotationShift);
+  }
 
   stats.bytes = total * 4 + sizeof(gpu::PolytileUniforms);
   stats.dense_bytes = uint64_t(lattice.x) * uint64_t(lattice.y) * uint64_t(lattice.z) * 4;
@@ -356,8 +358,9 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
   const uint32_t bit = uint32_t(4 * axis + ((octant >> lower) & 1) + 2 * ((octant >> higher) & 1));
   const uint32_t mask = polycellFaceletMask(pattern);
   const uint32_t facelet = uint32_t(std::popcount(mask & ((1u << bit) - 1u)));
-  result.face = w[u.offsets2.x + (record[1] & gpu::kPolytileFaceletBaseMask) + facelet];
-  const uint32_t face_word = w[u.offsets2.y + result.face];
+  const uint32_t facelet_index = (record[1] & gpu::kPolytileFaceletBaseMask) + facelet;
+  result.face = w[u.offsets2.x + facelet_index];
+  const uint32_t face_word = w[u.offsets2.y + facelet_index];
   result.tile = face_word & ((1u << gpu::kPolytileRotationShift) - 1u);
   result.rotation = face_word >> gpu::kPolytileRotationShift;
 

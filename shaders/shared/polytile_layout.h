@@ -77,8 +77,9 @@ POLYTILE_CONSTANT uint kPolytileTargetPatternShift = 16u;
 POLYTILE_CONSTANT uint kPolytileFaceletBaseMask = 0x3FFFFFFu;
 POLYTILE_CONSTANT uint kPolytileSlabShift = 26u;
 
-// Face table: one word per polycube surface face: stored tile | rotation << 30 (face texel x
-// = stored texel at x turned counter-clockwise `rotation` quarter turns about the centre).
+// Facelet tiles: beside each facelet face word, its face's stored tile | rotation << 30 (face
+// texel x = stored texel at x turned counter-clockwise `rotation` quarter turns about the
+// centre), so that a lookup that wants the tile alone reads one word less.
 POLYTILE_CONSTANT uint kPolytileRotationShift = 30u;
 
 // Within this many level-0 texels of a tile corner, lookups read the texel circle of that
@@ -115,7 +116,7 @@ struct PolytileUniforms {
   ivec4 tiles;     // x: T, y: G, z: mip levels, w: stored tiles (layers)
   uvec4 offsets;   // word offsets in the tables: x reserved (0), y brick index, z brick
                    // cells, w cell records
-  uvec4 offsets2;  // x: facelet faces, y: face table, z: total words, w: tiles per atlas
+  uvec4 offsets2;  // x: facelet faces, y: facelet tiles, z: total words, w: tiles per atlas
                    // row: each array layer holds w x w stored tiles (1 unless there are more
                    // tiles than the device's array layers); tile t is in layer t / w^2, at
                    // column (t % w^2) % w and row (t % w^2) / w
