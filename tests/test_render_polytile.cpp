@@ -7,6 +7,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <initializer_list>
+#include <optional>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -316,20 +319,31 @@ TEST(RenderPolytile, ForwardMatchesTheCpuReference) {
   expectForwardMatchesCpu(scene, f.asset, options, "spot");
 }
 
-// The penguin at 32: its flippers are slabs one cube thick, whose rims fade from one side
-// into the other across the cell face between them (kPolytileSlabBand).
-TEST(RenderPolytile, SlabRimsMatchTheCpuReference) {
-  const Mesh mesh = test::loadSharedMesh("penguin");
+// expectForwardMatchesCpu on `mesh` built at `resolution` with gimp-brick tiles, 320x240, from
+// each (yaw, name) view; returns how many pixels mapped through the cell across.
+size_t expectForwardMatchesCpuFrom(const Mesh& mesh, int resolution,
+                                   std::initializer_list<std::pair<double, const char*>> views,
+                                   std::optional<double> pitch = std::nullopt) {
   const Image texture = loadImage(test::sharedAsset("textures/gimp-brick.png"));
-  const PolytileAsset asset = test::buildTestAsset(mesh, texture, 32);
+  const PolytileAsset asset = test::buildTestAsset(mesh, texture, resolution);
   PolycellScene scene(asset, mesh);
   RenderOptions options;
   options.width = 320;
   options.height = 240;
-  for (double yaw : {30.0, 120.0}) {
+  if (pitch) options.camera.pitch_degrees = *pitch;
+  size_t other_side = 0;
+  for (const auto& [yaw, what] : views) {
     options.camera.yaw_degrees = yaw;
-    expectForwardMatchesCpu(scene, asset, options, yaw < 90 ? "penguin, front" : "penguin, side");
+    other_side += expectForwardMatchesCpu(scene, asset, options, what);
   }
+  return other_side;
+}
+
+// The penguin at 32: its flippers are slabs one cube thick, whose rims fade from one side
+// into the other across the cell face between them (kPolytileSlabBand).
+TEST(RenderPolytile, SlabRimsMatchTheCpuReference) {
+  expectForwardMatchesCpuFrom(test::loadSharedMesh("penguin"), 32,
+                              {{30.0, "penguin, front"}, {120.0, "penguin, side"}});
 }
 
 // A slab thinner than a cube: both sides share cells, so one side maps through the cells
@@ -343,19 +357,8 @@ TEST(RenderPolytile, ThinPartsMatchTheCpuReferenceFromBothSides) {
   const uint32_t first = uint32_t(slab.positions.size());
   slab.positions.insert(slab.positions.end(), block.positions.begin(), block.positions.end());
   for (const glm::uvec3& triangle : block.triangles) slab.triangles.push_back(triangle + first);
-  const Image texture = loadImage(test::sharedAsset("textures/gimp-brick.png"));
-  const PolytileAsset asset = test::buildTestAsset(slab, texture, 8);
-  PolycellScene scene(asset, slab);
-  RenderOptions options;
-  options.width = 320;
-  options.height = 240;
-  size_t other_side = 0;
-  for (double yaw : {20.0, 200.0}) {
-    options.camera.yaw_degrees = yaw;
-    options.camera.pitch_degrees = 10;
-    other_side +=
-        expectForwardMatchesCpu(scene, asset, options, yaw < 90 ? "slab, front" : "slab, back");
-  }
+  const size_t other_side =
+      expectForwardMatchesCpuFrom(slab, 8, {{20.0, "slab, front"}, {200.0, "slab, back"}}, 10.0);
   EXPECT_GT(other_side, 300u) << "no pixel took the cells across: the test sees no thin part";
 }
 
