@@ -213,9 +213,7 @@ PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh)
       if (!((directions[r] >> direction) & 1)) continue;
       glm::ivec3 across = record_cells[r];
       across[direction / 2] += (direction & 1) ? 1 : -1;  // one step against the normal
-      if (!(glm::all(glm::greaterThanEqual(across, glm::ivec3(0))) &&
-            glm::all(glm::lessThan(across, lattice))))
-        continue;
+      if (!inLattice(across)) continue;
       const auto found = record_of.find(vertexIndex(across));
       if (found != record_of.end() && ((directions[found->second] >> (direction ^ 1)) & 1))
         slab_directions[r] |= uint8_t(1u << direction);
@@ -417,6 +415,8 @@ ThinPartBlend blendThrough(const PolycellTables& tables, const glm::dvec3& objec
   const double towards_across =
       -(g[axis] - double(blend.own.cell[axis])) * blend.own.facelet_normal[axis];
   const double band = double(gpu::kPolytileSlabBand);
+  // The include also asks for own.slab_across here, which changes nothing (without it the
+  // mapping across weighs 0) but work; the reference keeps the rule whole.
   const bool in_band = towards_across > 0.5 - band && away < double(gpu::kPolytileAwayFar);
   if (!(away < -double(gpu::kPolytileAwayNear)) && !in_band) return blend;
   // The cell across the face's plane, on the far side from the face found.
