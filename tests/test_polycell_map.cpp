@@ -254,8 +254,6 @@ TEST(PolycellMap, SlabBitsCoverEveryWeightedSlabBandSample) {
   for (const char* name : {"penguin", "spot"}) {
     const Built& b = built(name, 32);
     const auto samples = sampleSurface(b.mesh, 40000, 13);
-    const double inverse_size = double(b.tables.uniforms.origin.w);
-    const glm::dvec3 origin(b.tables.uniforms.origin);
     size_t band = 0, band_slab = 0, weighted = 0;
     for (const SurfaceSample& sample : samples) {
       const ThinPartBlend blend = mapPointBlend(b.tables, sample.position, sample.normal);
@@ -263,12 +261,7 @@ TEST(PolycellMap, SlabBitsCoverEveryWeightedSlabBandSample) {
       ASSERT_TRUE(own.mapped()) << name;
       const double away = glm::dot(own.facelet_normal, sample.normal);
       if (away < -double(gpu::kPolytileAwayNear)) continue;  // the thin-part rule's own lanes
-      const int axis = own.facelet_axis;
-      const double g = (sample.position[axis] - origin[axis]) * inverse_size;
-      const double towards_across = -(g - double(own.cell[axis])) * own.facelet_normal[axis];
-      if (!(towards_across > 0.5 - double(gpu::kPolytileSlabBand) &&
-            away < double(gpu::kPolytileAwayFar)))
-        continue;
+      if (!blend.slab_band) continue;
       ++band;
       band_slab += own.slab_across;
       if (blend.across_weight > 0.0) {

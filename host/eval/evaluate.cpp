@@ -507,7 +507,7 @@ Evaluation evaluate(const Mesh& input_mesh, const PolytileAsset& asset, const Im
       tile_options.colouring.naive = true;
       const TileSet set = buildTileSet(asset.surface, *texture, tile_options);
       const gpu::PolytileUniforms& u = tables.uniforms;
-      for (uint32_t i = 0; i < u.offsets2.y - u.offsets2.x; ++i) {
+      for (uint64_t i = 0; i < tables.stats.facelet_words; ++i) {
         const auto& face = set.faces.at(tables.words[u.offsets2.x + i]);
         tables.words[u.offsets2.y + i] =
             face.tile | (uint32_t(face.rotation) << gpu::kPolytileRotationShift);

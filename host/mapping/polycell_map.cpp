@@ -167,6 +167,8 @@ PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh)
   // Facelet faces of every direct cell, in facelet bit order.
   std::vector<uint32_t> facelet_faces;
   std::vector<uint32_t> facelet_base(records.size(), 0);
+  // The directions of each record's facelets, a bit each (Direction: 2 axis + 1 for -e_axis).
+  std::vector<uint8_t> directions(records.size(), 0);
   for (size_t r = 0; r < stats.direct_cells; ++r) {
     const glm::ivec3 v = record_cells[r];
     const uint8_t pattern = occupancy.pattern(v);
@@ -181,32 +183,24 @@ PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh)
       const glm::ivec3 cube = v - 1 + glm::ivec3(solid & 1, (solid >> 1) & 1, (solid >> 2) & 1);
       // The solid cube on the + side faces -axis, and the other way round.
       const int direction = 2 * axis + (((solid >> axis) & 1) ? 1 : 0);
+      directions[r] |= uint8_t(1u << direction);
       const auto found = face_of.find(faceKey(cube, direction));
       if (found == face_of.end()) throw Error("polycell tables: a facelet has no surface face (corrupt polycube)");
       facelet_faces.push_back(found->second);
     }
   }
-  for (size_t r = stats.direct_cells; r < records.size(); ++r)
-    facelet_base[r] = facelet_base[record_of.at(vertexIndex(records[r].target))];
+  for (size_t r = stats.direct_cells; r < records.size(); ++r) {
+    const uint32_t target = record_of.at(vertexIndex(records[r].target));
+    facelet_base[r] = facelet_base[target];
+    directions[r] = directions[target];
+  }
   stats.facelet_words = facelet_faces.size();
   if (facelet_faces.size() > gpu::kPolytileFaceletBaseMask)
     throw Error("polycell tables: " + std::to_string(facelet_faces.size()) +
                 " facelet words exceed the record's 26-bit index");
 
-  // Slab bits: the directions of each record's facelets (2 axis + 1 for the normal -e_axis,
-  // from its target's pattern), then, per direction, whether the cell one step against the
+  // Slab bits: per direction of a record's facelets, whether the cell one step against the
   // normal has a record with a facelet of the opposite direction.
-  std::vector<uint8_t> directions(records.size(), 0);
-  for (size_t r = 0; r < records.size(); ++r) {
-    const uint8_t pattern = occupancy.pattern(records[r].target);
-    for (int corner = 0; corner < 8; ++corner)
-      for (int axis = 0; axis < 3; ++axis) {
-        const int neighbour = corner ^ (1 << axis);
-        const bool solid = (pattern >> corner) & 1, empty = !((pattern >> neighbour) & 1);
-        // A solid cube on the + side of the facelet faces -axis.
-        if (solid && empty) directions[r] |= uint8_t(1u << (2 * axis + ((corner >> axis) & 1)));
-      }
-  }
   std::vector<uint8_t> slab_directions(records.size(), 0);
   for (size_t r = 0; r < records.size(); ++r)
     for (int direction = 0; direction < 6; ++direction) {
@@ -418,6 +412,7 @@ ThinPartBlend blendThrough(const PolycellTables& tables, const glm::dvec3& objec
   // The include also asks for own.slab_across here, which changes nothing (without it the
   // mapping across weighs 0) but work; the reference keeps the rule whole.
   const bool in_band = towards_across > 0.5 - band && away < double(gpu::kPolytileAwayFar);
+  blend.slab_band = in_band;
   if (!(away < -double(gpu::kPolytileAwayNear)) && !in_band) return blend;
   // The cell across the face's plane, on the far side from the face found.
   glm::ivec3 across = blend.own.cell;

@@ -83,6 +83,9 @@ struct ThinPartBlend {
   PolycellPoint own;
   PolycellPoint across;      // unmapped where it has no weight; other_side set
   double across_weight = 0;  // in [0, 1]
+  // `own` lies within kPolytileSlabBand of the cell face towards the cell across, its normal
+  // short of facing its face: where a slab's rim would fade (the reference looks across).
+  bool slab_band = false;
   // The mapping that weighs more (`across` from weight 1/2): mapPoint's.
   const PolycellPoint& dominant() const { return across_weight >= 0.5 ? across : own; }
 };
