@@ -1,13 +1,14 @@
 // Frame time of polytile's shader against the baselines (DESIGN §6): spot at 1280x720, MSAA
 // off, unlit, gimp-brick; GPU timestamps around the render pass, median of 50 frames after 10
-// warm-up frames. Plain (one fetch, the cost floor), triplanar (three fetches + blend, the
-// engine baseline) and polytile (the polycell include, forward; asset at resolution 32, T 64)
-// side by side, with trilinear filtering and with level 0 only, and the deferred path (G-buffer
-// pass + compute mapping and shading of every covered pixel: the pass's GPU time plus the compute
-// submission's host time, since lavapipe's timestamps do not cover compute work; the
-// timestamps' own figure is reported beside it), against forward plain and triplanar and, like
-// for like, against the baselines' own deferred path (the same G-buffer pass + a compute shade
-// with their lookup, Renderer::shadeGBuffer); the summary lines give the ratios.
+// warm-up frames, the forward modes' frames taken in turn and their ratios frame by frame. Plain
+// (one fetch, the cost floor), triplanar (three fetches + blend, the engine baseline) and polytile
+// (the polycell include, forward; asset at resolution 32, T 64) side by side, with trilinear
+// filtering and with level 0 only, and the deferred path (G-buffer pass + compute mapping and
+// shading of every covered pixel: the pass's GPU time plus the compute submission's host time,
+// since lavapipe's timestamps do not cover compute work; the timestamps' own figure is reported
+// beside it), against forward plain and triplanar and, like for like, against the baselines' own
+// deferred path (the same G-buffer pass + a compute shade with their lookup,
+// Renderer::shadeGBuffer); the summary lines give the ratios.
 #include <algorithm>
 #include <cstdio>
 #include <string>
@@ -40,9 +41,7 @@ double median(std::vector<double> values) {
   return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
-// Median GPU time of kMeasuredFrames frames after kWarmupFrames (the first draws with a
-// pipeline include lavapipe's lazy shader compilation).
-double frameMs(Renderer& renderer, ShadingMode mode, bool mipmaps) {
+RenderOptions forwardOptions(ShadingMode mode, bool mipmaps, int frames) {
   RenderOptions options;
   options.width = 1280;
   options.height = 720;
@@ -50,11 +49,34 @@ double frameMs(Renderer& renderer, ShadingMode mode, bool mipmaps) {
   options.mode = mode;
   options.lit = false;
   options.mipmaps = mipmaps;
-  options.frames = kWarmupFrames + kMeasuredFrames;
-  const RenderResult result = renderer.render(options);
-  if (result.gpu_frame_ms.size() != size_t(options.frames))
-    throw Error("the device's queue has no timestamps; GPU frame times cannot be measured");
-  return median({result.gpu_frame_ms.begin() + kWarmupFrames, result.gpu_frame_ms.end()});
+  options.frames = frames;
+  return options;
+}
+
+// GPU times of kMeasuredFrames frames of each mode, taken in turn (plain, triplanar, polytile,
+// plain, ...) after kWarmupFrames of each (the first draws with a pipeline include lavapipe's
+// lazy shader compilation): other processes on a CPU device shift whole seconds by tens of
+// percent, and frames next to each other see the same machine, so their ratios hold steady.
+std::vector<std::vector<double>> interleavedFrameMs(Renderer& renderer,
+                                                    const std::vector<ShadingMode>& modes,
+                                                    bool mipmaps) {
+  for (ShadingMode mode : modes) renderer.render(forwardOptions(mode, mipmaps, kWarmupFrames));
+  std::vector<std::vector<double>> frame_ms(modes.size());
+  for (int frame = 0; frame < kMeasuredFrames; ++frame)
+    for (size_t m = 0; m < modes.size(); ++m) {
+      const RenderResult result = renderer.render(forwardOptions(modes[m], mipmaps, 1));
+      if (result.gpu_frame_ms.size() != 1)
+        throw Error("the device's queue has no timestamps; GPU frame times cannot be measured");
+      frame_ms[m].push_back(result.gpu_frame_ms.front());
+    }
+  return frame_ms;
+}
+
+// Median over frames of a / b, frame by frame.
+double medianRatio(const std::vector<double>& a, const std::vector<double>& b) {
+  std::vector<double> ratios(a.size());
+  for (size_t i = 0; i < a.size(); ++i) ratios[i] = a[i] / b[i];
+  return median(ratios);
 }
 
 // The deferred path's time per frame: the G-buffer pass (GPU timestamps) plus the compute
@@ -131,17 +153,19 @@ void compareModes(benchmark::State& state, Renderer& renderer, GpuPolycellMapper
       polytile_triplanar, deferred_plain, deferred_triplanar, shade_timestamps, gbuffer_parts,
       shade_parts, baseline_plain, baseline_triplanar, like_plain, like_triplanar;
   for (auto _ : state) {
-    plain.push_back(frameMs(renderer, ShadingMode::Plain, mipmaps));
-    triplanar.push_back(frameMs(renderer, ShadingMode::Triplanar, mipmaps));
-    polytile.push_back(frameMs(renderer, ShadingMode::Polytile, mipmaps));
+    const std::vector<std::vector<double>> forward = interleavedFrameMs(
+        renderer, {ShadingMode::Plain, ShadingMode::Triplanar, ShadingMode::Polytile}, mipmaps);
+    plain.push_back(median(forward[0]));
+    triplanar.push_back(median(forward[1]));
+    polytile.push_back(median(forward[2]));
     DeferredParts parts;
     deferred.push_back(deferredFrameMs(renderer, mapper, mipmaps, parts));
     shade_timestamps.push_back(parts.shade_timestamp_ms);
     gbuffer_parts.push_back(parts.gbuffer_ms);
     shade_parts.push_back(parts.shade_ms);
-    ratio.push_back(triplanar.back() / plain.back());
-    polytile_plain.push_back(polytile.back() / plain.back());
-    polytile_triplanar.push_back(polytile.back() / triplanar.back());
+    ratio.push_back(medianRatio(forward[1], forward[0]));
+    polytile_plain.push_back(medianRatio(forward[2], forward[0]));
+    polytile_triplanar.push_back(medianRatio(forward[2], forward[1]));
     deferred_plain.push_back(deferred.back() / plain.back());
     deferred_triplanar.push_back(deferred.back() / triplanar.back());
     baseline_plain.push_back(deferredBaselineMs(renderer, ShadingMode::Plain, mipmaps));
