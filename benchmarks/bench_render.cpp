@@ -228,6 +228,11 @@ int main(int argc, char** argv) {
     const PolycellResources resources(context, tables, asset);
     Renderer renderer(context, mesh, texture);
     renderer.setPolycell(&resources);
+    const std::vector<uint8_t> thin_parts = thinPartTriangles(tables, mesh);
+    renderer.setThinPartTriangles(thin_parts);
+    benchmark::AddCustomContext(
+        "thin_part_triangles", std::to_string(std::count(thin_parts.begin(), thin_parts.end(), 1)) +
+                                   " of " + std::to_string(thin_parts.size()));
     GpuPolycellMapper mapper(context, resources);
     // Trilinear is what the baselines ship with; level 0 only isolates the fetch count from
     // mip selection (on lavapipe a magnified fetch reads one level, a minified one two).

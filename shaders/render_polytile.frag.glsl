@@ -3,8 +3,9 @@
 // position) and its screen derivatives; lighting and the distortion measure use the real
 // surface (object position and normal). Specialization constants pick the view (kView:
 // 0 the tiles, 1 cells coloured by class, 2 a distortion heat map, 3 the tiles with their
-// borders drawn) and the filter (kLevel0: mip level 0 only, the CPU reference's filter): a
-// uniform would leave every view's code in the shader, and a CPU device runs all of it.
+// borders drawn), the filter (kLevel0: mip level 0 only, the CPU reference's filter) and the
+// thin-part blend (kThinParts): a uniform would leave every view's code in the shader, and a
+// CPU device runs all of it.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
@@ -18,6 +19,10 @@ layout(std140, set = kRenderSet, binding = kRenderUniformsBinding) uniform Unifo
 
 layout(constant_id = 0) const uint kView = 0u;
 layout(constant_id = 1) const bool kLevel0 = false;
+// false: the triangles drawn cannot need the thin-part blend's second mapping
+// (thinPartTriangles in host/mapping/polycell_map.h), so they take polytileMap alone, which a
+// CPU device runs without the blend's loop.
+layout(constant_id = 2) const bool kThinParts = true;
 
 layout(location = 0) in vec3 object_position;
 layout(location = 1) in vec3 object_normal;
@@ -59,8 +64,16 @@ float anisotropy(vec3 dpdx, vec3 dpdy, vec2 duv_dx, vec2 duv_dy) {
 
 void main() {
   PolytileMapping m;
-  const vec4 texel = polytileTextureBlend(polytile_position, object_normal, dFdxFine(polytile_position),
-                                          dFdyFine(polytile_position), kLevel0, m);
+  vec4 texel;
+  if (kThinParts) {
+    texel = polytileTextureBlend(polytile_position, object_normal, dFdxFine(polytile_position),
+                                 dFdyFine(polytile_position), kLevel0, m);
+  } else {
+    m = polytileMap(polytile_position, dFdxFine(polytile_position), dFdyFine(polytile_position));
+    PolytileMapping sampled = m;
+    if (kLevel0) sampled.duv_dx = sampled.duv_dy = vec2(0.0);
+    texel = polytileSample(sampled);
+  }
   // The real surface's footprint, for the distortion view (outside the branches below, which
   // depend on the mapping: derivatives need uniform control flow).
   const vec3 dsdx = dFdxFine(object_position), dsdy = dFdyFine(object_position);

@@ -1,12 +1,14 @@
 // The polycell lookup tables and the CPU reference mapper: every sample of a real mesh maps onto
 // a real polycube face, through the face's frame and tile, and the mapping is continuous across
 // cell faces with mixed cubes.
+#include <algorithm>
 #include <cstdio>
 #include <map>
 #include <random>
 
 #include <gtest/gtest.h>
 
+#include "core/error.h"
 #include "eval/surface_sampling.h"
 #include "mapping/cell_projection.h"
 #include "mapping/polycell_map.h"
@@ -250,6 +252,44 @@ INSTANTIATE_TEST_SUITE_P(SharedMeshes, PolycellMapOnMesh,
 // wherever the reference gives that mapping weight outside the thin-part rule (else the
 // include would lose the fade), and off most of the band where the mesh has no slabs (else
 // they would skip nothing).
+// thinPartTriangles: no sample on a triangle it leaves out gives the cell across weight, with
+// the normal the renderer interpolates (vertexNormals); and it leaves most of spot's out.
+TEST(PolycellMap, ThinPartTrianglesHoldEveryBlendedSample) {
+  for (const char* name : {"penguin", "spot"}) {
+    const Built& b = built(name, 32);
+    const std::vector<uint8_t> needs = thinPartTriangles(b.tables, b.mesh);
+    ASSERT_EQ(needs.size(), b.mesh.triangles.size());
+    const std::vector<glm::vec3> normals = vertexNormals(b.mesh);
+    const auto samples = sampleSurface(b.mesh, 40000, 17);
+    size_t weighted = 0, weighted_in_flagged = 0;
+    for (const SurfaceSample& sample : samples) {
+      const glm::uvec3 triangle = b.mesh.triangles[sample.triangle];
+      const glm::dvec2 w = sample.barycentric;
+      const glm::dvec3 normal = (1.0 - w.x - w.y) * glm::dvec3(normals[triangle.x]) +
+                                w.x * glm::dvec3(normals[triangle.y]) +
+                                w.y * glm::dvec3(normals[triangle.z]);
+      const ThinPartBlend blend = mapPointBlend(b.tables, sample.position, normal);
+      if (!(blend.across_weight > 0.0)) continue;
+      ++weighted;
+      weighted_in_flagged += needs[sample.triangle];
+      EXPECT_TRUE(needs[sample.triangle]) << name << ": triangle " << sample.triangle
+                                          << " left out, weight " << blend.across_weight;
+    }
+    const size_t flagged = size_t(std::count(needs.begin(), needs.end(), uint8_t(1)));
+    std::printf("%s 32: %zu of %zu triangles may blend; %zu of %zu samples weigh the cell across\n",
+                name, flagged, needs.size(), weighted, samples.size());
+    EXPECT_EQ(weighted_in_flagged, weighted) << name;
+    // Measured: penguin 3485 of 6720 (thin flippers and wings), spot 4006 of 23062.
+    EXPECT_LT(double(flagged), (std::string(name) == "penguin" ? 0.6 : 0.25) * double(needs.size()))
+        << name;
+    if (std::string(name) == "penguin") {
+      EXPECT_GT(weighted, 100u) << "no thin part seen";
+    }
+  }
+  const Built& b = built("spot", 32);
+  EXPECT_THROW(thinPartTriangles(b.tables, b.mesh, std::vector<glm::vec3>(3)), Error);
+}
+
 TEST(PolycellMap, SlabBitsCoverEveryWeightedSlabBandSample) {
   for (const char* name : {"penguin", "spot"}) {
     const Built& b = built(name, 32);

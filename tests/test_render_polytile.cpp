@@ -51,18 +51,28 @@ const Fixture& spot() {
   return fixture;
 }
 
-// An asset on the device, a renderer drawing its mesh with it, and the compute mapper.
+// An asset on the device, a renderer drawing its mesh with it, and the compute mapper. The
+// renderer draws the triangles that cannot need the thin-part blend without it, as `polytile
+// render` does, so every forward comparison below checks that split too.
 struct PolycellScene {
+  const Mesh& mesh;
   PolycellTables tables;
   PolycellResources resources;
   GpuPolycellMapper mapper;
   Renderer renderer;
-  PolycellScene(const PolytileAsset& asset, const Mesh& mesh)
-      : tables(buildPolycellTables(asset, &mesh)),
+  PolycellScene(const PolytileAsset& asset, const Mesh& mesh_in)
+      : mesh(mesh_in),
+        tables(buildPolycellTables(asset, &mesh_in)),
         resources(test::sharedContext(), tables, asset),
         mapper(test::sharedContext(), resources),
-        renderer(test::sharedContext(), mesh, Image{}) {
+        renderer(test::sharedContext(), mesh_in, Image{}) {
     renderer.setPolycell(&resources);
+    renderer.setThinPartTriangles(thinPartTriangles(tables, mesh));
+  }
+  // Maps `positions` (one per vertex) instead of the mesh's own.
+  void setPolytilePositions(std::span<const glm::vec3> positions) {
+    renderer.setPolytilePositions(positions);
+    renderer.setThinPartTriangles(thinPartTriangles(tables, mesh, positions));
   }
 };
 
@@ -346,6 +356,31 @@ TEST(RenderPolytile, SlabRimsMatchTheCpuReference) {
                               {{30.0, "penguin, front"}, {120.0, "penguin, side"}});
 }
 
+// The triangles thinPartTriangles leaves out, drawn without the blend, give the image of
+// drawing every triangle with it (the penguin at 32: flippers one cube thick, thin wings).
+TEST(RenderPolytile, ThinPartSplitDrawsTheSameImage) {
+  const Mesh mesh = test::loadSharedMesh("penguin");
+  const Image texture = loadImage(test::sharedAsset("textures/gimp-brick.png"));
+  const PolytileAsset asset = test::buildTestAsset(mesh, texture, 32);
+  PolycellScene scene(asset, mesh);
+  RenderOptions options;
+  options.width = 320;
+  options.height = 240;
+  options.mode = ShadingMode::Polytile;
+  for (double yaw : {30.0, 120.0, 250.0}) {
+    options.camera.yaw_degrees = yaw;
+    scene.renderer.setThinPartTriangles(thinPartTriangles(scene.tables, mesh));
+    const Image split = scene.renderer.render(options).image;
+    scene.renderer.setThinPartTriangles({});
+    const Image whole = scene.renderer.render(options).image;
+    ASSERT_EQ(split.rgba.size(), whole.rgba.size());
+    size_t different = 0;
+    for (size_t i = 0; i < split.rgba.size(); ++i) different += split.rgba[i] != whole.rgba[i];
+    EXPECT_EQ(different, 0u) << "yaw " << yaw;
+  }
+  EXPECT_THROW(scene.renderer.setThinPartTriangles(std::vector<uint8_t>(3, 0)), Error);
+}
+
 // A slab thinner than a cube: both sides share cells, so one side maps through the cells
 // across (polytileTextureBlend); the include must do what the CPU does there.
 TEST(RenderPolytile, ThinPartsMatchTheCpuReferenceFromBothSides) {
@@ -433,6 +468,7 @@ TEST(RenderPolytile, PolytilePositionsAreMapped) {
   options.mode = ShadingMode::Polytile;
   const Image raw = renderer.render(options).image;
   const GBuffer raw_gbuffer = renderer.renderGBuffer(options);
+  renderer.setThinPartTriangles({});  // the shifted positions below are not the split's
 
   renderer.setPolytilePositions(f.mesh.positions);
   EXPECT_TRUE(renderer.render(options).image.rgba == raw.rgba);
@@ -523,7 +559,7 @@ ScreenSeams screenSeams(const PolytileAsset& asset, const Mesh& mesh, double dis
   PolycellScene scene(asset, mesh);
   const PolycellTables& tables = scene.tables;
   Renderer& renderer = scene.renderer;
-  if (optimized) renderer.setPolytilePositions(asset.polycube_positions);
+  if (optimized) scene.setPolytilePositions(asset.polycube_positions);
   RenderOptions options;
   options.width = 480;
   options.height = 360;

@@ -283,6 +283,27 @@ PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh)
 
 namespace {
 
+// The record of lattice vertex v (kPolytileRecordWords words), or null where it has none.
+const uint32_t* recordOf(const PolycellTables& tables, const glm::ivec3& v) {
+  const gpu::PolytileUniforms& u = tables.uniforms;
+  const std::vector<uint32_t>& w = tables.words;
+  if (!(glm::all(glm::greaterThanEqual(v, glm::ivec3(0))) &&
+        glm::all(glm::lessThan(v, glm::ivec3(u.lattice)))))
+    return nullptr;
+  const glm::ivec3 b = v >> int(gpu::kPolytileBrickShift);
+  const uint32_t brick =
+      w[u.offsets.y + uint32_t(b.x) +
+        uint32_t(u.bricks.x) * (uint32_t(b.y) + uint32_t(u.bricks.y) * uint32_t(b.z))];
+  if (brick == gpu::kPolytileNoCell) return nullptr;
+  const glm::ivec3 local = v & int(gpu::kPolytileBrickSize - 1);
+  const uint32_t record_index =
+      w[u.offsets.z + brick * kBrickVolume + uint32_t(local.x) +
+        gpu::kPolytileBrickSize *
+            (uint32_t(local.y) + gpu::kPolytileBrickSize * uint32_t(local.z))];
+  if (record_index == gpu::kPolytileNoCell) return nullptr;
+  return &w[u.offsets.w + record_index * gpu::kPolytileRecordWords];
+}
+
 // The mapping of grid point g through the record of lattice vertex v (normally round(g)). With
 // `outside`, g may lie outside v's cell: the coordinates are clamped into it, as for the
 // nearest-cell fallback. Without `full`, only the surface point and its facelet (no face, tile
@@ -296,15 +317,8 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
   const glm::ivec3 lattice(u.lattice);
   if (!(glm::all(glm::greaterThanEqual(v, glm::ivec3(0))) && glm::all(glm::lessThan(v, lattice)))) return result;
   result.cell = v;
-  const glm::ivec3 b = v >> int(gpu::kPolytileBrickShift);
-  const uint32_t brick = w[u.offsets.y + uint32_t(b.x) + uint32_t(u.bricks.x) * (uint32_t(b.y) + uint32_t(u.bricks.y) * uint32_t(b.z))];
-  if (brick == gpu::kPolytileNoCell) return result;
-  const glm::ivec3 local = v & int(gpu::kPolytileBrickSize - 1);
-  const uint32_t record_index =
-      w[u.offsets.z + brick * kBrickVolume + uint32_t(local.x) +
-        gpu::kPolytileBrickSize * (uint32_t(local.y) + gpu::kPolytileBrickSize * uint32_t(local.z))];
-  if (record_index == gpu::kPolytileNoCell) return result;
-  const uint32_t* record = &w[u.offsets.w + record_index * gpu::kPolytileRecordWords];
+  const uint32_t* record = recordOf(tables, v);
+  if (record == nullptr) return result;
   const uint8_t pattern = uint8_t(record[3] >> gpu::kPolytileTargetPatternShift);
   const uint32_t kind = (record[0] >> gpu::kPolytileKindShift) & 3u;
   const glm::ivec3 target(int(record[2] & 0xFFFFu), int(record[2] >> 16), int(record[3] & 0xFFFFu));
@@ -443,6 +457,81 @@ ThinPartBlend blendThrough(const PolycellTables& tables, const glm::dvec3& objec
 ThinPartBlend mapPointBlend(const PolycellTables& tables, const glm::dvec3& object_position,
                             const glm::dvec3& normal) {
   return blendThrough(tables, object_position, normal, true);
+}
+
+std::vector<uint8_t> thinPartTriangles(const PolycellTables& tables, const Mesh& mesh,
+                                       std::span<const glm::vec3> mapped_positions) {
+  const std::span<const glm::vec3> positions =
+      mapped_positions.empty() ? std::span<const glm::vec3>(mesh.positions) : mapped_positions;
+  if (positions.size() != mesh.positions.size())
+    throw Error("thinPartTriangles: " + std::to_string(positions.size()) +
+                " mapped positions for " + std::to_string(mesh.positions.size()) + " vertices");
+  const gpu::PolytileUniforms& u = tables.uniforms;
+  const std::vector<glm::vec3> normals = vertexNormals(mesh);
+  const glm::dvec3 origin(u.origin);
+  const double inverse_size = double(u.origin.w);
+  const glm::ivec3 last = glm::ivec3(u.lattice) - 1;
+  // Rounding in the interpolation and the include's float grid coordinates: a margin, in cubes.
+  constexpr double kMargin = 1e-3;
+  std::vector<uint8_t> needs(mesh.triangles.size(), 0);
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const glm::uvec3 triangle = mesh.triangles[t];
+    glm::dvec3 low(std::numeric_limits<double>::infinity()),
+        high(-std::numeric_limits<double>::infinity());
+    for (int corner = 0; corner < 3; ++corner) {
+      const glm::dvec3 g = (glm::dvec3(positions[triangle[corner]]) - origin) * inverse_size;
+      low = glm::min(low, g);
+      high = glm::max(high, g);
+    }
+    // The interpolated normal n = sum w_i n_i (unit n_i, w_i >= 0) is at least sqrt(c) long, c
+    // the least dot product of two corners' normals; so dot(d, n) / |n| >= -kPolytileAwayNear
+    // holds inside wherever every corner has dot(d, n_i) >= -kPolytileAwayNear sqrt(c).
+    glm::dvec3 unit[3];
+    bool normals_ok = true;
+    for (int corner = 0; corner < 3; ++corner) {
+      const glm::dvec3 n(normals[triangle[corner]]);
+      const double length = glm::length(n);
+      normals_ok = normals_ok && length > 0.0 && std::isfinite(length);
+      unit[corner] = normals_ok ? n / length : glm::dvec3(0.0);
+    }
+    const double least_dot = std::min(
+        {1.0, glm::dot(unit[0], unit[1]), glm::dot(unit[1], unit[2]), glm::dot(unit[2], unit[0])});
+    if (!normals_ok || !(least_dot > 0.0) ||
+        !(std::isfinite(low.x + low.y + low.z) && std::isfinite(high.x + high.y + high.z))) {
+      needs[t] = 1;
+      continue;
+    }
+    // A margin for the float interpolation and normalization.
+    const double least_facing = -double(gpu::kPolytileAwayNear) * std::sqrt(least_dot) + 1e-3;
+    const glm::ivec3 from =
+        glm::clamp(glm::ivec3(glm::floor(low + 0.5 - kMargin)), glm::ivec3(0), last);
+    const glm::ivec3 to =
+        glm::clamp(glm::ivec3(glm::floor(high + 0.5 + kMargin)), glm::ivec3(0), last);
+    for (int z = from.z; z <= to.z && !needs[t]; ++z)
+      for (int y = from.y; y <= to.y && !needs[t]; ++y)
+        for (int x = from.x; x <= to.x && !needs[t]; ++x) {
+          const uint32_t* record = recordOf(tables, {x, y, z});
+          if (record == nullptr) continue;
+          if ((record[1] >> gpu::kPolytileSlabShift) != 0) {
+            needs[t] = 1;
+            break;
+          }
+          const uint8_t pattern = uint8_t(record[3] >> gpu::kPolytileTargetPatternShift);
+          const uint32_t mask = polycellFaceletMask(pattern);
+          for (int bit = 0; bit < 12 && !needs[t]; ++bit) {
+            if (!((mask >> bit) & 1u)) continue;
+            const int axis = bit / 4, quadrant = bit % 4;
+            const int lower = axis == 0 ? 1 : 0, higher = axis == 2 ? 1 : 2;
+            const int low_octant = ((quadrant & 1) << lower) | (((quadrant >> 1) & 1) << higher);
+            const int solid = ((pattern >> low_octant) & 1) ? low_octant : low_octant | (1 << axis);
+            const double facelet_normal =
+                ((solid >> axis) & 1) ? -1.0 : 1.0;  // out of the solid cube
+            for (int corner = 0; corner < 3; ++corner)
+              if (unit[corner][axis] * facelet_normal < least_facing) needs[t] = 1;
+          }
+        }
+  }
+  return needs;
 }
 
 PolycellPoint mapPoint(const PolycellTables& tables, const glm::dvec3& object_position,

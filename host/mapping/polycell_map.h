@@ -4,6 +4,7 @@
 // mapper reads the same words, in double precision, so the GPU mapper and the renderer can be
 // checked against it.
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -104,6 +105,17 @@ PolycellPoint mapPoint(const PolycellTables& tables, const glm::dvec3& object_po
 // no face, tile or Jacobian, for moving points over the surface (polycube coordinates).
 PolycellPoint mapSurfacePoint(const PolycellTables& tables, const glm::dvec3& object_position,
                               const glm::dvec3& normal = glm::dvec3(0.0));
+
+// Per triangle of `mesh`, 1 where polytileTextureBlend may give the cell across a thin part
+// weight (its second pass), 0 where no point inside the triangle can: every cell the triangle's
+// box of `mapped_positions` (the attribute the include maps; empty: the mesh's positions)
+// reaches has no slab bit, and none of their facelets faces away from any of the triangle's
+// vertex normals (vertexNormals: interpolated inside the triangle, they keep the sign). A
+// renderer draws the 0s with polytileMap alone (render_polytile.frag, kThinParts), which
+// lavapipe runs markedly faster than the blend's loop. Points outside the triangle (MSAA's
+// pixel centres) are not covered.
+std::vector<uint8_t> thinPartTriangles(const PolycellTables& tables, const Mesh& mesh,
+                                       std::span<const glm::vec3> mapped_positions = {});
 
 // Texture coordinate in the stored tile image (gutters included) of stored tile coordinates,
 // pinned to the circle of gpu::kPolytileCornerRadius texels around a tile corner within it

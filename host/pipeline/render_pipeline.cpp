@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <memory>
+#include <optional>
 
 #include "core/error.h"
 #include "mapping/polycell_gpu.h"
@@ -120,10 +121,11 @@ RenderViewResult renderView(gpu::Context& context, const Mesh& input_mesh,
   const Mesh& drawn_mesh = options.shader == RenderShader::Polycube ? polycube : mesh;
 
   std::unique_ptr<PolycellResources> resources;
+  std::optional<PolycellTables> tables;
   RenderViewResult result;
   if (isPolycellMode(render.mode)) {
-    const PolycellTables tables = buildPolycellTables(*drawn, &mesh);
-    resources = std::make_unique<PolycellResources>(context, tables, *drawn);
+    tables = buildPolycellTables(*drawn, &mesh);
+    resources = std::make_unique<PolycellResources>(context, *tables, *drawn);
     result.polycell_bytes = resources->deviceBytes();
   }
   Renderer renderer(context, drawn_mesh, needs_texture ? *texture : Image{});
@@ -134,6 +136,11 @@ RenderViewResult renderView(gpu::Context& context, const Mesh& input_mesh,
                                  options.shader != RenderShader::Polycube &&
                                  !options.raw_positions && !asset.polycube_positions.empty();
   if (result.optimized_coordinates) renderer.setPolytilePositions(asset.polycube_positions);
+  if (tables && options.shader != RenderShader::Polycube)
+    renderer.setThinPartTriangles(thinPartTriangles(
+        *tables, mesh,
+        result.optimized_coordinates ? std::span<const glm::vec3>(asset.polycube_positions)
+                                     : std::span<const glm::vec3>()));
   const bool deferred = options.deferred && render.mode == ShadingMode::Polytile;
   if (options.deferred && !deferred)
     throw Error("render: --deferred draws the polytile, naive and polycube shaders only");

@@ -140,6 +140,12 @@ class Renderer {
   // Copied to the device (waits). An empty span returns to the raw positions. Throws
   // polytile::Error when the count is not the mesh's vertex count or a value is not finite.
   void setPolytilePositions(std::span<const glm::vec3> positions);
+  // Per triangle, 1 where the polycell modes' thin-part blend may weigh the cell across
+  // (thinPartTriangles of the tables and positions drawn); the others are drawn first, with a
+  // pipeline that maps through one cell (the same image, cheaper on CPU devices), except with
+  // MSAA. Empty: every triangle with the blend (the default). Throws polytile::Error on a size
+  // other than the mesh's triangles.
+  void setThinPartTriangles(std::span<const uint8_t> needs_blend);
 
   // The G-buffer pass for options.width x options.height with options.camera (the mode,
   // lighting, texture and frames are ignored; msaa must be 1). Throws like render().

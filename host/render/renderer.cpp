@@ -213,6 +213,10 @@ struct Renderer::Impl {
   Bounds bounds;
   uint32_t vertex_count = 0;
   uint32_t index_count = 0;
+  // The mesh's triangles, and how many of them (first in the index buffer) the polycell modes
+  // draw without the thin-part blend (setThinPartTriangles).
+  std::vector<glm::uvec3> triangles;
+  uint32_t no_blend_triangles = 0;
   bool has_texture = false;
 
   gpu::Buffer vertices, indices, uniforms;  // vertices: vertex_count positions, then normals
@@ -229,9 +233,11 @@ struct Renderer::Impl {
   gpu::GpuTimer timer;  // around every frame's render pass
   // Declared before the targets and pipelines that were made with them.
   std::map<std::pair<Pass, VkSampleCountFlagBits>, gpu::UniqueRenderPass> render_passes;
-  // Keyed by pass, mode, samples and, for the polycell modes, level 0 only (a specialization
-  // constant, as the view is: a CPU device runs every branch a shader has).
-  std::map<std::tuple<Pass, ShadingMode, VkSampleCountFlagBits, bool>, gpu::UniquePipeline> pipelines;
+  // Keyed by pass, mode, samples and, for the polycell modes, level 0 only and the thin-part
+  // blend (specialization constants, as the view is: a CPU device runs every branch a shader
+  // has).
+  std::map<std::tuple<Pass, ShadingMode, VkSampleCountFlagBits, bool, bool>, gpu::UniquePipeline>
+      pipelines;
   std::unique_ptr<Targets> targets;
   // The baselines' deferred shade (shadeGBuffer, shaders/shade_baseline.comp.glsl), a pass per
   // mode (plain, triplanar) with the renderer's set as set 0, built on first use.
@@ -242,19 +248,26 @@ struct Renderer::Impl {
   // Throws polytile::Error when the device cannot render `options` in `pass`.
   void checkDevice(Pass pass, const RenderOptions& options, const char* what) const;
   VkRenderPass renderPass(Pass pass, VkSampleCountFlagBits samples);
-  VkPipeline pipeline(Pass pass, ShadingMode mode, VkSampleCountFlagBits samples, bool level0 = false);
+  VkPipeline pipeline(Pass pass, ShadingMode mode, VkSampleCountFlagBits samples,
+                      bool level0 = false, bool thin_parts = true);
   Targets& ensureTargets(Pass pass, uint32_t width, uint32_t height, VkSampleCountFlagBits samples);
   void writeUniforms(const RenderOptions& options);
   // Submits `frames` renders of the prepared targets, the last one read back; returns the
   // GPU time of each (empty without timestamps).
   std::vector<double> draw(Pass pass, VkPipeline pipeline, VkDescriptorSet set,
-                           std::span<const VkClearValue> clear_values, int frames, bool polycell_set = false);
-  // One frame's render pass (between two timestamps when the queue has them).
-  void recordPass(VkCommandBuffer command_buffer, Pass pass, VkPipeline pipeline, VkDescriptorSet set,
-                  std::span<const VkClearValue> clear_values, bool polycell_set);
+                           std::span<const VkClearValue> clear_values, int frames,
+                           bool polycell_set = false,
+                           VkPipeline no_blend_pipeline = VK_NULL_HANDLE);
+  // One frame's render pass (between two timestamps when the queue has them). With
+  // `no_blend_pipeline`, the first no_blend_triangles are drawn with it.
+  void recordPass(VkCommandBuffer command_buffer, Pass pass, VkPipeline pipeline,
+                  VkDescriptorSet set, std::span<const VkClearValue> clear_values,
+                  bool polycell_set, VkPipeline no_blend_pipeline = VK_NULL_HANDLE);
+  void uploadIndices(std::span<const glm::uvec3> ordered);
   // The checks, pipeline, targets, uniforms and clear values of a forward render.
   struct ForwardFrame {
     VkPipeline pipeline = VK_NULL_HANDLE;
+    VkPipeline no_blend_pipeline = VK_NULL_HANDLE;  // for the first no_blend_triangles
     VkDescriptorSet set = VK_NULL_HANDLE;
     VkClearValue clear_values[3]{};
     uint32_t clear_count = 2;
@@ -274,6 +287,7 @@ Renderer::Impl::Impl(gpu::Context& context_in, const Mesh& mesh, const Image& te
   bounds = meshBounds(mesh);
   vertex_count = uint32_t(mesh.positions.size());
   index_count = uint32_t(mesh.triangles.size() * 3);
+  triangles = mesh.triangles;
   const VkDevice device = context.device();
   const VkPhysicalDeviceLimits& limits = context.limits();
 
@@ -503,11 +517,13 @@ VkRenderPass Renderer::Impl::renderPass(Pass pass, VkSampleCountFlagBits samples
   return render_pass.get();
 }
 
-VkPipeline Renderer::Impl::pipeline(Pass pass, ShadingMode mode, VkSampleCountFlagBits samples, bool level0) {
+VkPipeline Renderer::Impl::pipeline(Pass pass, ShadingMode mode, VkSampleCountFlagBits samples,
+                                    bool level0, bool thin_parts) {
   if (pass == Pass::GBuffer) mode = ShadingMode::Triplanar;  // one G-buffer pipeline
   const bool polycell_shader = pass == Pass::Forward && isPolycellMode(mode);
   level0 = level0 && polycell_shader;
-  gpu::UniquePipeline& pipeline = pipelines[{pass, mode, samples, level0}];
+  thin_parts = thin_parts || !polycell_shader;
+  gpu::UniquePipeline& pipeline = pipelines[{pass, mode, samples, level0, thin_parts}];
   if (!pipeline) {
     const VkVertexInputBindingDescription bindings[kVertexBindingCount] = {
         {kPositionBinding, sizeof(glm::vec3), VK_VERTEX_INPUT_RATE_VERTEX},
@@ -518,8 +534,9 @@ VkPipeline Renderer::Impl::pipeline(Pass pass, ShadingMode mode, VkSampleCountFl
         {gpu::kRenderNormalLocation, kNormalBinding, VK_FORMAT_R32G32B32_SFLOAT, 0},
         {gpu::kRenderPolytilePositionLocation, kPolytilePositionBinding, VK_FORMAT_R32G32B32_SFLOAT,
          0}};
-    // render_polytile.frag's specialization constants: the view, level 0 only.
-    const uint32_t polycell_constants[2] = {polycellView(mode), level0 ? 1u : 0u};
+    // render_polytile.frag's specialization constants: the view, level 0 only, the blend.
+    const uint32_t polycell_constants[3] = {polycellView(mode), level0 ? 1u : 0u,
+                                            thin_parts ? 1u : 0u};
     pipeline = gpu::createMeshPipeline(
         context,
         {.vertex_shader = "render_mesh.vert",
@@ -629,9 +646,10 @@ void Renderer::Impl::writeUniforms(const RenderOptions& options) {
   std::memcpy(uniforms.mapped(), &values, sizeof(values));
 }
 
-void Renderer::Impl::recordPass(VkCommandBuffer command_buffer, Pass pass, VkPipeline pipeline_handle,
-                                VkDescriptorSet set, std::span<const VkClearValue> clear_values,
-                                bool polycell_set) {
+void Renderer::Impl::recordPass(VkCommandBuffer command_buffer, Pass pass,
+                                VkPipeline pipeline_handle, VkDescriptorSet set,
+                                std::span<const VkClearValue> clear_values, bool polycell_set,
+                                VkPipeline no_blend_pipeline) {
   const Targets& target = *targets;
   timer.begin(command_buffer);
   auto begin = gpu::makeInfo<VkRenderPassBeginInfo>(VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO);
@@ -660,20 +678,29 @@ void Renderer::Impl::recordPass(VkCommandBuffer command_buffer, Pass pass, VkPip
     vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_layout.get(),
                             gpu::kRenderSet, 1, &set, 0, nullptr);
   }
-  vkCmdDrawIndexed(command_buffer, index_count, 1, 0, 0, 0);
+  uint32_t first_index = 0;
+  if (no_blend_pipeline != VK_NULL_HANDLE && no_blend_triangles > 0) {
+    vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_GRAPHICS, no_blend_pipeline);
+    first_index = 3 * no_blend_triangles;
+    vkCmdDrawIndexed(command_buffer, first_index, 1, 0, 0, 0);
+    vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_handle);
+  }
+  if (first_index < index_count)
+    vkCmdDrawIndexed(command_buffer, index_count - first_index, 1, first_index, 0, 0);
   vkCmdEndRenderPass(command_buffer);
   timer.end(command_buffer);
 }
 
 std::vector<double> Renderer::Impl::draw(Pass pass, VkPipeline pipeline_handle, VkDescriptorSet set,
                                          std::span<const VkClearValue> clear_values, int frames,
-                                         bool polycell_set) {
+                                         bool polycell_set, VkPipeline no_blend_pipeline) {
   Targets& target = *targets;
   std::vector<double> frame_ms;
   for (int frame = 0; frame < frames; ++frame) {
     const bool read_back = frame == frames - 1;
     context.submitAndWait([&](VkCommandBuffer command_buffer) {
-      recordPass(command_buffer, pass, pipeline_handle, set, clear_values, polycell_set);
+      recordPass(command_buffer, pass, pipeline_handle, set, clear_values, polycell_set,
+                 no_blend_pipeline);
       if (!read_back) return;
       for (size_t i = 0; i < target.read_images.size(); ++i) {
         VkBufferImageCopy copy{};
@@ -749,6 +776,42 @@ void Renderer::setPolytilePositions(std::span<const glm::vec3> positions) {
   impl_->polytile_positions = std::move(uploaded);
 }
 
+void Renderer::Impl::uploadIndices(std::span<const glm::uvec3> ordered) {
+  const VkDeviceSize bytes = ordered.size_bytes();
+  const gpu::Buffer staging(context, bytes, gpu::MemoryDomain::Upload,
+                            VK_BUFFER_USAGE_TRANSFER_SRC_BIT);
+  std::memcpy(staging.mapped(), ordered.data(), bytes);
+  // The previous submission has completed (submitAndWait): nothing reads the buffer now.
+  context.submitAndWait([&](VkCommandBuffer command_buffer) {
+    const VkBufferCopy copy{0, 0, bytes};
+    vkCmdCopyBuffer(command_buffer, staging.get(), indices.get(), 1, &copy);
+    gpu::memoryBarrier(command_buffer, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
+                       VK_PIPELINE_STAGE_VERTEX_INPUT_BIT, VK_ACCESS_INDEX_READ_BIT);
+  });
+}
+
+void Renderer::setThinPartTriangles(std::span<const uint8_t> needs_blend) {
+  Impl& impl = *impl_;
+  if (needs_blend.empty()) {
+    if (impl.no_blend_triangles > 0) impl.uploadIndices(impl.triangles);
+    impl.no_blend_triangles = 0;
+    return;
+  }
+  if (needs_blend.size() != impl.triangles.size())
+    throw Error("setThinPartTriangles: " + std::to_string(needs_blend.size()) +
+                " flags for a mesh of " + std::to_string(impl.triangles.size()) +
+                " triangles (one per triangle, or none)");
+  std::vector<glm::uvec3> ordered;
+  ordered.reserve(impl.triangles.size());
+  for (size_t t = 0; t < impl.triangles.size(); ++t)
+    if (!needs_blend[t]) ordered.push_back(impl.triangles[t]);
+  const uint32_t no_blend = uint32_t(ordered.size());
+  for (size_t t = 0; t < impl.triangles.size(); ++t)
+    if (needs_blend[t]) ordered.push_back(impl.triangles[t]);
+  impl.uploadIndices(ordered);
+  impl.no_blend_triangles = no_blend;
+}
+
 Renderer::Impl::ForwardFrame Renderer::Impl::prepareForward(const RenderOptions& options,
                                                             const char* what) {
   checkRenderOptions(options, what);
@@ -763,6 +826,11 @@ Renderer::Impl::ForwardFrame Renderer::Impl::prepareForward(const RenderOptions&
                 " samples a texture, and this Renderer was made without one");
   const auto samples = VkSampleCountFlagBits(options.msaa);
   frame.pipeline = pipeline(Pass::Forward, options.mode, samples, !options.mipmaps);
+  // The triangles that cannot need the blend take the pipeline without it; not with MSAA,
+  // whose pixel centres may lie outside the triangle.
+  if (frame.polycell_set && no_blend_triangles > 0 && samples == VK_SAMPLE_COUNT_1_BIT)
+    frame.no_blend_pipeline =
+        pipeline(Pass::Forward, options.mode, samples, !options.mipmaps, false);
   ensureTargets(Pass::Forward, uint32_t(options.width), uint32_t(options.height), samples);
   writeUniforms(options);
   frame.set = options.mipmaps ? mip_set : level0_set;
@@ -778,9 +846,9 @@ Renderer::Impl::ForwardFrame Renderer::Impl::prepareForward(const RenderOptions&
 RenderResult Renderer::render(const RenderOptions& options) {
   const Impl::ForwardFrame frame = impl_->prepareForward(options, "render");
   RenderResult result;
-  result.gpu_frame_ms =
-      impl_->draw(Pass::Forward, frame.pipeline, frame.set,
-                  std::span(frame.clear_values, frame.clear_count), options.frames, frame.polycell_set);
+  result.gpu_frame_ms = impl_->draw(Pass::Forward, frame.pipeline, frame.set,
+                                    std::span(frame.clear_values, frame.clear_count),
+                                    options.frames, frame.polycell_set, frame.no_blend_pipeline);
   result.image = {options.width, options.height,
                   std::vector<uint8_t>(size_t(options.width) * size_t(options.height) * 4)};
   std::memcpy(result.image.rgba.data(), impl_->targets->readback.mapped(), result.image.rgba.size());
@@ -790,7 +858,8 @@ RenderResult Renderer::render(const RenderOptions& options) {
 VkImage Renderer::recordRender(VkCommandBuffer command_buffer, const RenderOptions& options) {
   const Impl::ForwardFrame frame = impl_->prepareForward(options, "recordRender");
   impl_->recordPass(command_buffer, Pass::Forward, frame.pipeline, frame.set,
-                    std::span(frame.clear_values, frame.clear_count), frame.polycell_set);
+                    std::span(frame.clear_values, frame.clear_count), frame.polycell_set,
+                    frame.no_blend_pipeline);
   return impl_->targets->colour.back().image();
 }
 
