@@ -279,8 +279,8 @@ TEST(PolycellMap, ThinPartTrianglesHoldEveryBlendedSample) {
     std::printf("%s 32: %zu of %zu triangles may blend; %zu of %zu samples weigh the cell across\n",
                 name, flagged, needs.size(), weighted, samples.size());
     EXPECT_EQ(weighted_in_flagged, weighted) << name;
-    // Measured: penguin 3485 of 6720 (thin flippers and wings), spot 4006 of 23062.
-    EXPECT_LT(double(flagged), (std::string(name) == "penguin" ? 0.6 : 0.25) * double(needs.size()))
+    // Measured: penguin 2027 of 6720 (thin flippers and wings), spot 1650 of 23062.
+    EXPECT_LT(double(flagged), (std::string(name) == "penguin" ? 0.4 : 0.1) * double(needs.size()))
         << name;
     if (std::string(name) == "penguin") {
       EXPECT_GT(weighted, 100u) << "no thin part seen";

@@ -510,12 +510,9 @@ std::vector<uint8_t> thinPartTriangles(const PolycellTables& tables, const Mesh&
     for (int z = from.z; z <= to.z && !needs[t]; ++z)
       for (int y = from.y; y <= to.y && !needs[t]; ++y)
         for (int x = from.x; x <= to.x && !needs[t]; ++x) {
-          const uint32_t* record = recordOf(tables, {x, y, z});
+          const glm::ivec3 cell(x, y, z);
+          const uint32_t* record = recordOf(tables, cell);
           if (record == nullptr) continue;
-          if ((record[1] >> gpu::kPolytileSlabShift) != 0) {
-            needs[t] = 1;
-            break;
-          }
           const uint8_t pattern = uint8_t(record[3] >> gpu::kPolytileTargetPatternShift);
           const uint32_t mask = polycellFaceletMask(pattern);
           for (int bit = 0; bit < 12 && !needs[t]; ++bit) {
@@ -524,10 +521,23 @@ std::vector<uint8_t> thinPartTriangles(const PolycellTables& tables, const Mesh&
             const int lower = axis == 0 ? 1 : 0, higher = axis == 2 ? 1 : 2;
             const int low_octant = ((quadrant & 1) << lower) | (((quadrant >> 1) & 1) << higher);
             const int solid = ((pattern >> low_octant) & 1) ? low_octant : low_octant | (1 << axis);
-            const double facelet_normal =
-                ((solid >> axis) & 1) ? -1.0 : 1.0;  // out of the solid cube
+            const bool solid_on_plus = ((solid >> axis) & 1) != 0;
+            const double facelet_normal = solid_on_plus ? -1.0 : 1.0;  // out of the solid cube
+            double least = 1.0;  // of the corners' cosines with the facelet's normal
             for (int corner = 0; corner < 3; ++corner)
-              if (unit[corner][axis] * facelet_normal < least_facing) needs[t] = 1;
+              least = std::min(least, unit[corner][axis] * facelet_normal);
+            // The thin-part rule: the face found faces away.
+            if (least < least_facing) needs[t] = 1;
+            // The slab band: the bit, a point within kPolytileSlabBand of the cell face against
+            // the normal, and a normal short of facing the face (the cosine then exceeds the
+            // corners' least, as |n| <= 1).
+            const bool slab =
+                (record[1] >> (gpu::kPolytileSlabShift + 2 * axis + (solid_on_plus ? 1 : 0))) & 1u;
+            const double band_edge = 0.5 - double(gpu::kPolytileSlabBand) - kMargin;
+            const double plane = double(cell[axis]);
+            const bool reaches_band = facelet_normal > 0.0 ? low[axis] < plane - band_edge
+                                                           : high[axis] > plane + band_edge;
+            if (slab && reaches_band && least < double(gpu::kPolytileAwayFar) + 1e-3) needs[t] = 1;
           }
         }
   }

@@ -107,11 +107,12 @@ PolycellPoint mapSurfacePoint(const PolycellTables& tables, const glm::dvec3& ob
                               const glm::dvec3& normal = glm::dvec3(0.0));
 
 // Per triangle of `mesh`, 1 where polytileTextureBlend may give the cell across a thin part
-// weight (its second pass), 0 where no point inside the triangle can: every cell the triangle's
-// box of `mapped_positions` (the attribute the include maps; empty: the mesh's positions)
-// reaches has no slab bit, and none of their facelets faces away from any of the triangle's
-// vertex normals (vertexNormals: interpolated inside the triangle, they keep the sign). A
-// renderer draws the 0s with polytileMap alone (render_polytile.frag, kThinParts), which
+// weight (its second pass), 0 where no point inside the triangle can. A triangle is 1 where a
+// cell its box of `mapped_positions` (the attribute the include maps; empty: the mesh's
+// positions) reaches has a facelet that may face away from the normal there (vertexNormals
+// interpolated: bounded by the corners' cosines and the least length of their blend), or a
+// facelet with a slab bit whose band the box reaches, the normal possibly short of facing it.
+// A renderer draws the 0s with polytileMap alone (render_polytile.frag, kThinParts), which
 // lavapipe runs markedly faster than the blend's loop. Points outside the triangle (MSAA's
 // pixel centres) are not covered.
 std::vector<uint8_t> thinPartTriangles(const PolycellTables& tables, const Mesh& mesh,
