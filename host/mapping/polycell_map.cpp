@@ -64,6 +64,19 @@ bool hasProjection(uint8_t pattern) { return partnerRank(cellConfig(pattern).cel
 
 constexpr glm::ivec3 kFaceSteps[6] = {{-1, 0, 0}, {1, 0, 0}, {0, -1, 0}, {0, 1, 0}, {0, 0, -1}, {0, 0, 1}};
 
+// The solid octant of the facelet `bit` (4 * axis + quadrant) of a pattern, and its direction
+// (2 axis + 1 where the solid cube is on the + side, which faces -axis).
+struct Facelet {
+  int axis, solid, direction;
+};
+Facelet faceletOf(uint8_t pattern, int bit) {
+  const int axis = bit / 4, quadrant = bit % 4;
+  const int lower = axis == 0 ? 1 : 0, higher = axis == 2 ? 1 : 2;
+  const int low = ((quadrant & 1) << lower) | (((quadrant >> 1) & 1) << higher);
+  const int solid = ((pattern >> low) & 1) ? low : low | (1 << axis);
+  return {axis, solid, 2 * axis + ((solid >> axis) & 1)};
+}
+
 struct Record {
   uint32_t kind = gpu::kPolytileKindDirect;
   glm::ivec3 target{0};
@@ -176,13 +189,8 @@ PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh)
     const uint32_t mask = polycellFaceletMask(pattern);
     for (int bit = 0; bit < 12; ++bit) {
       if (!((mask >> bit) & 1u)) continue;
-      const int axis = bit / 4, quadrant = bit % 4;
-      const int lower = axis == 0 ? 1 : 0, higher = axis == 2 ? 1 : 2;
-      const int low = ((quadrant & 1) << lower) | (((quadrant >> 1) & 1) << higher);
-      const int solid = ((pattern >> low) & 1) ? low : low | (1 << axis);
+      const auto [axis, solid, direction] = faceletOf(pattern, bit);
       const glm::ivec3 cube = v - 1 + glm::ivec3(solid & 1, (solid >> 1) & 1, (solid >> 2) & 1);
-      // The solid cube on the + side faces -axis, and the other way round.
-      const int direction = 2 * axis + (((solid >> axis) & 1) ? 1 : 0);
       directions[r] |= uint8_t(1u << direction);
       const auto found = face_of.find(faceKey(cube, direction));
       if (found == face_of.end()) throw Error("polycell tables: a facelet has no surface face (corrupt polycube)");
@@ -517,12 +525,10 @@ std::vector<uint8_t> thinPartTriangles(const PolycellTables& tables, const Mesh&
           const uint32_t mask = polycellFaceletMask(pattern);
           for (int bit = 0; bit < 12 && !needs[t]; ++bit) {
             if (!((mask >> bit) & 1u)) continue;
-            const int axis = bit / 4, quadrant = bit % 4;
-            const int lower = axis == 0 ? 1 : 0, higher = axis == 2 ? 1 : 2;
-            const int low_octant = ((quadrant & 1) << lower) | (((quadrant >> 1) & 1) << higher);
-            const int solid = ((pattern >> low_octant) & 1) ? low_octant : low_octant | (1 << axis);
-            const bool solid_on_plus = ((solid >> axis) & 1) != 0;
-            const double facelet_normal = solid_on_plus ? -1.0 : 1.0;  // out of the solid cube
+            const Facelet facelet = faceletOf(pattern, bit);
+            const int axis = facelet.axis;
+            const double facelet_normal =
+                (facelet.direction & 1) ? -1.0 : 1.0;  // out of the solid cube
             double least = 1.0;  // of the corners' cosines with the facelet's normal
             for (int corner = 0; corner < 3; ++corner)
               least = std::min(least, unit[corner][axis] * facelet_normal);
@@ -531,8 +537,7 @@ std::vector<uint8_t> thinPartTriangles(const PolycellTables& tables, const Mesh&
             // The slab band: the bit, a point within kPolytileSlabBand of the cell face against
             // the normal, and a normal short of facing the face (the cosine then exceeds the
             // corners' least, as |n| <= 1).
-            const bool slab =
-                (record[1] >> (gpu::kPolytileSlabShift + 2 * axis + (solid_on_plus ? 1 : 0))) & 1u;
+            const bool slab = (record[1] >> (gpu::kPolytileSlabShift + facelet.direction)) & 1u;
             const double band_edge = 0.5 - double(gpu::kPolytileSlabBand) - kMargin;
             const double plane = double(cell[axis]);
             const bool reaches_band = facelet_normal > 0.0 ? low[axis] < plane - band_edge
