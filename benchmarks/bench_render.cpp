@@ -7,8 +7,8 @@
 // shading of every covered pixel: the pass's GPU time plus the compute submission's host time,
 // since lavapipe's timestamps do not cover compute work; the timestamps' own figure is reported
 // beside it), against forward plain and triplanar and, like for like, against the baselines' own
-// deferred path (the same G-buffer pass + a compute shade with their lookup,
-// Renderer::shadeGBuffer); the summary lines give the ratios.
+// deferred path (the same G-buffer pass, shaded in turn by each, + a compute shade with their
+// lookup, Renderer::shadeGBuffer; ratios frame by frame); the summary lines give the ratios.
 #include <algorithm>
 #include <cstdio>
 #include <string>
@@ -79,61 +79,48 @@ double medianRatio(const std::vector<double>& a, const std::vector<double>& b) {
   return median(ratios);
 }
 
-// The deferred path's time per frame: the G-buffer pass (GPU timestamps) plus the compute
-// pass that maps and shades every pixel (its submission's host time, submit to fence:
-// renderDeferred without its uploads and read-back), median of kDeferredFrames frames after
-// one warm-up. `parts` gets the medians of the two passes and of the compute pass's
-// timestamps.
+// The deferred paths' times per frame: one G-buffer pass (GPU timestamps) shaded in turn by the
+// baselines' compute shade (Renderer::shadeGBuffer: plain, triplanar) and polytile's
+// (GpuPolycellMapper::shade), each shade's submission host time (submit to fence: lavapipe's
+// timestamps do not cover compute work) added to the pass's: every path pays the same G-buffer
+// pass, so each frame compares the shades like for like on the same machine moment, as the
+// forward frames do. kDeferredFrames frames after one warm-up.
 constexpr int kDeferredFrames = 10;
-struct DeferredParts {
-  double gbuffer_ms = 0, shade_ms = 0, shade_timestamp_ms = 0;
+struct DeferredFrames {
+  std::vector<double> plain, triplanar, polytile;       // frame times, milliseconds
+  std::vector<double> gbuffer, shade, shade_timestamp;  // polytile's parts
 };
-double deferredFrameMs(Renderer& renderer, GpuPolycellMapper& mapper, bool mipmaps,
-                       DeferredParts& parts) {
-  std::vector<double> timestamps, gbuffers, shades;
-  RenderOptions options;
-  options.width = 1280;
-  options.height = 720;
-  std::vector<double> frames;
+DeferredFrames interleavedDeferredMs(Renderer& renderer, GpuPolycellMapper& mapper, bool mipmaps) {
+  RenderOptions options = forwardOptions(ShadingMode::Plain, mipmaps, 1);
+  DeferredFrames frames;
   for (int frame = 0; frame <= kDeferredFrames; ++frame) {
     const GBuffer gbuffer = renderer.renderGBuffer(options);
+    options.mode = ShadingMode::Plain;
+    renderer.shadeGBuffer(gbuffer, options);
+    const double plain_shade = renderer.lastShadeSubmitMs();
+    options.mode = ShadingMode::Triplanar;
+    renderer.shadeGBuffer(gbuffer, options);
+    const double triplanar_shade = renderer.lastShadeSubmitMs();
     GpuPolycellMapper::ShadeInput input;
     input.positions = gbuffer.position;
     input.ddx = gbuffer.ddx;
     input.ddy = gbuffer.ddy;
     input.normals = gbuffer.normal;
+    input.needs_blend = gbuffer.needs_blend;
     input.lit = false;
     input.mip0 = !mipmaps;
     mapper.shade(input);
     if (gbuffer.gpu_ms <= 0 || mapper.lastShadeGpuMs() <= 0)
       throw Error("the device's queue has no timestamps; GPU frame times cannot be measured");
     if (frame == 0) continue;
-    frames.push_back(gbuffer.gpu_ms + mapper.lastShadeSubmitMs());
-    gbuffers.push_back(gbuffer.gpu_ms);
-    shades.push_back(mapper.lastShadeSubmitMs());
-    timestamps.push_back(mapper.lastShadeGpuMs());
+    frames.plain.push_back(gbuffer.gpu_ms + plain_shade);
+    frames.triplanar.push_back(gbuffer.gpu_ms + triplanar_shade);
+    frames.polytile.push_back(gbuffer.gpu_ms + mapper.lastShadeSubmitMs());
+    frames.gbuffer.push_back(gbuffer.gpu_ms);
+    frames.shade.push_back(mapper.lastShadeSubmitMs());
+    frames.shade_timestamp.push_back(mapper.lastShadeGpuMs());
   }
-  parts = {median(gbuffers), median(shades), median(timestamps)};
-  return median(frames);
-}
-
-// The baselines' deferred path (Renderer::shadeGBuffer): the same G-buffer pass plus a compute
-// shade with the forward shader's lookup, timed as the polytile deferred path is; median of
-// kDeferredFrames frames after one warm-up.
-double deferredBaselineMs(Renderer& renderer, ShadingMode mode, bool mipmaps) {
-  RenderOptions options;
-  options.width = 1280;
-  options.height = 720;
-  options.mode = mode;
-  options.lit = false;
-  options.mipmaps = mipmaps;
-  std::vector<double> frames;
-  for (int frame = 0; frame <= kDeferredFrames; ++frame) {
-    const GBuffer gbuffer = renderer.renderGBuffer(options);
-    renderer.shadeGBuffer(gbuffer, options);
-    if (frame > 0) frames.push_back(gbuffer.gpu_ms + renderer.lastShadeSubmitMs());
-  }
-  return median(frames);
+  return frames;
 }
 
 struct Comparison {
@@ -158,20 +145,20 @@ void compareModes(benchmark::State& state, Renderer& renderer, GpuPolycellMapper
     plain.push_back(median(forward[0]));
     triplanar.push_back(median(forward[1]));
     polytile.push_back(median(forward[2]));
-    DeferredParts parts;
-    deferred.push_back(deferredFrameMs(renderer, mapper, mipmaps, parts));
-    shade_timestamps.push_back(parts.shade_timestamp_ms);
-    gbuffer_parts.push_back(parts.gbuffer_ms);
-    shade_parts.push_back(parts.shade_ms);
+    const DeferredFrames frames = interleavedDeferredMs(renderer, mapper, mipmaps);
+    deferred.push_back(median(frames.polytile));
+    shade_timestamps.push_back(median(frames.shade_timestamp));
+    gbuffer_parts.push_back(median(frames.gbuffer));
+    shade_parts.push_back(median(frames.shade));
     ratio.push_back(medianRatio(forward[1], forward[0]));
     polytile_plain.push_back(medianRatio(forward[2], forward[0]));
     polytile_triplanar.push_back(medianRatio(forward[2], forward[1]));
     deferred_plain.push_back(deferred.back() / plain.back());
     deferred_triplanar.push_back(deferred.back() / triplanar.back());
-    baseline_plain.push_back(deferredBaselineMs(renderer, ShadingMode::Plain, mipmaps));
-    baseline_triplanar.push_back(deferredBaselineMs(renderer, ShadingMode::Triplanar, mipmaps));
-    like_plain.push_back(deferred.back() / baseline_plain.back());
-    like_triplanar.push_back(deferred.back() / baseline_triplanar.back());
+    baseline_plain.push_back(median(frames.plain));
+    baseline_triplanar.push_back(median(frames.triplanar));
+    like_plain.push_back(medianRatio(frames.polytile, frames.plain));
+    like_triplanar.push_back(medianRatio(frames.polytile, frames.triplanar));
   }
   out = {median(plain),
          median(triplanar),

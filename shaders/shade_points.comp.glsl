@@ -1,7 +1,9 @@
 // The deferred path's compute pass (DESIGN §4): every covered G-buffer pixel's object-space
 // position, screen derivatives and normal (packed by GpuPolycellMapper::shade as texels)
 // through the polycell include, sampled with polytileSample exactly as the forward shader does,
-// then lit like render_polytile.frag.
+// then lit like render_polytile.frag. kThinParts false: the pixels shaded cannot need the
+// thin-part blend (their triangles are not thinPartTriangles'), so they take polytileMap alone,
+// which a CPU device runs without the blend's loop.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
@@ -10,6 +12,8 @@
 #include "polytile.glsl"
 
 layout(local_size_x = 64) in;
+
+layout(constant_id = 0) const bool kThinParts = true;
 
 layout(set = 0, binding = 0) uniform samplerBuffer shade_input;  // unpackShadeInput
 layout(std430, set = 0, binding = 1) writeonly buffer Colours { vec4 colours[]; };  // linear RGB
@@ -30,8 +34,15 @@ void main() {
   unpackShadeInput(shade_input, i, p, dx, dy, normal);
   // Level 0 only: a zero footprint samples level 0 bilinearly, as textureLod(..., 0) would, with
   // one texture instruction rather than two (a CPU device runs both sides of a branch).
-  PolytileMapping dominant;
-  const vec3 albedo = polytileTextureBlend(p, normal, dx, dy, shade.mip0 != 0u, dominant).rgb;  // magenta where unmapped
+  vec3 albedo;  // magenta where unmapped
+  if (kThinParts) {
+    PolytileMapping dominant;
+    albedo = polytileTextureBlend(p, normal, dx, dy, shade.mip0 != 0u, dominant).rgb;
+  } else {
+    PolytileMapping m = polytileMap(p, dx, dy);
+    if (shade.mip0 != 0u) m.duv_dx = m.duv_dy = vec2(0.0);
+    albedo = polytileSample(m).rgb;
+  }
   const float length_n = length(normal);
   const vec3 n = length_n > 0.0 ? normal / length_n : vec3(0.0, 1.0, 0.0);
   colours[i] = vec4(renderLight(albedo, n, shade.camera_position.xyz - p, shade.light_direction.xyz, shade.lit != 0u),

@@ -356,8 +356,18 @@ TEST(RenderPolytile, SlabRimsMatchTheCpuReference) {
                               {{30.0, "penguin, front"}, {120.0, "penguin, side"}});
 }
 
+// The bytes in which two images differ.
+size_t differentBytes(const Image& a, const Image& b) {
+  EXPECT_EQ(a.rgba.size(), b.rgba.size());
+  size_t different = 0;
+  for (size_t i = 0; i < std::min(a.rgba.size(), b.rgba.size()); ++i)
+    different += a.rgba[i] != b.rgba[i];
+  return different;
+}
+
 // The triangles thinPartTriangles leaves out, drawn without the blend, give the image of
-// drawing every triangle with it (the penguin at 32: flippers one cube thick, thin wings).
+// drawing every triangle with it (the penguin at 32: flippers one cube thick, thin wings);
+// so do their pixels in the deferred shade, which the G-buffer marks.
 TEST(RenderPolytile, ThinPartSplitDrawsTheSameImage) {
   const Mesh mesh = test::loadSharedMesh("penguin");
   const Image texture = loadImage(test::sharedAsset("textures/gimp-brick.png"));
@@ -371,12 +381,29 @@ TEST(RenderPolytile, ThinPartSplitDrawsTheSameImage) {
     options.camera.yaw_degrees = yaw;
     scene.renderer.setThinPartTriangles(thinPartTriangles(scene.tables, mesh));
     const Image split = scene.renderer.render(options).image;
+    const Image split_deferred = renderDeferred(scene.renderer, scene.mapper, mesh, options);
+    const GBuffer split_gbuffer = scene.renderer.renderGBuffer(options);
     scene.renderer.setThinPartTriangles({});
     const Image whole = scene.renderer.render(options).image;
-    ASSERT_EQ(split.rgba.size(), whole.rgba.size());
-    size_t different = 0;
-    for (size_t i = 0; i < split.rgba.size(); ++i) different += split.rgba[i] != whole.rgba[i];
-    EXPECT_EQ(different, 0u) << "yaw " << yaw;
+    const Image whole_deferred = renderDeferred(scene.renderer, scene.mapper, mesh, options);
+    const GBuffer whole_gbuffer = scene.renderer.renderGBuffer(options);
+    EXPECT_EQ(differentBytes(split, whole), 0u) << "yaw " << yaw;
+    EXPECT_EQ(differentBytes(split_deferred, whole_deferred), 0u) << "deferred, yaw " << yaw;
+    // The G-buffer marks the split's pixels: some of them, only covered ones, and every covered
+    // one without the split; the normals read back alike.
+    const auto count = [](const std::vector<uint8_t>& flags) {
+      return size_t(std::count(flags.begin(), flags.end(), uint8_t(1)));
+    };
+    const size_t covered = count(whole_gbuffer.coverage);
+    EXPECT_EQ(count(whole_gbuffer.needs_blend), covered) << "yaw " << yaw;
+    EXPECT_GT(count(split_gbuffer.needs_blend), 0u) << "yaw " << yaw;
+    EXPECT_LT(count(split_gbuffer.needs_blend), covered) << "yaw " << yaw;
+    for (size_t i = 0; i < split_gbuffer.needs_blend.size(); ++i) {
+      ASSERT_LE(split_gbuffer.needs_blend[i], split_gbuffer.coverage[i]) << "pixel " << i;
+      ASSERT_EQ(split_gbuffer.normal[i], whole_gbuffer.normal[i]) << "pixel " << i;
+    }
+    std::printf("penguin, yaw %.0f: %zu of %zu covered pixels marked for the blend\n", yaw,
+                count(split_gbuffer.needs_blend), covered);
   }
   EXPECT_THROW(scene.renderer.setThinPartTriangles(std::vector<uint8_t>(3, 0)), Error);
 }

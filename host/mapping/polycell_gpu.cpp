@@ -64,15 +64,24 @@ static_assert(sizeof(ShadeConstants) == 40 && offsetof(ShadeConstants, camera_po
 struct GpuPolycellMapper::Impl {
   gpu::Context& context;
   VkDescriptorSet polycell_set;
-  gpu::PointPass map_pass, shade_pass;  // the polycell include's set is their set 1
+  // The polycell include's set is their set 1; shade_passes[1] with the thin-part blend,
+  // [0] without (shade_points.comp's kThinParts).
+  gpu::PointPass map_pass, shade_passes[2];
   double shade_gpu_ms = 0.0;     // of the last shade()
   double shade_submit_ms = 0.0;  // of the last shade()
   Impl(gpu::Context& c, const PolycellResources& resources)
       : context(c),
         polycell_set(resources.set()),
         map_pass(c, "map_points.comp", kMapSet, resources.setLayout(), 1, 0),
-        shade_pass(c, "shade_points.comp", kShadeSet, resources.setLayout(), 1,
-                   sizeof(ShadeConstants)) {}
+        shade_passes{shadePass(c, resources, false), shadePass(c, resources, true)} {}
+  static gpu::PointPass shadePass(gpu::Context& c, const PolycellResources& resources,
+                                  bool thin_parts) {
+    const VkBool32 value = thin_parts ? VK_TRUE : VK_FALSE;
+    const VkSpecializationMapEntry entry{0, 0, sizeof(VkBool32)};
+    const VkSpecializationInfo specialization{1, &entry, sizeof(value), &value};
+    return gpu::PointPass(c, "shade_points.comp", kShadeSet, resources.setLayout(), 1,
+                          sizeof(ShadeConstants), &specialization);
+  }
   // Set 0 of map_points.comp (points, ids, values) and of shade_points.comp (the packed
   // G-buffer pixels, colours).
   static constexpr VkDescriptorType kMapSet[3] = {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
@@ -134,8 +143,8 @@ std::vector<glm::vec4> GpuPolycellMapper::shade(const ShadeInput& input) {
   const ShadeConstants constants{input.lit ? 1u : 0u, input.mip0 ? 1u : 0u, glm::vec4(input.camera_position, 1.0f),
                                  glm::vec4(input.light_direction, 0.0f)};
   return shadeCoveredPixels(context, input.positions, input.ddx, input.ddy, input.normals,
-                            kMapBatch, [&](const ShadeSubmission& batch) {
-                              const auto times = impl_->shade_pass.run(
+                            input.needs_blend, kMapBatch, [&](const ShadeSubmission& batch) {
+                              const auto times = impl_->shade_passes[batch.needs_blend ? 1 : 0].run(
                                   impl_->polycell_set, batch.input, std::span(&batch.colours, 1),
                                   batch.count, std::as_bytes(std::span(&constants, 1)));
                               impl_->shade_gpu_ms += times.gpu_ms;

@@ -62,6 +62,7 @@ Image renderDeferred(Renderer& renderer, GpuPolycellMapper& mapper, const Mesh& 
   input.ddx = gbuffer.ddx;
   input.ddy = gbuffer.ddy;
   input.normals = gbuffer.normal;
+  input.needs_blend = gbuffer.needs_blend;
   input.lit = options.lit;
   input.mip0 = !options.mipmaps;
   input.camera_position = glm::vec3(view.eye);

@@ -18,20 +18,24 @@ namespace polytile {
 
 // One submission's buffers: `count` packed pixels as kShadeTexelsPerPixel RGBA32F texels each
 // (a uniform texel buffer view), and room for their `count` vec4 colours (a storage buffer
-// the host reads back).
+// the host reads back); `needs_blend`: whether these pixels may need the thin-part blend (a
+// submission holds only one kind).
 struct ShadeSubmission {
   VkBufferView input = VK_NULL_HANDLE;
   VkBuffer colours = VK_NULL_HANDLE;
   uint32_t count = 0;
+  bool needs_blend = true;
 };
 
 // Shades the covered pixels (positions' w >= 0.5) of the G-buffer planes, which have one entry
 // per pixel, at most `max_pixels` per submission: `submit` records and runs each one and
-// returns when the colours are written. Returns the colours per pixel, zeros where uncovered.
+// returns when the colours are written. `needs_blend` (one per pixel, or empty: every pixel
+// may) splits the pixels whose triangles cannot need the thin-part blend (GBuffer::needs_blend)
+// into submissions of their own, first. Returns the colours per pixel, zeros where uncovered.
 std::vector<glm::vec4> shadeCoveredPixels(
     const gpu::Context& context, std::span<const glm::vec4> positions,
     std::span<const glm::vec4> ddx, std::span<const glm::vec4> ddy,
-    std::span<const glm::vec4> normals, size_t max_pixels,
+    std::span<const glm::vec4> normals, std::span<const uint8_t> needs_blend, size_t max_pixels,
     const std::function<void(const ShadeSubmission&)>& submit);
 
 }  // namespace polytile

@@ -93,6 +93,10 @@ struct GBuffer {
                                     // (dFdxFine, dFdyFine), w = 0
   std::vector<glm::vec4> normal;    // xyz: unit object-space normal (16-bit float), w = 1
   std::vector<uint8_t> coverage;    // 1 where the mesh covers the pixel centre, else 0
+  // 1 where the pixel's triangle may need the thin-part blend (every covered pixel unless
+  // Renderer::setThinPartTriangles says otherwise), else 0: the shade's split
+  // (GpuPolycellMapper::ShadeInput::needs_blend).
+  std::vector<uint8_t> needs_blend;
   double gpu_ms = 0;                // GPU time of the pass (0 without timestamps)
 };
 
@@ -143,8 +147,9 @@ class Renderer {
   // Per triangle, 1 where the polycell modes' thin-part blend may weigh the cell across
   // (thinPartTriangles of the tables and positions drawn); the others are drawn first, with a
   // pipeline that maps through one cell (the same image, cheaper on CPU devices), except with
-  // MSAA. Empty: every triangle with the blend (the default). Throws polytile::Error on a size
-  // other than the mesh's triangles.
+  // MSAA; the G-buffer marks their pixels (GBuffer::needs_blend) for the deferred shade. Empty:
+  // every triangle with the blend (the default). Throws polytile::Error on a size other than the
+  // mesh's triangles.
   void setThinPartTriangles(std::span<const uint8_t> needs_blend);
 
   // The G-buffer pass for options.width x options.height with options.camera (the mode,

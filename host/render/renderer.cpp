@@ -522,7 +522,8 @@ VkPipeline Renderer::Impl::pipeline(Pass pass, ShadingMode mode, VkSampleCountFl
   if (pass == Pass::GBuffer) mode = ShadingMode::Triplanar;  // one G-buffer pipeline
   const bool polycell_shader = pass == Pass::Forward && isPolycellMode(mode);
   level0 = level0 && polycell_shader;
-  thin_parts = thin_parts || !polycell_shader;
+  // The G-buffer marks the pixels of the triangles that cannot need the blend, for the shade.
+  thin_parts = thin_parts || !(polycell_shader || pass == Pass::GBuffer);
   gpu::UniquePipeline& pipeline = pipelines[{pass, mode, samples, level0, thin_parts}];
   if (!pipeline) {
     const VkVertexInputBindingDescription bindings[kVertexBindingCount] = {
@@ -537,6 +538,8 @@ VkPipeline Renderer::Impl::pipeline(Pass pass, ShadingMode mode, VkSampleCountFl
     // render_polytile.frag's specialization constants: the view, level 0 only, the blend.
     const uint32_t polycell_constants[3] = {polycellView(mode), level0 ? 1u : 0u,
                                             thin_parts ? 1u : 0u};
+    // render_gbuffer.frag's: the blend.
+    const uint32_t gbuffer_constants[1] = {thin_parts ? 1u : 0u};
     pipeline = gpu::createMeshPipeline(
         context,
         {.vertex_shader = "render_mesh.vert",
@@ -549,7 +552,9 @@ VkPipeline Renderer::Impl::pipeline(Pass pass, ShadingMode mode, VkSampleCountFl
          .bindings = bindings,
          .attributes = attributes,
          .fragment_constants = polycell_shader ? std::span<const uint32_t>(polycell_constants)
-                                               : std::span<const uint32_t>()});
+                               : pass == Pass::GBuffer
+                                   ? std::span<const uint32_t>(gbuffer_constants)
+                                   : std::span<const uint32_t>()});
   }
   return pipeline.get();
 }
@@ -874,11 +879,16 @@ GBuffer Renderer::renderGBuffer(const RenderOptions& options) {
   const uint32_t width = uint32_t(options.width), height = uint32_t(options.height);
   const VkPipeline pipeline =
       impl_->pipeline(Pass::GBuffer, ShadingMode::Triplanar, VK_SAMPLE_COUNT_1_BIT);
+  const VkPipeline no_blend_pipeline = impl_->no_blend_triangles > 0
+                                           ? impl_->pipeline(Pass::GBuffer, ShadingMode::Triplanar,
+                                                             VK_SAMPLE_COUNT_1_BIT, false, false)
+                                           : VK_NULL_HANDLE;
   const Targets& target = impl_->ensureTargets(Pass::GBuffer, width, height, VK_SAMPLE_COUNT_1_BIT);
   impl_->writeUniforms(options);
   VkClearValue clear_values[gpu::kGBufferTargetCount + 1]{};  // zeros: uncovered
   clear_values[gpu::kGBufferTargetCount].depthStencil = {1.0f, 0};
-  const std::vector<double> frame_ms = impl_->draw(Pass::GBuffer, pipeline, impl_->mip_set, clear_values, 1);
+  const std::vector<double> frame_ms = impl_->draw(Pass::GBuffer, pipeline, impl_->mip_set,
+                                                   clear_values, 1, false, no_blend_pipeline);
 
   GBuffer result;
   result.gpu_ms = frame_ms.empty() ? 0.0 : frame_ms.front();
@@ -903,9 +913,12 @@ GBuffer Renderer::renderGBuffer(const RenderOptions& options) {
     result.normal[i] = glm::unpackHalf4x16(packed);
   }
   result.coverage.resize(pixels);
+  result.needs_blend.resize(pixels);
   for (size_t i = 0; i < pixels; ++i) {
     result.coverage[i] = result.position[i].w > 0.5f ? 1 : 0;
+    result.needs_blend[i] = result.coverage[i] && result.normal[i].w > 0.5f ? 1 : 0;
     if (!result.coverage[i]) result.ddx[i] = result.ddy[i] = result.normal[i] = glm::vec4(0.0f);
+    result.normal[i].w = result.coverage[i] ? 1.0f : 0.0f;
   }
   return result;
 }
@@ -961,7 +974,7 @@ std::vector<glm::vec4> Renderer::shadeGBuffer(const GBuffer& gbuffer,
   impl_->writeUniforms(options);
   const VkDescriptorSet render_set = options.mipmaps ? impl_->mip_set : impl_->level0_set;
   impl_->shade_submit_ms = 0.0;
-  return shadeCoveredPixels(context, gbuffer.position, gbuffer.ddx, gbuffer.ddy, gbuffer.normal,
+  return shadeCoveredPixels(context, gbuffer.position, gbuffer.ddx, gbuffer.ddy, gbuffer.normal, {},
                             kShadeBatch, [&](const ShadeSubmission& submission) {
                               impl_->shade_submit_ms +=
                                   pass.run(render_set, submission.input,
