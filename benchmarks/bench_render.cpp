@@ -106,7 +106,7 @@ DeferredFrames interleavedDeferredMs(Renderer& renderer, GpuPolycellMapper& mapp
     input.ddx = gbuffer.ddx;
     input.ddy = gbuffer.ddy;
     input.normals = gbuffer.normal;
-    input.needs_blend = gbuffer.needs_blend;
+    input.cases = gbuffer.cases;
     input.lit = false;
     input.mip0 = !mipmaps;
     mapper.shade(input);
@@ -215,11 +215,16 @@ int main(int argc, char** argv) {
     const PolycellResources resources(context, tables, asset);
     Renderer renderer(context, mesh, texture);
     renderer.setPolycell(&resources);
-    const std::vector<uint8_t> thin_parts = thinPartTriangles(tables, mesh);
-    renderer.setThinPartTriangles(thin_parts);
-    benchmark::AddCustomContext(
-        "thin_part_triangles", std::to_string(std::count(thin_parts.begin(), thin_parts.end(), 1)) +
-                                   " of " + std::to_string(thin_parts.size()));
+    const std::vector<TriangleCase> cases = triangleCases(tables, mesh);
+    renderer.setTriangleCases(cases);
+    std::string case_counts;
+    for (TriangleCase c : {TriangleCase::FlatCells, TriangleCase::DirectCells,
+                           TriangleCase::AnyCells, TriangleCase::ThinPart})
+      case_counts += (case_counts.empty() ? "" : " / ") +
+                     std::to_string(std::count(cases.begin(), cases.end(), c));
+    // Flat cells / direct cells / any cells / thin parts.
+    benchmark::AddCustomContext("triangle_cases",
+                                case_counts + " of " + std::to_string(cases.size()));
     GpuPolycellMapper mapper(context, resources);
     // Trilinear is what the baselines ship with; level 0 only isolates the fetch count from
     // mip selection (on lavapipe a magnified fetch reads one level, a minified one two).

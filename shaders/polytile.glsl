@@ -94,7 +94,7 @@ PolytileMapping polytileMapThroughCell(vec3 g, ivec3 v, bool outside, vec3 dpdx,
   const uint facelet_word = polytileWord(record_base + 1u);
   const uint facelet_base = facelet_word & kPolytileFaceletBaseMask;
   const uint config = head & kPolytileRecordConfigMask;
-  const uint kind = (head >> kPolytileKindShift) & 3u;
+  const uint kind = POLYTILE_CELLS != kPolytileCellsAny ? kPolytileKindDirect : (head >> kPolytileKindShift) & 3u;
   // A direct record's target is the cell itself; only fallbacks (rare) read theirs.
   ivec3 target = v;
   if (kind != kPolytileKindDirect) {

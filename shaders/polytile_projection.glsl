@@ -12,6 +12,13 @@
 
 #include "shared/polytile_layout.h"
 
+// The cells served (kPolytileCells*): a constant the includer may define first (a
+// specialization constant, say) for draws whose fragments it knows map through direct records
+// only, of Flat4b cells or of no Stair6b cell; the other cases' code then drops out.
+#ifndef POLYTILE_CELLS
+#define POLYTILE_CELLS kPolytileCellsAny
+#endif
+
 struct PolytileProjection {
   vec3 point;     // projected point, cell-local, in [-1/2, 1/2]^3; q itself if !valid
   int octant;     // solid octant 0..7 (bit k = + side on axis k) of the facelet; -1 if !valid
@@ -82,7 +89,7 @@ PolytileDirection polytileCanonicalDirection(uint cellClass, vec3 s, vec3 tx, ve
   const PolytileDirection none = PolytileDirection(vec3(0.0), vec3(0.0), vec3(0.0), false);
   if (cellClass < 3u || cellClass > 8u) return none;
   const bool edge_pair = cellClass >= 6u;  // L5, Tripod6a and both fields of Stair6b
-  const bool stair = cellClass == 8u;
+  const bool stair = POLYTILE_CELLS == kPolytileCellsAny && cellClass == 8u;
   const vec3 a = cellClass == 3u   ? vec3(0.5)
                  : cellClass == 4u ? vec3(0.0, 0.5, 0.5)
                  : cellClass == 5u ? vec3(0.0, 0.0, 1.0)
@@ -192,6 +199,18 @@ PolytileProjection polytileCrossSurface(uint pattern, vec3 q, PolytileDirection 
   return result;
 }
 
+// polytileCrossSurface of Flat4b's field, v = e_z in the sorted frame: the line meets the plane
+// z = 0 at (s.x, s.y, 0), which the pattern's facelets cover wherever the cell does; the same
+// point, octant, tolerance rounds and derivatives (tangents less their z) without the field.
+PolytileProjection polytileCrossFlat(vec3 s, vec3 sx, vec3 sy) {
+  const vec3 point = vec3(s.xy, 0.0);
+  const float extent = max(abs(point.x), abs(point.y));
+  const float tolerance = extent <= 0.5 ? 0.0 : polytileProjectionTolerance;
+  if (!(extent <= 0.5 + tolerance)) return polytileInvalidProjection(s);
+  return PolytileProjection(clamp(point, vec3(-0.5), vec3(0.5)), polytileFaceletOctant(0x0Fu, 2, point, tolerance), 2,
+                            true, vec3(sx.xy, 0.0), vec3(sy.xy, 0.0));
+}
+
 // projectInCell, with the derivative of the point along the tangents tx and ty (d q of two
 // screen steps; pass the unit vectors for the Jacobian's columns). `configWord` is the
 // pattern's configuration word (polytile_layout.h, produced by polycellConfigWord). M
@@ -201,14 +220,15 @@ PolytileProjection polytileCrossSurface(uint pattern, vec3 q, PolytileDirection 
 // between frames exactly (the entries are 0 and +-1); the complement has the same surface, its
 // solid octant is the one across the facelet.
 PolytileProjection polytileProjectInCell(uint configWord, vec3 q, vec3 tx, vec3 ty) {
-  const uint cell_class = configWord & kPolytileConfigClassMask;
+  const bool flat_only = POLYTILE_CELLS == kPolytileCellsFlat;
+  const uint cell_class = flat_only ? 5u : configWord & kPolytileConfigClassMask;
   uvec3 codes;  // per column j of M: the row of its non-zero entry | 4 when it is -1
   for (int j = 0; j < 3; ++j) codes[j] = (configWord >> (kPolytileConfigSymmetryShift + 3u * uint(j))) & 7u;
   vec3 canonical;  // M^T q
   for (int j = 0; j < 3; ++j) canonical[j] = (codes[j] & 4u) != 0u ? -q[codes[j] & 3u] : q[codes[j] & 3u];
   // The chamber: L5 orders x, y; Tripod6a all three (the C++ sort, the same swaps).
   ivec3 index = ivec3(0, 1, 2);
-  if (cell_class == 6u || cell_class == 7u) {
+  if (!flat_only && (cell_class == 6u || cell_class == 7u)) {
     if (canonical[index.x] < canonical[index.y]) index.xy = index.yx;
     if (cell_class == 7u) {
       if (canonical[index.y] < canonical[index.z]) index.yz = index.zy;
@@ -221,9 +241,14 @@ PolytileProjection polytileProjectInCell(uint configWord, vec3 q, vec3 tx, vec3 
   const mat3 to_sorted = transpose(R);
   const vec3 s = to_sorted * q, sx = to_sorted * tx, sy = to_sorted * ty;
 
-  const PolytileDirection d = polytileCanonicalDirection(cell_class, s, sx, sy);
-  if (!d.ok || all(equal(d.v, vec3(0.0)))) return polytileInvalidProjection(q);
-  const PolytileProjection sorted = polytileCrossSurface(polytileCanonicalPattern(cell_class), s, d, sx, sy);
+  PolytileProjection sorted;
+  if (flat_only) {
+    sorted = polytileCrossFlat(s, sx, sy);
+  } else {
+    const PolytileDirection d = polytileCanonicalDirection(cell_class, s, sx, sy);
+    if (!d.ok || all(equal(d.v, vec3(0.0)))) return polytileInvalidProjection(q);
+    sorted = polytileCrossSurface(polytileCanonicalPattern(cell_class), s, d, sx, sy);
+  }
   if (!sorted.valid) return polytileInvalidProjection(q);
   PolytileProjection result;
   result.valid = true;

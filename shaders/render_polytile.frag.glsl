@@ -10,6 +10,10 @@
 #extension GL_GOOGLE_include_directive : require
 
 #include "shared/render_layout.h"
+// The cells the triangles drawn map through (kPolytileCells*: 0 direct Flat4b records, 1 direct
+// records of no Stair6b cell, 2 any; triangleCases in host/mapping/polycell_map.h).
+layout(constant_id = 3) const uint kCells = 2u;
+#define POLYTILE_CELLS kCells
 #define POLYTILE_SET kRenderPolytileSet
 #include "polytile.glsl"
 

@@ -1,19 +1,20 @@
 // The deferred path's compute pass (DESIGN §4): every covered G-buffer pixel's object-space
 // position, screen derivatives and normal (packed by GpuPolycellMapper::shade as texels)
 // through the polycell include, sampled with polytileSample exactly as the forward shader does,
-// then lit like render_polytile.frag. kThinParts false: the pixels shaded cannot need the
-// thin-part blend (their triangles are not thinPartTriangles'), so they take polytileMap alone,
-// which a CPU device runs without the blend's loop.
+// then lit like render_polytile.frag. Specialized like it to the case of the pixels' triangles
+// (TriangleCase in host/mapping/polycell_map.h): kThinParts false, they cannot need the
+// thin-part blend and take polytileMap alone; kCells, the cells they map through.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
 #include "shared/render_layout.h"
+layout(constant_id = 0) const bool kThinParts = true;
+layout(constant_id = 1) const uint kCells = 2u;  // kPolytileCells*
+#define POLYTILE_CELLS kCells
 #define POLYTILE_SET 1
 #include "polytile.glsl"
 
 layout(local_size_x = 64) in;
-
-layout(constant_id = 0) const bool kThinParts = true;
 
 layout(set = 0, binding = 0) uniform samplerBuffer shade_input;  // unpackShadeInput
 layout(std430, set = 0, binding = 1) writeonly buffer Colours { vec4 colours[]; };  // linear RGB

@@ -290,6 +290,61 @@ TEST(PolycellMap, ThinPartTrianglesHoldEveryBlendedSample) {
   EXPECT_THROW(thinPartTriangles(b.tables, b.mesh, std::vector<glm::vec3>(3)), Error);
 }
 
+// triangleCases: a triangle is ThinPart exactly where thinPartTriangles flags it; every sample
+// (points inside, and the triangle's corners) on a FlatCells triangle maps through a direct
+// record of a Flat4b cell, on a DirectCells one through a direct record of no Stair6b cell, as
+// the pipelines specialized to them assume. Both cheap cases hold much of spot.
+TEST(PolycellMap, TriangleCasesHoldTheirSamples) {
+  for (const char* name : {"spot", "penguin", "teapot"}) {
+    const Built& b = built(name, 32);
+    const std::vector<TriangleCase> cases = triangleCases(b.tables, b.mesh);
+    const std::vector<uint8_t> thin_parts = thinPartTriangles(b.tables, b.mesh);
+    ASSERT_EQ(cases.size(), b.mesh.triangles.size());
+    size_t count[kTriangleCaseCount] = {};
+    for (size_t t = 0; t < cases.size(); ++t) {
+      ++count[int(cases[t])];
+      ASSERT_EQ(cases[t] == TriangleCase::ThinPart, thin_parts[t] != 0)
+          << name << ", triangle " << t;
+    }
+    std::vector<glm::dvec3> points;
+    std::vector<uint32_t> triangle_of;
+    for (const SurfaceSample& sample : sampleSurface(b.mesh, 40000, 23)) {
+      points.push_back(sample.position);
+      triangle_of.push_back(sample.triangle);
+    }
+    for (size_t t = 0; t < b.mesh.triangles.size(); t += 7)
+      for (int corner = 0; corner < 3; ++corner) {
+        points.push_back(glm::dvec3(b.mesh.positions[b.mesh.triangles[t][corner]]));
+        triangle_of.push_back(uint32_t(t));
+      }
+    size_t checked = 0;
+    for (size_t i = 0; i < points.size(); ++i) {
+      const TriangleCase c = cases[triangle_of[i]];
+      if (c != TriangleCase::FlatCells && c != TriangleCase::DirectCells) continue;
+      const PolycellPoint point = mapPoint(b.tables, points[i]);
+      if (!point.mapped()) continue;
+      ++checked;
+      ASSERT_EQ(point.kind, PolycellKind::Direct) << name << ", triangle " << triangle_of[i];
+      if (c == TriangleCase::FlatCells)
+        ASSERT_EQ(point.cell_class, CellClass::Flat4b) << name << ", triangle " << triangle_of[i];
+      else
+        ASSERT_NE(point.cell_class, CellClass::Stair6b) << name << ", triangle " << triangle_of[i];
+    }
+    std::printf(
+        "%s 32: triangles by case (flat, direct, any, thin part) %zu %zu %zu %zu; %zu points "
+        "checked\n",
+        name, count[0], count[1], count[2], count[3], checked);
+    EXPECT_GT(checked, 1000u) << name;
+    if (std::string(name) == "spot") {
+      // Measured: 5,665 flat and most of the rest direct.
+      EXPECT_GT(double(count[0]), 0.15 * double(cases.size()));
+      EXPECT_GT(double(count[0] + count[1]), 0.8 * double(cases.size()));
+    }
+  }
+  const Built& b = built("spot", 32);
+  EXPECT_THROW(triangleCases(b.tables, b.mesh, std::vector<glm::vec3>(3)), Error);
+}
+
 TEST(PolycellMap, SlabBitsCoverEveryWeightedSlabBandSample) {
   for (const char* name : {"penguin", "spot"}) {
     const Built& b = built(name, 32);

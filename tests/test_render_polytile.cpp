@@ -52,8 +52,8 @@ const Fixture& spot() {
 }
 
 // An asset on the device, a renderer drawing its mesh with it, and the compute mapper. The
-// renderer draws the triangles that cannot need the thin-part blend without it, as `polytile
-// render` does, so every forward comparison below checks that split too.
+// renderer draws each triangle with the pipeline of its case (triangleCases), as `polytile
+// render` does, so every forward and deferred comparison below checks that split too.
 struct PolycellScene {
   const Mesh& mesh;
   PolycellTables tables;
@@ -67,12 +67,12 @@ struct PolycellScene {
         mapper(test::sharedContext(), resources),
         renderer(test::sharedContext(), mesh_in, Image{}) {
     renderer.setPolycell(&resources);
-    renderer.setThinPartTriangles(thinPartTriangles(tables, mesh));
+    renderer.setTriangleCases(triangleCases(tables, mesh));
   }
   // Maps `positions` (one per vertex) instead of the mesh's own.
   void setPolytilePositions(std::span<const glm::vec3> positions) {
     renderer.setPolytilePositions(positions);
-    renderer.setThinPartTriangles(thinPartTriangles(tables, mesh, positions));
+    renderer.setTriangleCases(triangleCases(tables, mesh, positions));
   }
 };
 
@@ -365,47 +365,59 @@ size_t differentBytes(const Image& a, const Image& b) {
   return different;
 }
 
-// The triangles thinPartTriangles leaves out, drawn without the blend, give the image of
-// drawing every triangle with it (the penguin at 32: flippers one cube thick, thin wings);
-// so do their pixels in the deferred shade, which the G-buffer marks.
-TEST(RenderPolytile, ThinPartSplitDrawsTheSameImage) {
-  const Mesh mesh = test::loadSharedMesh("penguin");
+// Each triangle drawn with the pipeline of its case (triangleCases: flat cells, direct cells,
+// any cells, thin parts) gives the image of drawing every triangle with the one that handles
+// everything: the penguin at 32 (flippers one cube thick, thin wings) and spot (flat faces); so
+// do their pixels in the deferred shade, which the G-buffer marks with their cases.
+TEST(RenderPolytile, TriangleCaseSplitDrawsTheSameImage) {
   const Image texture = loadImage(test::sharedAsset("textures/gimp-brick.png"));
-  const PolytileAsset asset = test::buildTestAsset(mesh, texture, 32);
-  PolycellScene scene(asset, mesh);
-  RenderOptions options;
-  options.width = 320;
-  options.height = 240;
-  options.mode = ShadingMode::Polytile;
-  for (double yaw : {30.0, 120.0, 250.0}) {
-    options.camera.yaw_degrees = yaw;
-    scene.renderer.setThinPartTriangles(thinPartTriangles(scene.tables, mesh));
-    const Image split = scene.renderer.render(options).image;
-    const Image split_deferred = renderDeferred(scene.renderer, scene.mapper, mesh, options);
-    const GBuffer split_gbuffer = scene.renderer.renderGBuffer(options);
-    scene.renderer.setThinPartTriangles({});
-    const Image whole = scene.renderer.render(options).image;
-    const Image whole_deferred = renderDeferred(scene.renderer, scene.mapper, mesh, options);
-    const GBuffer whole_gbuffer = scene.renderer.renderGBuffer(options);
-    EXPECT_EQ(differentBytes(split, whole), 0u) << "yaw " << yaw;
-    EXPECT_EQ(differentBytes(split_deferred, whole_deferred), 0u) << "deferred, yaw " << yaw;
-    // The G-buffer marks the split's pixels: some of them, only covered ones, and every covered
-    // one without the split; the normals read back alike.
-    const auto count = [](const std::vector<uint8_t>& flags) {
-      return size_t(std::count(flags.begin(), flags.end(), uint8_t(1)));
-    };
-    const size_t covered = count(whole_gbuffer.coverage);
-    EXPECT_EQ(count(whole_gbuffer.needs_blend), covered) << "yaw " << yaw;
-    EXPECT_GT(count(split_gbuffer.needs_blend), 0u) << "yaw " << yaw;
-    EXPECT_LT(count(split_gbuffer.needs_blend), covered) << "yaw " << yaw;
-    for (size_t i = 0; i < split_gbuffer.needs_blend.size(); ++i) {
-      ASSERT_LE(split_gbuffer.needs_blend[i], split_gbuffer.coverage[i]) << "pixel " << i;
-      ASSERT_EQ(split_gbuffer.normal[i], whole_gbuffer.normal[i]) << "pixel " << i;
+  for (const char* name : {"penguin", "spot"}) {
+    const Mesh mesh = test::loadSharedMesh(name);
+    const PolytileAsset asset = test::buildTestAsset(mesh, texture, 32);
+    PolycellScene scene(asset, mesh);
+    const std::vector<TriangleCase> cases = triangleCases(scene.tables, mesh);
+    RenderOptions options;
+    options.width = 320;
+    options.height = 240;
+    options.mode = ShadingMode::Polytile;
+    for (double yaw : {30.0, 120.0, 250.0}) {
+      options.camera.yaw_degrees = yaw;
+      scene.renderer.setTriangleCases(cases);
+      const Image split = scene.renderer.render(options).image;
+      const Image split_deferred = renderDeferred(scene.renderer, scene.mapper, mesh, options);
+      const GBuffer split_gbuffer = scene.renderer.renderGBuffer(options);
+      scene.renderer.setTriangleCases({});
+      const Image whole = scene.renderer.render(options).image;
+      const Image whole_deferred = renderDeferred(scene.renderer, scene.mapper, mesh, options);
+      const GBuffer whole_gbuffer = scene.renderer.renderGBuffer(options);
+      EXPECT_EQ(differentBytes(split, whole), 0u) << name << ", yaw " << yaw;
+      EXPECT_EQ(differentBytes(split_deferred, whole_deferred), 0u)
+          << name << ", deferred, yaw " << yaw;
+      // The G-buffer marks the cases: every one on some pixel (the mesh has them all in view),
+      // ThinPart everywhere without the split and where uncovered; the normals read back alike.
+      size_t pixels_of[kTriangleCaseCount] = {};
+      for (size_t i = 0; i < split_gbuffer.cases.size(); ++i) {
+        ASSERT_EQ(whole_gbuffer.cases[i], TriangleCase::ThinPart) << "pixel " << i;
+        if (!split_gbuffer.coverage[i]) {
+          ASSERT_EQ(split_gbuffer.cases[i], TriangleCase::ThinPart) << "pixel " << i;
+          continue;
+        }
+        ++pixels_of[int(split_gbuffer.cases[i])];
+        ASSERT_EQ(split_gbuffer.normal[i], whole_gbuffer.normal[i]) << "pixel " << i;
+      }
+      for (int c = 0; c < kTriangleCaseCount; ++c) {
+        if (c == int(TriangleCase::AnyCells)) continue;  // fallbacks and Stair6b cells are rare
+        EXPECT_GT(pixels_of[c], 0u) << name << ", yaw " << yaw << ", case " << c;
+      }
+      std::printf(
+          "%s, yaw %.0f: covered pixels by case (flat, direct, any, thin part) %zu %zu %zu %zu\n",
+          name, yaw, pixels_of[0], pixels_of[1], pixels_of[2], pixels_of[3]);
     }
-    std::printf("penguin, yaw %.0f: %zu of %zu covered pixels marked for the blend\n", yaw,
-                count(split_gbuffer.needs_blend), covered);
+    EXPECT_THROW(scene.renderer.setTriangleCases(std::vector<TriangleCase>(3)), Error);
+    std::vector<TriangleCase> bad = cases;
+    bad[0] = TriangleCase(7);
+    EXPECT_THROW(scene.renderer.setTriangleCases(bad), Error);
   }
-  EXPECT_THROW(scene.renderer.setThinPartTriangles(std::vector<uint8_t>(3, 0)), Error);
 }
 
 // A slab thinner than a cube: both sides share cells, so one side maps through the cells
@@ -495,7 +507,7 @@ TEST(RenderPolytile, PolytilePositionsAreMapped) {
   options.mode = ShadingMode::Polytile;
   const Image raw = renderer.render(options).image;
   const GBuffer raw_gbuffer = renderer.renderGBuffer(options);
-  renderer.setThinPartTriangles({});  // the shifted positions below are not the split's
+  renderer.setTriangleCases({});  // the shifted positions below are not the split's
 
   renderer.setPolytilePositions(f.mesh.positions);
   EXPECT_TRUE(renderer.render(options).image.rgba == raw.rgba);

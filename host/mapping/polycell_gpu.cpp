@@ -64,23 +64,30 @@ static_assert(sizeof(ShadeConstants) == 40 && offsetof(ShadeConstants, camera_po
 struct GpuPolycellMapper::Impl {
   gpu::Context& context;
   VkDescriptorSet polycell_set;
-  // The polycell include's set is their set 1; shade_passes[1] with the thin-part blend,
-  // [0] without (shade_points.comp's kThinParts).
-  gpu::PointPass map_pass, shade_passes[2];
+  // The polycell include's set is their set 1; a shade pass per TriangleCase, built on first
+  // use (shade_points.comp's kThinParts and kCells).
+  gpu::PointPass map_pass;
+  std::unique_ptr<gpu::PointPass> shade_passes[kTriangleCaseCount];
+  VkDescriptorSetLayout polycell_layout;
   double shade_gpu_ms = 0.0;     // of the last shade()
   double shade_submit_ms = 0.0;  // of the last shade()
   Impl(gpu::Context& c, const PolycellResources& resources)
       : context(c),
         polycell_set(resources.set()),
         map_pass(c, "map_points.comp", kMapSet, resources.setLayout(), 1, 0),
-        shade_passes{shadePass(c, resources, false), shadePass(c, resources, true)} {}
-  static gpu::PointPass shadePass(gpu::Context& c, const PolycellResources& resources,
-                                  bool thin_parts) {
-    const VkBool32 value = thin_parts ? VK_TRUE : VK_FALSE;
-    const VkSpecializationMapEntry entry{0, 0, sizeof(VkBool32)};
-    const VkSpecializationInfo specialization{1, &entry, sizeof(value), &value};
-    return gpu::PointPass(c, "shade_points.comp", kShadeSet, resources.setLayout(), 1,
-                          sizeof(ShadeConstants), &specialization);
+        polycell_layout(resources.setLayout()) {}
+  gpu::PointPass& shadePass(TriangleCase triangle_case) {
+    std::unique_ptr<gpu::PointPass>& made = shade_passes[int(triangle_case)];
+    if (made) return *made;
+    const uint32_t values[2] = {triangle_case == TriangleCase::ThinPart ? 1u : 0u,
+                                std::min(uint32_t(triangle_case), gpu::kPolytileCellsAny)};
+    const VkSpecializationMapEntry entries[2] = {{0, 0, sizeof(uint32_t)},
+                                                 {1, sizeof(uint32_t), sizeof(uint32_t)}};
+    const VkSpecializationInfo specialization{2, entries, sizeof(values), values};
+    made =
+        std::make_unique<gpu::PointPass>(context, "shade_points.comp", kShadeSet, polycell_layout,
+                                         1, uint32_t(sizeof(ShadeConstants)), &specialization);
+    return *made;
   }
   // Set 0 of map_points.comp (points, ids, values) and of shade_points.comp (the packed
   // G-buffer pixels, colours).
@@ -143,10 +150,11 @@ std::vector<glm::vec4> GpuPolycellMapper::shade(const ShadeInput& input) {
   const ShadeConstants constants{input.lit ? 1u : 0u, input.mip0 ? 1u : 0u, glm::vec4(input.camera_position, 1.0f),
                                  glm::vec4(input.light_direction, 0.0f)};
   return shadeCoveredPixels(context, input.positions, input.ddx, input.ddy, input.normals,
-                            input.needs_blend, kMapBatch, [&](const ShadeSubmission& batch) {
-                              const auto times = impl_->shade_passes[batch.needs_blend ? 1 : 0].run(
-                                  impl_->polycell_set, batch.input, std::span(&batch.colours, 1),
-                                  batch.count, std::as_bytes(std::span(&constants, 1)));
+                            input.cases, kMapBatch, [&](const ShadeSubmission& batch) {
+                              const auto times = impl_->shadePass(batch.triangle_case)
+                                                     .run(impl_->polycell_set, batch.input,
+                                                          std::span(&batch.colours, 1), batch.count,
+                                                          std::as_bytes(std::span(&constants, 1)));
                               impl_->shade_gpu_ms += times.gpu_ms;
                               impl_->shade_submit_ms += times.submit_ms;
                             });

@@ -69,12 +69,12 @@ class GpuPolycellMapper {
   // The deferred path's compute pass (shaders/shade_points.comp.glsl): per pixel of a
   // G-buffer, the include's filtered sample (polytileSample) and the renderer's lighting. All spans
   // have one entry per pixel; positions' w = 1 marks covered pixels (others come back zero).
-  // `needs_blend` (GBuffer::needs_blend; empty: every pixel) marks the pixels whose triangles
-  // may need the thin-part blend: the others are shaded by a pipeline without it (the same
-  // colours, cheaper on CPU devices).
+  // `cases` (GBuffer::cases; empty: every pixel ThinPart) gives each pixel its triangle's
+  // case: each case is shaded by a pipeline specialized to it (the same colours, cheaper on CPU
+  // devices).
   struct ShadeInput {
     std::span<const glm::vec4> positions, ddx, ddy, normals;
-    std::span<const uint8_t> needs_blend;
+    std::span<const TriangleCase> cases;
     bool lit = true;
     bool mip0 = false;                                                   // level 0 only
     glm::vec3 camera_position{0.0f}, light_direction{0.0f, 1.0f, 0.0f};  // object space

@@ -467,6 +467,48 @@ ThinPartBlend mapPointBlend(const PolycellTables& tables, const glm::dvec3& obje
   return blendThrough(tables, object_position, normal, true);
 }
 
+namespace {
+
+// The lattice vertices whose cells a triangle's points may map through: its box of mapped
+// positions in grid units, and the vertices nearest to any point of it.
+class TriangleCells {
+ public:
+  // Rounding in the interpolation and the include's float grid coordinates: a margin, in cubes.
+  static constexpr double kMargin = 1e-3;
+  struct Box {
+    glm::dvec3 low, high;  // grid coordinates; not finite where a position is not
+    glm::ivec3 from, to;   // lattice vertices, inclusive, clamped to the lattice
+  };
+  explicit TriangleCells(const PolycellTables& tables)
+      : origin_(tables.uniforms.origin),
+        inverse_size_(double(tables.uniforms.origin.w)),
+        last_(glm::ivec3(tables.uniforms.lattice) - 1) {}
+  Box box(std::span<const glm::vec3> positions, const glm::uvec3& triangle) const {
+    Box b{glm::dvec3(std::numeric_limits<double>::infinity()),
+          glm::dvec3(-std::numeric_limits<double>::infinity()), glm::ivec3(0), glm::ivec3(-1)};
+    for (int corner = 0; corner < 3; ++corner) {
+      const glm::dvec3 g = (glm::dvec3(positions[triangle[corner]]) - origin_) * inverse_size_;
+      b.low = glm::min(b.low, g);
+      b.high = glm::max(b.high, g);
+    }
+    if (!(std::isfinite(b.low.x + b.low.y + b.low.z) &&
+          std::isfinite(b.high.x + b.high.y + b.high.z)))
+      return b;  // no vertices (from > to)
+    // Clamped in double first: the conversion of a far-off value would be undefined.
+    const glm::dvec3 lowest(0.0), highest(last_);
+    b.from = glm::ivec3(glm::clamp(glm::floor(b.low + 0.5 - kMargin), lowest, highest));
+    b.to = glm::ivec3(glm::clamp(glm::floor(b.high + 0.5 + kMargin), lowest, highest));
+    return b;
+  }
+
+ private:
+  glm::dvec3 origin_;
+  double inverse_size_;
+  glm::ivec3 last_;
+};
+
+}  // namespace
+
 std::vector<uint8_t> thinPartTriangles(const PolycellTables& tables, const Mesh& mesh,
                                        std::span<const glm::vec3> mapped_positions) {
   const std::span<const glm::vec3> positions =
@@ -474,23 +516,13 @@ std::vector<uint8_t> thinPartTriangles(const PolycellTables& tables, const Mesh&
   if (positions.size() != mesh.positions.size())
     throw Error("thinPartTriangles: " + std::to_string(positions.size()) +
                 " mapped positions for " + std::to_string(mesh.positions.size()) + " vertices");
-  const gpu::PolytileUniforms& u = tables.uniforms;
   const std::vector<glm::vec3> normals = vertexNormals(mesh);
-  const glm::dvec3 origin(u.origin);
-  const double inverse_size = double(u.origin.w);
-  const glm::ivec3 last = glm::ivec3(u.lattice) - 1;
-  // Rounding in the interpolation and the include's float grid coordinates: a margin, in cubes.
-  constexpr double kMargin = 1e-3;
+  const TriangleCells cells_of(tables);
   std::vector<uint8_t> needs(mesh.triangles.size(), 0);
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
     const glm::uvec3 triangle = mesh.triangles[t];
-    glm::dvec3 low(std::numeric_limits<double>::infinity()),
-        high(-std::numeric_limits<double>::infinity());
-    for (int corner = 0; corner < 3; ++corner) {
-      const glm::dvec3 g = (glm::dvec3(positions[triangle[corner]]) - origin) * inverse_size;
-      low = glm::min(low, g);
-      high = glm::max(high, g);
-    }
+    const TriangleCells::Box box = cells_of.box(positions, triangle);
+    const glm::dvec3 low = box.low, high = box.high;
     // The interpolated normal n = sum w_i n_i (unit n_i, w_i >= 0) is at least sqrt(c) long, c
     // the least dot product of two corners' normals; so dot(d, n) / |n| >= -kPolytileAwayNear
     // holds inside wherever every corner has dot(d, n_i) >= -kPolytileAwayNear sqrt(c).
@@ -511,10 +543,7 @@ std::vector<uint8_t> thinPartTriangles(const PolycellTables& tables, const Mesh&
     }
     // A margin for the float interpolation and normalization.
     const double least_facing = -double(gpu::kPolytileAwayNear) * std::sqrt(least_dot) + 1e-3;
-    const glm::ivec3 from =
-        glm::clamp(glm::ivec3(glm::floor(low + 0.5 - kMargin)), glm::ivec3(0), last);
-    const glm::ivec3 to =
-        glm::clamp(glm::ivec3(glm::floor(high + 0.5 + kMargin)), glm::ivec3(0), last);
+    const glm::ivec3 from = box.from, to = box.to;
     for (int z = from.z; z <= to.z && !needs[t]; ++z)
       for (int y = from.y; y <= to.y && !needs[t]; ++y)
         for (int x = from.x; x <= to.x && !needs[t]; ++x) {
@@ -538,7 +567,7 @@ std::vector<uint8_t> thinPartTriangles(const PolycellTables& tables, const Mesh&
             // the normal, and a normal short of facing the face (the cosine then exceeds the
             // corners' least, as |n| <= 1).
             const bool slab = (record[1] >> (gpu::kPolytileSlabShift + facelet.direction)) & 1u;
-            const double band_edge = 0.5 - double(gpu::kPolytileSlabBand) - kMargin;
+            const double band_edge = 0.5 - double(gpu::kPolytileSlabBand) - TriangleCells::kMargin;
             const double plane = double(cell[axis]);
             const bool reaches_band = facelet_normal > 0.0 ? low[axis] < plane - band_edge
                                                            : high[axis] > plane + band_edge;
@@ -547,6 +576,34 @@ std::vector<uint8_t> thinPartTriangles(const PolycellTables& tables, const Mesh&
         }
   }
   return needs;
+}
+
+std::vector<TriangleCase> triangleCases(const PolycellTables& tables, const Mesh& mesh,
+                                        std::span<const glm::vec3> mapped_positions) {
+  const std::vector<uint8_t> thin_parts = thinPartTriangles(tables, mesh, mapped_positions);
+  const std::span<const glm::vec3> positions =
+      mapped_positions.empty() ? std::span<const glm::vec3>(mesh.positions) : mapped_positions;
+  const TriangleCells cells_of(tables);
+  std::vector<TriangleCase> cases(mesh.triangles.size(), TriangleCase::ThinPart);
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    if (thin_parts[t]) continue;
+    const TriangleCells::Box box = cells_of.box(positions, mesh.triangles[t]);
+    bool flat = true, direct = true;
+    for (int z = box.from.z; z <= box.to.z && direct; ++z)
+      for (int y = box.from.y; y <= box.to.y && direct; ++y)
+        for (int x = box.from.x; x <= box.to.x && direct; ++x) {
+          const uint32_t* record = recordOf(tables, glm::ivec3(x, y, z));
+          if (record == nullptr) continue;  // unmapped in every case
+          const uint32_t kind = (record[0] >> gpu::kPolytileKindShift) & 3u;
+          const auto cell_class = CellClass(record[0] & gpu::kPolytileConfigClassMask);
+          direct = kind == gpu::kPolytileKindDirect && cell_class != CellClass::Stair6b;
+          flat = flat && cell_class == CellClass::Flat4b;
+        }
+    cases[t] = !direct ? TriangleCase::AnyCells
+               : flat  ? TriangleCase::FlatCells
+                       : TriangleCase::DirectCells;
+  }
+  return cases;
 }
 
 PolycellPoint mapPoint(const PolycellTables& tables, const glm::dvec3& object_position,

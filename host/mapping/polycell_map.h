@@ -118,6 +118,24 @@ PolycellPoint mapSurfacePoint(const PolycellTables& tables, const glm::dvec3& ob
 std::vector<uint8_t> thinPartTriangles(const PolycellTables& tables, const Mesh& mesh,
                                        std::span<const glm::vec3> mapped_positions = {});
 
+// What the polycell modes' shader must do for a triangle's fragments, cheapest first: a
+// renderer draws each case with a pipeline specialized to it (render_polytile.frag's
+// kThinParts and kCells), which a CPU device runs without the other cases' code.
+enum class TriangleCase : uint8_t {
+  FlatCells = 0,    // every cell reached is a direct record of a Flat4b cell: an orthographic
+                    // projection (gpu::kPolytileCellsFlat)
+  DirectCells = 1,  // direct records, no Stair6b cell (gpu::kPolytileCellsDirect)
+  AnyCells = 2,     // fallbacks or Stair6b cells too, but no thin-part blend
+  ThinPart = 3,     // the thin-part blend may weigh the cell across (thinPartTriangles)
+};
+inline constexpr int kTriangleCaseCount = 4;
+
+// Per triangle of `mesh`, its case: ThinPart where thinPartTriangles says 1, else by the
+// records of every cell its box of `mapped_positions` (empty: the mesh's positions) reaches,
+// the cells polytileMap may read for a point inside the triangle (the same box and margin).
+std::vector<TriangleCase> triangleCases(const PolycellTables& tables, const Mesh& mesh,
+                                        std::span<const glm::vec3> mapped_positions = {});
+
 // Texture coordinate in the stored tile image (gutters included) of stored tile coordinates,
 // pinned to the circle of gpu::kPolytileCornerRadius texels around a tile corner within it
 // (polytileStoredTexcoord).

@@ -62,7 +62,7 @@ Image renderDeferred(Renderer& renderer, GpuPolycellMapper& mapper, const Mesh& 
   input.ddx = gbuffer.ddx;
   input.ddy = gbuffer.ddy;
   input.normals = gbuffer.normal;
-  input.needs_blend = gbuffer.needs_blend;
+  input.cases = gbuffer.cases;
   input.lit = options.lit;
   input.mip0 = !options.mipmaps;
   input.camera_position = glm::vec3(view.eye);
@@ -138,7 +138,7 @@ RenderViewResult renderView(gpu::Context& context, const Mesh& input_mesh,
                                  !options.raw_positions && !asset.polycube_positions.empty();
   if (result.optimized_coordinates) renderer.setPolytilePositions(asset.polycube_positions);
   if (tables && options.shader != RenderShader::Polycube)
-    renderer.setThinPartTriangles(thinPartTriangles(
+    renderer.setTriangleCases(triangleCases(
         *tables, mesh,
         result.optimized_coordinates ? std::span<const glm::vec3>(asset.polycube_positions)
                                      : std::span<const glm::vec3>()));

@@ -13,30 +13,30 @@ namespace polytile {
 std::vector<glm::vec4> shadeCoveredPixels(
     const gpu::Context& context, std::span<const glm::vec4> positions,
     std::span<const glm::vec4> ddx, std::span<const glm::vec4> ddy,
-    std::span<const glm::vec4> normals, std::span<const uint8_t> needs_blend, size_t max_pixels,
+    std::span<const glm::vec4> normals, std::span<const TriangleCase> cases, size_t max_pixels,
     const std::function<void(const ShadeSubmission&)>& submit) {
-  if (!needs_blend.empty() && needs_blend.size() != positions.size())
-    throw Error("shadeCoveredPixels: " + std::to_string(needs_blend.size()) +
-                " thin-part flags for " + std::to_string(positions.size()) + " pixels");
+  if (!cases.empty() && cases.size() != positions.size())
+    throw Error("shadeCoveredPixels: " + std::to_string(cases.size()) + " triangle cases for " +
+                std::to_string(positions.size()) + " pixels");
+  const auto case_of = [&](size_t i) { return cases.empty() ? TriangleCase::ThinPart : cases[i]; };
   // Only the covered pixels, packed: the pass's cost follows the mesh's pixels, as the forward
-  // shader's does, not the image's. Those that cannot need the blend come first.
+  // shader's does, not the image's. Grouped by case, cheapest first.
   std::vector<uint32_t> covered;
-  for (int blend = 0; blend < 2; ++blend)
+  std::vector<size_t> group_ends;
+  for (int c = 0; c < kTriangleCaseCount; ++c) {
     for (size_t i = 0; i < positions.size(); ++i)
-      if (positions[i].w >= 0.5f && (needs_blend.empty() || needs_blend[i] != 0) == (blend == 1))
-        covered.push_back(uint32_t(i));
-  const size_t no_blend =
-      needs_blend.empty() ? 0
-                          : size_t(std::count_if(covered.begin(), covered.end(),
-                                                 [&](uint32_t i) { return needs_blend[i] == 0; }));
+      if (positions[i].w >= 0.5f && case_of(i) == TriangleCase(c)) covered.push_back(uint32_t(i));
+    group_ends.push_back(covered.size());
+  }
   std::vector<glm::vec4> colours(positions.size(), glm::vec4(0.0f));
   // The packed pixels are the texels of one view: within the device's texel limit.
   const size_t per_submission =
       std::max<size_t>(1, std::min<size_t>(max_pixels, context.limits().maxTexelBufferElements /
                                                            gpu::kShadeTexelsPerPixel));
+  int group = 0;
   for (size_t start = 0; start < covered.size();) {
-    const size_t group_end = start < no_blend ? no_blend : covered.size();
-    const uint32_t count = uint32_t(std::min(per_submission, group_end - start));
+    while (group_ends[size_t(group)] <= start) ++group;
+    const uint32_t count = uint32_t(std::min(per_submission, group_ends[size_t(group)] - start));
     const VkDeviceSize input_bytes =
         VkDeviceSize(count) * gpu::kShadeTexelsPerPixel * sizeof(glm::vec4);
     const gpu::Buffer input(context, input_bytes, gpu::MemoryDomain::Upload,
@@ -48,7 +48,7 @@ std::vector<glm::vec4> shadeCoveredPixels(
         context.device(), input.get(), VK_FORMAT_R32G32B32A32_SFLOAT, input_bytes);
     const gpu::Buffer out(context, VkDeviceSize(count) * sizeof(glm::vec4),
                           gpu::MemoryDomain::Readback);
-    submit({view.get(), out.get(), count, start >= no_blend});
+    submit({view.get(), out.get(), count, TriangleCase(group)});
     const auto* shaded = reinterpret_cast<const glm::vec4*>(out.mapped());
     for (uint32_t k = 0; k < count; ++k) colours[covered[start + k]] = shaded[k];
     start += count;

@@ -12,30 +12,31 @@
 #include <vulkan/vulkan.h>
 #include <glm/glm.hpp>
 
+#include "mapping/polycell_map.h"
 #include "vk/context.h"
 
 namespace polytile {
 
 // One submission's buffers: `count` packed pixels as kShadeTexelsPerPixel RGBA32F texels each
 // (a uniform texel buffer view), and room for their `count` vec4 colours (a storage buffer
-// the host reads back); `needs_blend`: whether these pixels may need the thin-part blend (a
-// submission holds only one kind).
+// the host reads back); `triangle_case`: the case of these pixels' triangles (a submission
+// holds one case).
 struct ShadeSubmission {
   VkBufferView input = VK_NULL_HANDLE;
   VkBuffer colours = VK_NULL_HANDLE;
   uint32_t count = 0;
-  bool needs_blend = true;
+  TriangleCase triangle_case = TriangleCase::ThinPart;
 };
 
 // Shades the covered pixels (positions' w >= 0.5) of the G-buffer planes, which have one entry
 // per pixel, at most `max_pixels` per submission: `submit` records and runs each one and
-// returns when the colours are written. `needs_blend` (one per pixel, or empty: every pixel
-// may) splits the pixels whose triangles cannot need the thin-part blend (GBuffer::needs_blend)
-// into submissions of their own, first. Returns the colours per pixel, zeros where uncovered.
+// returns when the colours are written. `cases` (GBuffer::cases: one per pixel, or empty:
+// every pixel ThinPart) groups the pixels by their triangles' case, cheapest first, each group
+// in submissions of its own. Returns the colours per pixel, zeros where uncovered.
 std::vector<glm::vec4> shadeCoveredPixels(
     const gpu::Context& context, std::span<const glm::vec4> positions,
     std::span<const glm::vec4> ddx, std::span<const glm::vec4> ddy,
-    std::span<const glm::vec4> normals, std::span<const uint8_t> needs_blend, size_t max_pixels,
+    std::span<const glm::vec4> normals, std::span<const TriangleCase> cases, size_t max_pixels,
     const std::function<void(const ShadeSubmission&)>& submit);
 
 }  // namespace polytile

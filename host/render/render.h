@@ -21,6 +21,7 @@ namespace gpu {
 class Context;
 }
 class PolycellResources;
+enum class TriangleCase : uint8_t;  // mapping/polycell_map.h
 
 enum class ShadingMode {
   Plain,      // object-space planar projection on the bounding box's largest plane, one fetch:
@@ -93,10 +94,9 @@ struct GBuffer {
                                     // (dFdxFine, dFdyFine), w = 0
   std::vector<glm::vec4> normal;    // xyz: unit object-space normal (16-bit float), w = 1
   std::vector<uint8_t> coverage;    // 1 where the mesh covers the pixel centre, else 0
-  // 1 where the pixel's triangle may need the thin-part blend (every covered pixel unless
-  // Renderer::setThinPartTriangles says otherwise), else 0: the shade's split
-  // (GpuPolycellMapper::ShadeInput::needs_blend).
-  std::vector<uint8_t> needs_blend;
+  // The case of the pixel's triangle (Renderer::setTriangleCases; ThinPart without it and on
+  // uncovered pixels), for the shade's split (GpuPolycellMapper::ShadeInput::cases).
+  std::vector<TriangleCase> cases;
   double gpu_ms = 0;                // GPU time of the pass (0 without timestamps)
 };
 
@@ -144,13 +144,14 @@ class Renderer {
   // Copied to the device (waits). An empty span returns to the raw positions. Throws
   // polytile::Error when the count is not the mesh's vertex count or a value is not finite.
   void setPolytilePositions(std::span<const glm::vec3> positions);
-  // Per triangle, 1 where the polycell modes' thin-part blend may weigh the cell across
-  // (thinPartTriangles of the tables and positions drawn); the others are drawn first, with a
-  // pipeline that maps through one cell (the same image, cheaper on CPU devices), except with
-  // MSAA; the G-buffer marks their pixels (GBuffer::needs_blend) for the deferred shade. Empty:
-  // every triangle with the blend (the default). Throws polytile::Error on a size other than the
-  // mesh's triangles.
-  void setThinPartTriangles(std::span<const uint8_t> needs_blend);
+  // Per triangle, its TriangleCase (triangleCases of the tables and positions drawn): the
+  // polycell modes draw each case with a pipeline specialized to it, cheapest first (the same
+  // image; markedly faster on CPU devices), except with MSAA, whose pixel centres may lie
+  // outside their triangle; the G-buffer marks each pixel's case (GBuffer::cases) for the
+  // deferred shade. Empty: every triangle ThinPart, the pipeline that handles everything (the
+  // default). Throws polytile::Error on a size other than the mesh's triangles or a value that
+  // is no TriangleCase.
+  void setTriangleCases(std::span<const TriangleCase> cases);
 
   // The G-buffer pass for options.width x options.height with options.camera (the mode,
   // lighting, texture and frames are ignored; msaa must be 1). Throws like render().

@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstring>
@@ -12,6 +13,7 @@
 #include <glm/gtc/packing.hpp>
 
 #include "mapping/polycell_gpu.h"
+#include "mapping/polycell_map.h"
 #include "render/deferred_shade.h"
 #include "render/render.h"
 #include "render/render_setup.h"
@@ -208,15 +210,20 @@ struct Targets {
 
 }  // namespace
 
+namespace {
+using CasePipelines = std::array<VkPipeline, kTriangleCaseCount>;  // by TriangleCase
+using CaseCounts = std::array<uint32_t, kTriangleCaseCount>;
+}  // namespace
+
 struct Renderer::Impl {
   gpu::Context& context;
   Bounds bounds;
   uint32_t vertex_count = 0;
   uint32_t index_count = 0;
-  // The mesh's triangles, and how many of them (first in the index buffer) the polycell modes
-  // draw without the thin-part blend (setThinPartTriangles).
+  // The mesh's triangles, and how many of each TriangleCase the index buffer holds, in case
+  // order (setTriangleCases; without it every triangle is ThinPart).
   std::vector<glm::uvec3> triangles;
-  uint32_t no_blend_triangles = 0;
+  CaseCounts case_triangles{};
   bool has_texture = false;
 
   gpu::Buffer vertices, indices, uniforms;  // vertices: vertex_count positions, then normals
@@ -236,7 +243,8 @@ struct Renderer::Impl {
   // Keyed by pass, mode, samples and, for the polycell modes, level 0 only and the thin-part
   // blend (specialization constants, as the view is: a CPU device runs every branch a shader
   // has).
-  std::map<std::tuple<Pass, ShadingMode, VkSampleCountFlagBits, bool, bool>, gpu::UniquePipeline>
+  std::map<std::tuple<Pass, ShadingMode, VkSampleCountFlagBits, bool, TriangleCase>,
+           gpu::UniquePipeline>
       pipelines;
   std::unique_ptr<Targets> targets;
   // The baselines' deferred shade (shadeGBuffer, shaders/shade_baseline.comp.glsl), a pass per
@@ -248,26 +256,28 @@ struct Renderer::Impl {
   // Throws polytile::Error when the device cannot render `options` in `pass`.
   void checkDevice(Pass pass, const RenderOptions& options, const char* what) const;
   VkRenderPass renderPass(Pass pass, VkSampleCountFlagBits samples);
+  // For the polycell modes and the G-buffer, specialized to `triangle_case`.
   VkPipeline pipeline(Pass pass, ShadingMode mode, VkSampleCountFlagBits samples,
-                      bool level0 = false, bool thin_parts = true);
+                      bool level0 = false, TriangleCase triangle_case = TriangleCase::ThinPart);
+  // The pipeline of each case (all `pipeline(...)` alike unless the cases are split).
+  CasePipelines casePipelines(Pass pass, ShadingMode mode, VkSampleCountFlagBits samples,
+                              bool level0, bool split);
   Targets& ensureTargets(Pass pass, uint32_t width, uint32_t height, VkSampleCountFlagBits samples);
   void writeUniforms(const RenderOptions& options);
   // Submits `frames` renders of the prepared targets, the last one read back; returns the
   // GPU time of each (empty without timestamps).
-  std::vector<double> draw(Pass pass, VkPipeline pipeline, VkDescriptorSet set,
+  std::vector<double> draw(Pass pass, const CasePipelines& pipelines, VkDescriptorSet set,
                            std::span<const VkClearValue> clear_values, int frames,
-                           bool polycell_set = false,
-                           VkPipeline no_blend_pipeline = VK_NULL_HANDLE);
-  // One frame's render pass (between two timestamps when the queue has them). With
-  // `no_blend_pipeline`, the first no_blend_triangles are drawn with it.
-  void recordPass(VkCommandBuffer command_buffer, Pass pass, VkPipeline pipeline,
+                           bool polycell_set = false);
+  // One frame's render pass (between two timestamps when the queue has them): each case's
+  // triangles with its pipeline.
+  void recordPass(VkCommandBuffer command_buffer, Pass pass, const CasePipelines& pipelines,
                   VkDescriptorSet set, std::span<const VkClearValue> clear_values,
-                  bool polycell_set, VkPipeline no_blend_pipeline = VK_NULL_HANDLE);
+                  bool polycell_set);
   void uploadIndices(std::span<const glm::uvec3> ordered);
   // The checks, pipeline, targets, uniforms and clear values of a forward render.
   struct ForwardFrame {
-    VkPipeline pipeline = VK_NULL_HANDLE;
-    VkPipeline no_blend_pipeline = VK_NULL_HANDLE;  // for the first no_blend_triangles
+    CasePipelines pipelines{};
     VkDescriptorSet set = VK_NULL_HANDLE;
     VkClearValue clear_values[3]{};
     uint32_t clear_count = 2;
@@ -288,6 +298,7 @@ Renderer::Impl::Impl(gpu::Context& context_in, const Mesh& mesh, const Image& te
   vertex_count = uint32_t(mesh.positions.size());
   index_count = uint32_t(mesh.triangles.size() * 3);
   triangles = mesh.triangles;
+  case_triangles[size_t(TriangleCase::ThinPart)] = uint32_t(mesh.triangles.size());
   const VkDevice device = context.device();
   const VkPhysicalDeviceLimits& limits = context.limits();
 
@@ -518,13 +529,13 @@ VkRenderPass Renderer::Impl::renderPass(Pass pass, VkSampleCountFlagBits samples
 }
 
 VkPipeline Renderer::Impl::pipeline(Pass pass, ShadingMode mode, VkSampleCountFlagBits samples,
-                                    bool level0, bool thin_parts) {
+                                    bool level0, TriangleCase triangle_case) {
   if (pass == Pass::GBuffer) mode = ShadingMode::Triplanar;  // one G-buffer pipeline
   const bool polycell_shader = pass == Pass::Forward && isPolycellMode(mode);
   level0 = level0 && polycell_shader;
-  // The G-buffer marks the pixels of the triangles that cannot need the blend, for the shade.
-  thin_parts = thin_parts || !(polycell_shader || pass == Pass::GBuffer);
-  gpu::UniquePipeline& pipeline = pipelines[{pass, mode, samples, level0, thin_parts}];
+  // The G-buffer marks its pixels' cases, for the shade.
+  if (!(polycell_shader || pass == Pass::GBuffer)) triangle_case = TriangleCase::ThinPart;
+  gpu::UniquePipeline& pipeline = pipelines[{pass, mode, samples, level0, triangle_case}];
   if (!pipeline) {
     const VkVertexInputBindingDescription bindings[kVertexBindingCount] = {
         {kPositionBinding, sizeof(glm::vec3), VK_VERTEX_INPUT_RATE_VERTEX},
@@ -535,11 +546,13 @@ VkPipeline Renderer::Impl::pipeline(Pass pass, ShadingMode mode, VkSampleCountFl
         {gpu::kRenderNormalLocation, kNormalBinding, VK_FORMAT_R32G32B32_SFLOAT, 0},
         {gpu::kRenderPolytilePositionLocation, kPolytilePositionBinding, VK_FORMAT_R32G32B32_SFLOAT,
          0}};
-    // render_polytile.frag's specialization constants: the view, level 0 only, the blend.
-    const uint32_t polycell_constants[3] = {polycellView(mode), level0 ? 1u : 0u,
-                                            thin_parts ? 1u : 0u};
-    // render_gbuffer.frag's: the blend.
-    const uint32_t gbuffer_constants[1] = {thin_parts ? 1u : 0u};
+    // render_polytile.frag's specialization constants: the view, level 0 only, the blend, the
+    // cells (TriangleCase's first three values are kPolytileCells*'s).
+    const uint32_t polycell_constants[4] = {
+        polycellView(mode), level0 ? 1u : 0u, triangle_case == TriangleCase::ThinPart ? 1u : 0u,
+        std::min(uint32_t(triangle_case), gpu::kPolytileCellsAny)};
+    // render_gbuffer.frag's: the case.
+    const uint32_t gbuffer_constants[1] = {uint32_t(triangle_case)};
     pipeline = gpu::createMeshPipeline(
         context,
         {.vertex_shader = "render_mesh.vert",
@@ -652,9 +665,8 @@ void Renderer::Impl::writeUniforms(const RenderOptions& options) {
 }
 
 void Renderer::Impl::recordPass(VkCommandBuffer command_buffer, Pass pass,
-                                VkPipeline pipeline_handle, VkDescriptorSet set,
-                                std::span<const VkClearValue> clear_values, bool polycell_set,
-                                VkPipeline no_blend_pipeline) {
+                                const CasePipelines& case_pipelines, VkDescriptorSet set,
+                                std::span<const VkClearValue> clear_values, bool polycell_set) {
   const Targets& target = *targets;
   timer.begin(command_buffer);
   auto begin = gpu::makeInfo<VkRenderPassBeginInfo>(VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO);
@@ -674,7 +686,6 @@ void Renderer::Impl::recordPass(VkCommandBuffer command_buffer, Pass pass,
       0, VkDeviceSize(vertex_count) * sizeof(glm::vec3), 0};
   vkCmdBindVertexBuffers(command_buffer, 0, kVertexBindingCount, vertex_buffers, vertex_offsets);
   vkCmdBindIndexBuffer(command_buffer, indices.get(), 0, VK_INDEX_TYPE_UINT32);
-  vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_handle);
   if (polycell_set) {
     const VkDescriptorSet sets[2] = {set, polycell->set()};
     vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_GRAPHICS, polycell_layout.get(),
@@ -683,29 +694,35 @@ void Renderer::Impl::recordPass(VkCommandBuffer command_buffer, Pass pass,
     vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_layout.get(),
                             gpu::kRenderSet, 1, &set, 0, nullptr);
   }
-  uint32_t first_index = 0;
-  if (no_blend_pipeline != VK_NULL_HANDLE && no_blend_triangles > 0) {
-    vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_GRAPHICS, no_blend_pipeline);
-    first_index = 3 * no_blend_triangles;
-    vkCmdDrawIndexed(command_buffer, first_index, 1, 0, 0, 0);
-    vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_handle);
+  // Each case's triangles with its pipeline; neighbours that share one in a single draw.
+  uint32_t first_triangle = 0;
+  for (int c = 0; c < kTriangleCaseCount;) {
+    uint32_t count = 0;
+    int next = c;
+    for (; next < kTriangleCaseCount && case_pipelines[size_t(next)] == case_pipelines[size_t(c)];
+         ++next)
+      count += case_triangles[size_t(next)];
+    if (count > 0) {
+      vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_GRAPHICS, case_pipelines[size_t(c)]);
+      vkCmdDrawIndexed(command_buffer, 3 * count, 1, 3 * first_triangle, 0, 0);
+    }
+    first_triangle += count;
+    c = next;
   }
-  if (first_index < index_count)
-    vkCmdDrawIndexed(command_buffer, index_count - first_index, 1, first_index, 0, 0);
   vkCmdEndRenderPass(command_buffer);
   timer.end(command_buffer);
 }
 
-std::vector<double> Renderer::Impl::draw(Pass pass, VkPipeline pipeline_handle, VkDescriptorSet set,
+std::vector<double> Renderer::Impl::draw(Pass pass, const CasePipelines& case_pipelines,
+                                         VkDescriptorSet set,
                                          std::span<const VkClearValue> clear_values, int frames,
-                                         bool polycell_set, VkPipeline no_blend_pipeline) {
+                                         bool polycell_set) {
   Targets& target = *targets;
   std::vector<double> frame_ms;
   for (int frame = 0; frame < frames; ++frame) {
     const bool read_back = frame == frames - 1;
     context.submitAndWait([&](VkCommandBuffer command_buffer) {
-      recordPass(command_buffer, pass, pipeline_handle, set, clear_values, polycell_set,
-                 no_blend_pipeline);
+      recordPass(command_buffer, pass, case_pipelines, set, clear_values, polycell_set);
       if (!read_back) return;
       for (size_t i = 0; i < target.read_images.size(); ++i) {
         VkBufferImageCopy copy{};
@@ -795,26 +812,44 @@ void Renderer::Impl::uploadIndices(std::span<const glm::uvec3> ordered) {
   });
 }
 
-void Renderer::setThinPartTriangles(std::span<const uint8_t> needs_blend) {
+void Renderer::setTriangleCases(std::span<const TriangleCase> cases) {
   Impl& impl = *impl_;
-  if (needs_blend.empty()) {
-    if (impl.no_blend_triangles > 0) impl.uploadIndices(impl.triangles);
-    impl.no_blend_triangles = 0;
+  const bool was_split =
+      impl.case_triangles[size_t(TriangleCase::ThinPart)] != impl.triangles.size();
+  if (cases.empty()) {
+    if (was_split) impl.uploadIndices(impl.triangles);
+    impl.case_triangles = {};
+    impl.case_triangles[size_t(TriangleCase::ThinPart)] = uint32_t(impl.triangles.size());
     return;
   }
-  if (needs_blend.size() != impl.triangles.size())
-    throw Error("setThinPartTriangles: " + std::to_string(needs_blend.size()) +
-                " flags for a mesh of " + std::to_string(impl.triangles.size()) +
-                " triangles (one per triangle, or none)");
+  if (cases.size() != impl.triangles.size())
+    throw Error("setTriangleCases: " + std::to_string(cases.size()) + " cases for a mesh of " +
+                std::to_string(impl.triangles.size()) + " triangles (one per triangle, or none)");
+  CaseCounts counts{};
+  for (TriangleCase c : cases) {
+    if (uint32_t(c) >= uint32_t(kTriangleCaseCount))
+      throw Error("setTriangleCases: case " + std::to_string(int(c)) + " is not a TriangleCase");
+    ++counts[size_t(c)];
+  }
   std::vector<glm::uvec3> ordered;
   ordered.reserve(impl.triangles.size());
-  for (size_t t = 0; t < impl.triangles.size(); ++t)
-    if (!needs_blend[t]) ordered.push_back(impl.triangles[t]);
-  const uint32_t no_blend = uint32_t(ordered.size());
-  for (size_t t = 0; t < impl.triangles.size(); ++t)
-    if (needs_blend[t]) ordered.push_back(impl.triangles[t]);
+  for (int c = 0; c < kTriangleCaseCount; ++c)
+    for (size_t t = 0; t < impl.triangles.size(); ++t)
+      if (cases[t] == TriangleCase(c)) ordered.push_back(impl.triangles[t]);
   impl.uploadIndices(ordered);
-  impl.no_blend_triangles = no_blend;
+  impl.case_triangles = counts;
+}
+
+CasePipelines Renderer::Impl::casePipelines(Pass pass, ShadingMode mode,
+                                            VkSampleCountFlagBits samples, bool level0,
+                                            bool split) {
+  CasePipelines made;
+  made.fill(pipeline(pass, mode, samples, level0, TriangleCase::ThinPart));
+  if (split)
+    for (int c = 0; c < kTriangleCaseCount - 1; ++c)
+      if (case_triangles[size_t(c)] > 0)
+        made[size_t(c)] = pipeline(pass, mode, samples, level0, TriangleCase(c));
+  return made;
 }
 
 Renderer::Impl::ForwardFrame Renderer::Impl::prepareForward(const RenderOptions& options,
@@ -830,12 +865,10 @@ Renderer::Impl::ForwardFrame Renderer::Impl::prepareForward(const RenderOptions&
     throw Error(std::string(what) + ": ShadingMode::" + modeName(options.mode) +
                 " samples a texture, and this Renderer was made without one");
   const auto samples = VkSampleCountFlagBits(options.msaa);
-  frame.pipeline = pipeline(Pass::Forward, options.mode, samples, !options.mipmaps);
-  // The triangles that cannot need the blend take the pipeline without it; not with MSAA,
-  // whose pixel centres may lie outside the triangle.
-  if (frame.polycell_set && no_blend_triangles > 0 && samples == VK_SAMPLE_COUNT_1_BIT)
-    frame.no_blend_pipeline =
-        pipeline(Pass::Forward, options.mode, samples, !options.mipmaps, false);
+  // Each case's triangles take their own pipeline; not with MSAA, whose pixel centres may lie
+  // outside the triangle.
+  frame.pipelines = casePipelines(Pass::Forward, options.mode, samples, !options.mipmaps,
+                                  frame.polycell_set && samples == VK_SAMPLE_COUNT_1_BIT);
   ensureTargets(Pass::Forward, uint32_t(options.width), uint32_t(options.height), samples);
   writeUniforms(options);
   frame.set = options.mipmaps ? mip_set : level0_set;
@@ -851,9 +884,9 @@ Renderer::Impl::ForwardFrame Renderer::Impl::prepareForward(const RenderOptions&
 RenderResult Renderer::render(const RenderOptions& options) {
   const Impl::ForwardFrame frame = impl_->prepareForward(options, "render");
   RenderResult result;
-  result.gpu_frame_ms = impl_->draw(Pass::Forward, frame.pipeline, frame.set,
+  result.gpu_frame_ms = impl_->draw(Pass::Forward, frame.pipelines, frame.set,
                                     std::span(frame.clear_values, frame.clear_count),
-                                    options.frames, frame.polycell_set, frame.no_blend_pipeline);
+                                    options.frames, frame.polycell_set);
   result.image = {options.width, options.height,
                   std::vector<uint8_t>(size_t(options.width) * size_t(options.height) * 4)};
   std::memcpy(result.image.rgba.data(), impl_->targets->readback.mapped(), result.image.rgba.size());
@@ -862,9 +895,8 @@ RenderResult Renderer::render(const RenderOptions& options) {
 
 VkImage Renderer::recordRender(VkCommandBuffer command_buffer, const RenderOptions& options) {
   const Impl::ForwardFrame frame = impl_->prepareForward(options, "recordRender");
-  impl_->recordPass(command_buffer, Pass::Forward, frame.pipeline, frame.set,
-                    std::span(frame.clear_values, frame.clear_count), frame.polycell_set,
-                    frame.no_blend_pipeline);
+  impl_->recordPass(command_buffer, Pass::Forward, frame.pipelines, frame.set,
+                    std::span(frame.clear_values, frame.clear_count), frame.polycell_set);
   return impl_->targets->colour.back().image();
 }
 
@@ -877,18 +909,14 @@ GBuffer Renderer::renderGBuffer(const RenderOptions& options) {
                 "; the G-buffer holds one sample per pixel (use msaa 1)");
   impl_->checkDevice(Pass::GBuffer, options, "renderGBuffer");
   const uint32_t width = uint32_t(options.width), height = uint32_t(options.height);
-  const VkPipeline pipeline =
-      impl_->pipeline(Pass::GBuffer, ShadingMode::Triplanar, VK_SAMPLE_COUNT_1_BIT);
-  const VkPipeline no_blend_pipeline = impl_->no_blend_triangles > 0
-                                           ? impl_->pipeline(Pass::GBuffer, ShadingMode::Triplanar,
-                                                             VK_SAMPLE_COUNT_1_BIT, false, false)
-                                           : VK_NULL_HANDLE;
+  const CasePipelines case_pipelines = impl_->casePipelines(Pass::GBuffer, ShadingMode::Triplanar,
+                                                            VK_SAMPLE_COUNT_1_BIT, false, true);
   const Targets& target = impl_->ensureTargets(Pass::GBuffer, width, height, VK_SAMPLE_COUNT_1_BIT);
   impl_->writeUniforms(options);
   VkClearValue clear_values[gpu::kGBufferTargetCount + 1]{};  // zeros: uncovered
   clear_values[gpu::kGBufferTargetCount].depthStencil = {1.0f, 0};
-  const std::vector<double> frame_ms = impl_->draw(Pass::GBuffer, pipeline, impl_->mip_set,
-                                                   clear_values, 1, false, no_blend_pipeline);
+  const std::vector<double> frame_ms =
+      impl_->draw(Pass::GBuffer, case_pipelines, impl_->mip_set, clear_values, 1);
 
   GBuffer result;
   result.gpu_ms = frame_ms.empty() ? 0.0 : frame_ms.front();
@@ -913,10 +941,14 @@ GBuffer Renderer::renderGBuffer(const RenderOptions& options) {
     result.normal[i] = glm::unpackHalf4x16(packed);
   }
   result.coverage.resize(pixels);
-  result.needs_blend.resize(pixels);
+  result.cases.resize(pixels);
   for (size_t i = 0; i < pixels; ++i) {
     result.coverage[i] = result.position[i].w > 0.5f ? 1 : 0;
-    result.needs_blend[i] = result.coverage[i] && result.normal[i].w > 0.5f ? 1 : 0;
+    // The case, exact in 16-bit float; uncovered pixels ThinPart.
+    const float stored_case = result.normal[i].w;
+    result.cases[i] = result.coverage[i] && stored_case >= 0.0f && stored_case < 2.5f
+                          ? TriangleCase(uint8_t(stored_case + 0.5f))
+                          : TriangleCase::ThinPart;
     if (!result.coverage[i]) result.ddx[i] = result.ddy[i] = result.normal[i] = glm::vec4(0.0f);
     result.normal[i].w = result.coverage[i] ? 1.0f : 0.0f;
   }

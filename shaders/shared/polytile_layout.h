@@ -52,6 +52,13 @@ POLYTILE_CONSTANT uint kPolytileConfigComplementBit = 4u;
 POLYTILE_CONSTANT uint kPolytileConfigSymmetryShift = 5u;
 POLYTILE_CONSTANT uint kPolytileConfigFaceletShift = 14u;
 
+// The cells a shader's fragments map through (POLYTILE_CELLS, polytile_projection.glsl): a
+// renderer that knows them for a draw (triangleCases in host/mapping/polycell_map.h) narrows
+// the include to them, and a CPU device then runs only their code.
+POLYTILE_CONSTANT uint kPolytileCellsFlat = 0u;    // direct records of Flat4b cells
+POLYTILE_CONSTANT uint kPolytileCellsDirect = 1u;  // direct records, no Stair6b cell
+POLYTILE_CONSTANT uint kPolytileCellsAny = 2u;     // any record (the default)
+
 // A cell record is 4 words:
 //   x: bits 0..25 the configuration word of the cell whose projection is used (the target),
 //      bits 26..27 kind, bits 28..29 merge axis and bit 30 merge side (1 = the target is on
