@@ -64,10 +64,10 @@ static_assert(sizeof(ShadeConstants) == 40 && offsetof(ShadeConstants, camera_po
 struct GpuPolycellMapper::Impl {
   gpu::Context& context;
   VkDescriptorSet polycell_set;
-  // The polycell include's set is their set 1; a shade pass per TriangleCase, built on first
-  // use (shade_points.comp's kThinParts and kCells).
+  // The polycell include's set is their set 1. The shade has a pipeline per TriangleCase
+  // (shade_points.comp's kThinParts and kCells), built on first use.
   gpu::PointPass map_pass;
-  std::unique_ptr<gpu::PointPass> shade_passes[kTriangleCaseCount];
+  std::unique_ptr<gpu::PointPass> shade_pass;
   VkDescriptorSetLayout polycell_layout;
   double shade_gpu_ms = 0.0;     // of the last shade()
   double shade_submit_ms = 0.0;  // of the last shade()
@@ -76,18 +76,21 @@ struct GpuPolycellMapper::Impl {
         polycell_set(resources.set()),
         map_pass(c, "map_points.comp", kMapSet, resources.setLayout(), 1, 0),
         polycell_layout(resources.setLayout()) {}
-  gpu::PointPass& shadePass(TriangleCase triangle_case) {
-    std::unique_ptr<gpu::PointPass>& made = shade_passes[int(triangle_case)];
-    if (made) return *made;
-    const uint32_t values[2] = {triangle_case == TriangleCase::ThinPart ? 1u : 0u,
-                                std::min(uint32_t(triangle_case), gpu::kPolytileCellsAny)};
+  gpu::PointPass& shadePass() {
+    if (shade_pass) return *shade_pass;
+    uint32_t values[kTriangleCaseCount][2];
     const VkSpecializationMapEntry entries[2] = {{0, 0, sizeof(uint32_t)},
                                                  {1, sizeof(uint32_t), sizeof(uint32_t)}};
-    const VkSpecializationInfo specialization{2, entries, sizeof(values), values};
-    made =
-        std::make_unique<gpu::PointPass>(context, "shade_points.comp", kShadeSet, polycell_layout,
-                                         1, uint32_t(sizeof(ShadeConstants)), &specialization);
-    return *made;
+    VkSpecializationInfo specializations[kTriangleCaseCount];
+    for (int c = 0; c < kTriangleCaseCount; ++c) {
+      values[c][0] = TriangleCase(c) == TriangleCase::ThinPart ? 1u : 0u;
+      values[c][1] = std::min(uint32_t(c), gpu::kPolytileCellsAny);
+      specializations[c] = {2, entries, sizeof(values[c]), values[c]};
+    }
+    shade_pass = std::make_unique<gpu::PointPass>(
+        context, "shade_points.comp", kShadeSet, polycell_layout, 1,
+        uint32_t(sizeof(ShadeConstants)), std::span<const VkSpecializationInfo>(specializations));
+    return *shade_pass;
   }
   // Set 0 of map_points.comp (points, ids, values) and of shade_points.comp (the packed
   // G-buffer pixels, colours).
@@ -151,10 +154,13 @@ std::vector<glm::vec4> GpuPolycellMapper::shade(const ShadeInput& input) {
                                  glm::vec4(input.light_direction, 0.0f)};
   return shadeCoveredPixels(context, input.positions, input.ddx, input.ddy, input.normals,
                             input.cases, kMapBatch, [&](const ShadeSubmission& batch) {
-                              const auto times = impl_->shadePass(batch.triangle_case)
-                                                     .run(impl_->polycell_set, batch.input,
-                                                          std::span(&batch.colours, 1), batch.count,
-                                                          std::as_bytes(std::span(&constants, 1)));
+                              // Each case's pixels with its pipeline, in one submission.
+                              std::vector<gpu::PointPass::Range> ranges;
+                              for (uint32_t c = 0; c < uint32_t(kTriangleCaseCount); ++c)
+                                ranges.push_back({c, batch.case_begin[c], batch.case_begin[c + 1]});
+                              const auto times = impl_->shadePass().run(
+                                  impl_->polycell_set, batch.input, std::span(&batch.colours, 1),
+                                  ranges, std::as_bytes(std::span(&constants, 1)));
                               impl_->shade_gpu_ms += times.gpu_ms;
                               impl_->shade_submit_ms += times.submit_ms;
                             });

@@ -20,23 +20,22 @@ std::vector<glm::vec4> shadeCoveredPixels(
                 std::to_string(positions.size()) + " pixels");
   const auto case_of = [&](size_t i) { return cases.empty() ? TriangleCase::ThinPart : cases[i]; };
   // Only the covered pixels, packed: the pass's cost follows the mesh's pixels, as the forward
-  // shader's does, not the image's. Grouped by case, cheapest first.
+  // shader's does, not the image's. In case order, cheapest first.
   std::vector<uint32_t> covered;
-  std::vector<size_t> group_ends;
+  std::array<size_t, kTriangleCaseCount + 1> case_begin{};
   for (int c = 0; c < kTriangleCaseCount; ++c) {
+    case_begin[size_t(c)] = covered.size();
     for (size_t i = 0; i < positions.size(); ++i)
       if (positions[i].w >= 0.5f && case_of(i) == TriangleCase(c)) covered.push_back(uint32_t(i));
-    group_ends.push_back(covered.size());
   }
+  case_begin[kTriangleCaseCount] = covered.size();
   std::vector<glm::vec4> colours(positions.size(), glm::vec4(0.0f));
   // The packed pixels are the texels of one view: within the device's texel limit.
   const size_t per_submission =
       std::max<size_t>(1, std::min<size_t>(max_pixels, context.limits().maxTexelBufferElements /
                                                            gpu::kShadeTexelsPerPixel));
-  int group = 0;
-  for (size_t start = 0; start < covered.size();) {
-    while (group_ends[size_t(group)] <= start) ++group;
-    const uint32_t count = uint32_t(std::min(per_submission, group_ends[size_t(group)] - start));
+  for (size_t start = 0; start < covered.size(); start += per_submission) {
+    const uint32_t count = uint32_t(std::min(per_submission, covered.size() - start));
     const VkDeviceSize input_bytes =
         VkDeviceSize(count) * gpu::kShadeTexelsPerPixel * sizeof(glm::vec4);
     const gpu::Buffer input(context, input_bytes, gpu::MemoryDomain::Upload,
@@ -48,10 +47,12 @@ std::vector<glm::vec4> shadeCoveredPixels(
         context.device(), input.get(), VK_FORMAT_R32G32B32A32_SFLOAT, input_bytes);
     const gpu::Buffer out(context, VkDeviceSize(count) * sizeof(glm::vec4),
                           gpu::MemoryDomain::Readback);
-    submit({view.get(), out.get(), count, TriangleCase(group)});
+    ShadeSubmission submission{view.get(), out.get(), count, {}};
+    for (size_t c = 0; c <= size_t(kTriangleCaseCount); ++c)
+      submission.case_begin[c] = uint32_t(std::clamp(case_begin[c], start, start + count) - start);
+    submit(submission);
     const auto* shaded = reinterpret_cast<const glm::vec4*>(out.mapped());
     for (uint32_t k = 0; k < count; ++k) colours[covered[start + k]] = shaded[k];
-    start += count;
   }
   return colours;
 }

@@ -3,6 +3,7 @@
 // GpuPolycellMapper::shade, shaders/shade_baseline.comp.glsl through Renderer::shadeGBuffer):
 // only the covered pixels of a G-buffer go to the device, packed as the shade input texels
 // (render_layout.h, packShadeInput), in submissions that fit the device's texel buffers.
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -19,20 +20,21 @@ namespace polytile {
 
 // One submission's buffers: `count` packed pixels as kShadeTexelsPerPixel RGBA32F texels each
 // (a uniform texel buffer view), and room for their `count` vec4 colours (a storage buffer
-// the host reads back); `triangle_case`: the case of these pixels' triangles (a submission
-// holds one case).
+// the host reads back). The pixels come in TriangleCase order: case c's are
+// [case_begin[c], case_begin[c + 1]).
 struct ShadeSubmission {
   VkBufferView input = VK_NULL_HANDLE;
   VkBuffer colours = VK_NULL_HANDLE;
   uint32_t count = 0;
-  TriangleCase triangle_case = TriangleCase::ThinPart;
+  std::array<uint32_t, kTriangleCaseCount + 1> case_begin{};
 };
 
 // Shades the covered pixels (positions' w >= 0.5) of the G-buffer planes, which have one entry
 // per pixel, at most `max_pixels` per submission: `submit` records and runs each one and
 // returns when the colours are written. `cases` (GBuffer::cases: one per pixel, or empty:
-// every pixel ThinPart) groups the pixels by their triangles' case, cheapest first, each group
-// in submissions of its own. Returns the colours per pixel, zeros where uncovered.
+// every pixel ThinPart) orders the pixels by their triangles' case, cheapest first, for a
+// submission to shade each case with its own pipeline. Returns the colours per pixel, zeros
+// where uncovered.
 std::vector<glm::vec4> shadeCoveredPixels(
     const gpu::Context& context, std::span<const glm::vec4> positions,
     std::span<const glm::vec4> ddx, std::span<const glm::vec4> ddy,

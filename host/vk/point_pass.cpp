@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cstring>
+#include <string>
 #include <vector>
 
+#include "core/error.h"
 #include "vk/buffer.h"
 #include "vk/check.h"
 #include "vk/pipeline.h"
@@ -20,6 +22,14 @@ PointPass::PointPass(Context& context, std::string_view shader_id,
                      std::span<const VkDescriptorType> types, VkDescriptorSetLayout shared_layout,
                      uint32_t shared_index, uint32_t extra_push_bytes,
                      const VkSpecializationInfo* specialization)
+    : PointPass(context, shader_id, types, shared_layout, shared_index, extra_push_bytes,
+                specialization ? std::span(specialization, 1)
+                               : std::span<const VkSpecializationInfo>()) {}
+
+PointPass::PointPass(Context& context, std::string_view shader_id,
+                     std::span<const VkDescriptorType> types, VkDescriptorSetLayout shared_layout,
+                     uint32_t shared_index, uint32_t extra_push_bytes,
+                     std::span<const VkSpecializationInfo> specializations)
     : context_(context),
       shared_index_(shared_index),
       extra_push_bytes_(extra_push_bytes),
@@ -30,13 +40,28 @@ PointPass::PointPass(Context& context, std::string_view shader_id,
   set_layouts[shared_index_] = shared_layout;
   set_layouts[1 - shared_index_] = set_layout_.get();
   layout_ = computePipelineLayout(device, set_layouts, sizeof(PointBatch) + extra_push_bytes);
-  pipeline_ = createComputePipeline(context, shader_id, layout_.get(), specialization);
+  if (specializations.empty())
+    pipelines_.push_back(createComputePipeline(context, shader_id, layout_.get(), nullptr));
+  for (const VkSpecializationInfo& specialization : specializations)
+    pipelines_.push_back(createComputePipeline(context, shader_id, layout_.get(), &specialization));
   pool_ = computeSetPool(device, 1, types);
 }
 
 PointPass::Times PointPass::run(VkDescriptorSet shared_set, VkBufferView texels,
                                 std::span<const VkBuffer> storage, uint32_t count,
                                 std::span<const std::byte> extra) {
+  const Range all{0, 0, count};
+  return run(shared_set, texels, storage, std::span(&all, 1), extra);
+}
+
+PointPass::Times PointPass::run(VkDescriptorSet shared_set, VkBufferView texels,
+                                std::span<const VkBuffer> storage, std::span<const Range> ranges,
+                                std::span<const std::byte> extra) {
+  for (const Range& range : ranges)
+    if (range.pipeline >= pipelines_.size() || range.first > range.end)
+      throw Error("PointPass::run: range [" + std::to_string(range.first) + ", " +
+                  std::to_string(range.end) + ") of pipeline " + std::to_string(range.pipeline) +
+                  " (the pass has " + std::to_string(pipelines_.size()) + ")");
   const VkDevice device = context_.device();
   auto allocate =
       makeInfo<VkDescriptorSetAllocateInfo>(VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO);
@@ -59,19 +84,23 @@ PointPass::Times PointPass::run(VkDescriptorSet shared_set, VkBufferView texels,
   const auto submitted = std::chrono::steady_clock::now();
   context_.submitAndWait([&](VkCommandBuffer command_buffer) {
     timer_.begin(command_buffer);
-    vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_.get());
     VkDescriptorSet sets[2];
     sets[shared_index_] = shared_set;
     sets[1 - shared_index_] = own_set;
     vkCmdBindDescriptorSets(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE, layout_.get(), 0, 2,
                             sets, 0, nullptr);
-    const uint32_t groups = (count + kPointGroupSize - 1) / kPointGroupSize;
-    for (uint32_t group = 0; group < groups; group += max_groups) {
-      const PointBatch batch{group * kPointGroupSize, count};
-      std::memcpy(push.data(), &batch, sizeof(batch));
-      vkCmdPushConstants(command_buffer, layout_.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0,
-                         uint32_t(push.size()), push.data());
-      vkCmdDispatch(command_buffer, std::min(max_groups, groups - group), 1, 1);
+    for (const Range& range : ranges) {
+      if (range.first == range.end) continue;
+      vkCmdBindPipeline(command_buffer, VK_PIPELINE_BIND_POINT_COMPUTE,
+                        pipelines_[range.pipeline].get());
+      const uint32_t groups = (range.end - range.first + kPointGroupSize - 1) / kPointGroupSize;
+      for (uint32_t group = 0; group < groups; group += max_groups) {
+        const PointBatch batch{range.first + group * kPointGroupSize, range.end};
+        std::memcpy(push.data(), &batch, sizeof(batch));
+        vkCmdPushConstants(command_buffer, layout_.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0,
+                           uint32_t(push.size()), push.data());
+        vkCmdDispatch(command_buffer, std::min(max_groups, groups - group), 1, 1);
+      }
     }
     timer_.end(command_buffer);
     memoryBarrier(command_buffer, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,

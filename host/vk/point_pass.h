@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <span>
 #include <string_view>
+#include <vector>
 
 #include <vulkan/vulkan.h>
 
@@ -28,6 +29,10 @@ class PointPass {
   PointPass(Context& context, std::string_view shader_id, std::span<const VkDescriptorType> types,
             VkDescriptorSetLayout shared_layout, uint32_t shared_index, uint32_t extra_push_bytes,
             const VkSpecializationInfo* specialization = nullptr);
+  // The same with a pipeline per entry of `specializations` (at least one), for run's ranges.
+  PointPass(Context& context, std::string_view shader_id, std::span<const VkDescriptorType> types,
+            VkDescriptorSetLayout shared_layout, uint32_t shared_index, uint32_t extra_push_bytes,
+            std::span<const VkSpecializationInfo> specializations);
 
   // What one submission took, milliseconds: the dispatches' GPU time (0 without timestamps)
   // and the host time from submission to its fence.
@@ -40,6 +45,15 @@ class PointPass {
   // {first, count}. Waits; the storage buffers' writes are visible to the host after it.
   Times run(VkDescriptorSet shared_set, VkBufferView texels, std::span<const VkBuffer> storage,
             uint32_t count, std::span<const std::byte> extra = {});
+  // Points [first, end) with the pipeline of specialization `pipeline`.
+  struct Range {
+    uint32_t pipeline = 0;
+    uint32_t first = 0, end = 0;
+  };
+  // One submission over `ranges` of the same buffers, each with its pipeline (the shader sees
+  // {first, end} as {first, count}): one submission's fixed cost, not one a range.
+  Times run(VkDescriptorSet shared_set, VkBufferView texels, std::span<const VkBuffer> storage,
+            std::span<const Range> ranges, std::span<const std::byte> extra = {});
 
  private:
   Context& context_;
@@ -47,7 +61,7 @@ class PointPass {
   uint32_t extra_push_bytes_ = 0;
   UniqueDescriptorSetLayout set_layout_;
   UniquePipelineLayout layout_;
-  UniquePipeline pipeline_;
+  std::vector<UniquePipeline> pipelines_;  // one a specialization
   UniqueDescriptorPool pool_;
   GpuTimer timer_;
 };
