@@ -137,11 +137,9 @@ RenderViewResult renderView(gpu::Context& context, const Mesh& input_mesh,
                                  options.shader != RenderShader::Polycube &&
                                  !options.raw_positions && !asset.polycube_positions.empty();
   if (result.optimized_coordinates) renderer.setPolytilePositions(asset.polycube_positions);
-  if (tables && options.shader != RenderShader::Polycube)
-    renderer.setTriangleCases(triangleCases(
-        *tables, mesh,
-        result.optimized_coordinates ? std::span<const glm::vec3>(asset.polycube_positions)
-                                     : std::span<const glm::vec3>()));
+  // Every triangle with the one pipeline that handles every case: a render of a few views
+  // would pay more for the specialized pipelines' compiles (tens of ms each on lavapipe) than
+  // they save (a few ms a 720p frame); the viewer, which draws frame after frame, splits them.
   const bool deferred = options.deferred && render.mode == ShadingMode::Polytile;
   if (options.deferred && !deferred)
     throw Error("render: --deferred draws the polytile, naive and polycube shaders only");
