@@ -21,12 +21,14 @@ std::vector<glm::vec4> shadeCoveredPixels(
   const auto case_of = [&](size_t i) { return cases.empty() ? TriangleCase::ThinPart : cases[i]; };
   // Only the covered pixels, packed: the pass's cost follows the mesh's pixels, as the forward
   // shader's does, not the image's. In case order, cheapest first.
+  std::vector<uint32_t> of_case[kTriangleCaseCount];
+  for (size_t i = 0; i < positions.size(); ++i)
+    if (positions[i].w >= 0.5f) of_case[size_t(case_of(i))].push_back(uint32_t(i));
   std::vector<uint32_t> covered;
   std::array<size_t, kTriangleCaseCount + 1> case_begin{};
   for (int c = 0; c < kTriangleCaseCount; ++c) {
     case_begin[size_t(c)] = covered.size();
-    for (size_t i = 0; i < positions.size(); ++i)
-      if (positions[i].w >= 0.5f && case_of(i) == TriangleCase(c)) covered.push_back(uint32_t(i));
+    covered.insert(covered.end(), of_case[c].begin(), of_case[c].end());
   }
   case_begin[kTriangleCaseCount] = covered.size();
   std::vector<glm::vec4> colours(positions.size(), glm::vec4(0.0f));

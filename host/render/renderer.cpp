@@ -208,11 +208,9 @@ struct Targets {
   std::vector<VkImage> read_images;            // the images copied into readback
 };
 
-}  // namespace
-
-namespace {
 using CasePipelines = std::array<VkPipeline, kTriangleCaseCount>;  // by TriangleCase
 using CaseCounts = std::array<uint32_t, kTriangleCaseCount>;
+
 }  // namespace
 
 struct Renderer::Impl {
@@ -240,9 +238,9 @@ struct Renderer::Impl {
   gpu::GpuTimer timer;  // around every frame's render pass
   // Declared before the targets and pipelines that were made with them.
   std::map<std::pair<Pass, VkSampleCountFlagBits>, gpu::UniqueRenderPass> render_passes;
-  // Keyed by pass, mode, samples and, for the polycell modes, level 0 only and the thin-part
-  // blend (specialization constants, as the view is: a CPU device runs every branch a shader
-  // has).
+  // Keyed by pass, mode, samples and, for the polycell modes, level 0 only and the triangle
+  // case (specialization constants, as the view is: a CPU device runs every branch a shader
+  // has); the G-buffer's by the case it marks.
   std::map<std::tuple<Pass, ShadingMode, VkSampleCountFlagBits, bool, TriangleCase>,
            gpu::UniquePipeline>
       pipelines;
@@ -831,11 +829,13 @@ void Renderer::setTriangleCases(std::span<const TriangleCase> cases) {
       throw Error("setTriangleCases: case " + std::to_string(int(c)) + " is not a TriangleCase");
     ++counts[size_t(c)];
   }
-  std::vector<glm::uvec3> ordered;
-  ordered.reserve(impl.triangles.size());
-  for (int c = 0; c < kTriangleCaseCount; ++c)
-    for (size_t t = 0; t < impl.triangles.size(); ++t)
-      if (cases[t] == TriangleCase(c)) ordered.push_back(impl.triangles[t]);
+  // In case order, each case's triangles in mesh order.
+  CaseCounts next{};
+  for (int c = 1; c < kTriangleCaseCount; ++c)
+    next[size_t(c)] = next[size_t(c - 1)] + counts[size_t(c - 1)];
+  std::vector<glm::uvec3> ordered(impl.triangles.size());
+  for (size_t t = 0; t < impl.triangles.size(); ++t)
+    ordered[next[size_t(cases[t])]++] = impl.triangles[t];
   impl.uploadIndices(ordered);
   impl.case_triangles = counts;
 }
