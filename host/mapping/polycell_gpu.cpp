@@ -83,8 +83,8 @@ struct GpuPolycellMapper::Impl {
                                                  {1, sizeof(uint32_t), sizeof(uint32_t)}};
     VkSpecializationInfo specializations[kTriangleCaseCount];
     for (int c = 0; c < kTriangleCaseCount; ++c) {
-      values[c][0] = TriangleCase(c) == TriangleCase::ThinPart ? 1u : 0u;
-      values[c][1] = std::min(uint32_t(c), gpu::kPolytileCellsAny);
+      values[c][0] = thinPartsConstant(TriangleCase(c));
+      values[c][1] = cellsConstant(TriangleCase(c));
       specializations[c] = {2, entries, sizeof(values[c]), values[c]};
     }
     shade_pass = std::make_unique<gpu::PointPass>(

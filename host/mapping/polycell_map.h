@@ -129,6 +129,17 @@ enum class TriangleCase : uint8_t {
   ThinPart = 3,     // the thin-part blend may weigh the cell across (thinPartTriangles)
 };
 inline constexpr int kTriangleCaseCount = 4;
+// A case's specialization constants (render_polytile.frag, shade_points.comp): whether it
+// takes the thin-part blend (kThinParts), and the cells it maps through (kCells: a
+// gpu::kPolytileCells* value).
+inline uint32_t thinPartsConstant(TriangleCase c) {
+  return c == TriangleCase::ThinPart ? 1u : 0u;
+}
+inline uint32_t cellsConstant(TriangleCase c) {
+  return c == TriangleCase::FlatCells     ? gpu::kPolytileCellsFlat
+         : c == TriangleCase::DirectCells ? gpu::kPolytileCellsDirect
+                                          : gpu::kPolytileCellsAny;
+}
 
 // Per triangle of `mesh`, its case: ThinPart where thinPartTriangles says 1, else by the
 // records of every cell its box of `mapped_positions` (empty: the mesh's positions) reaches,

@@ -545,10 +545,10 @@ VkPipeline Renderer::Impl::pipeline(Pass pass, ShadingMode mode, VkSampleCountFl
         {gpu::kRenderPolytilePositionLocation, kPolytilePositionBinding, VK_FORMAT_R32G32B32_SFLOAT,
          0}};
     // render_polytile.frag's specialization constants: the view, level 0 only, the blend, the
-    // cells (TriangleCase's first three values are kPolytileCells*'s).
-    const uint32_t polycell_constants[4] = {
-        polycellView(mode), level0 ? 1u : 0u, triangle_case == TriangleCase::ThinPart ? 1u : 0u,
-        std::min(uint32_t(triangle_case), gpu::kPolytileCellsAny)};
+    // cells.
+    const uint32_t polycell_constants[4] = {polycellView(mode), level0 ? 1u : 0u,
+                                            thinPartsConstant(triangle_case),
+                                            cellsConstant(triangle_case)};
     // render_gbuffer.frag's: the case.
     const uint32_t gbuffer_constants[1] = {uint32_t(triangle_case)};
     pipeline = gpu::createMeshPipeline(

@@ -39,8 +39,9 @@ void ViewerScene::setAsset(PolytileAsset asset, const Image& texture, const Poly
     mesh_renderer_ = std::make_unique<Renderer>(context_, mesh_, texture_);
   mesh_renderer_->setPolycell(resources.get());
   mesh_renderer_->setPolytilePositions(asset_.polycube_positions);
-  // As `polytile render`: each triangle's case with its own pipeline (the same image; the
-  // naive tiles share the polycube, so its cases hold for them too).
+  // Each triangle's case with its own pipeline: the same image, and the viewer draws frame
+  // after frame, so the specialized pipelines' compiles pay (polytile render, which draws a few
+  // views, does not split). The naive tiles share the polycube, so its cases hold for them too.
   mesh_renderer_->setTriangleCases(
       triangleCases(tables ? *tables : built, mesh_, asset_.polycube_positions));
   resources_ = std::move(resources);
