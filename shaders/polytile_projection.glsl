@@ -39,7 +39,9 @@ struct PolytileProjection {
 const float polytileProjectionTolerance = 1e-6;
 
 // A direction field v(q) with its derivatives along the two tangents (dv = d v / d q . t).
-// Only the line through q matters, not the length of v, so every class's field is normalized.
+// Only the line through q matters, not the length of v: the crossing and its derivatives are
+// the same for any length, so the fields stay unnormalized, except Stair6b's two, which its
+// blend needs of unit length.
 struct PolytileDirection {
   vec3 v;
   vec3 dvx;
@@ -81,8 +83,9 @@ PolytileDirection polytileNormalized(vec3 v, vec3 dvx, vec3 dvy) {
 PolytileDirection polytileBilinearField(vec3 a, vec3 b, vec3 c, vec3 d, vec3 s, vec3 tx, vec3 ty) {
   const vec3 first = a + b * s;
   const vec3 second = c + d * s.y;
-  return polytileNormalized(first * second, b * tx * second + first * d * tx.y,
-                            b * ty * second + first * d * ty.y);
+  const vec3 v = first * second;
+  return PolytileDirection(v, b * tx * second + first * d * tx.y, b * ty * second + first * d * ty.y,
+                           any(notEqual(v, vec3(0.0))));
 }
 
 PolytileDirection polytileCanonicalDirection(uint cellClass, vec3 s, vec3 tx, vec3 ty) {
@@ -101,8 +104,9 @@ PolytileDirection polytileCanonicalDirection(uint cellClass, vec3 s, vec3 tx, ve
                                    : vec3(-1.0, -1.0, 1.0);
   const vec3 c = edge_pair ? vec3(0.5) : vec3(1.0);
   const vec3 d = edge_pair ? vec3(1.0, 1.0, -1.0) : vec3(0.0);
-  const PolytileDirection n1 = polytileBilinearField(a, b, c, d, s, tx, ty);
-  if (!stair) return n1;
+  const PolytileDirection field = polytileBilinearField(a, b, c, d, s, tx, ty);
+  if (!stair) return field;
+  const PolytileDirection n1 = polytileNormalized(field.v, field.dvx, field.dvy);
 
   // Stair6b: w T(e1, e11) + (1 - w) T(e3, e12), w = 1 on faces x+, z+ and 0 on x-, z-
   // (docs/projections.md, "Blend").
@@ -113,8 +117,9 @@ PolytileDirection polytileCanonicalDirection(uint cellClass, vec3 s, vec3 tx, ve
   const float sign_xz = x >= z ? 1.0 : -1.0;
   const vec3 grad_w = vec3(0.5 * (1.0 / h + sign_xz * (x + z) / (h * h)), 0.0,
                            0.5 * (1.0 / h - sign_xz * (x + z) / (h * h)));
-  const PolytileDirection n3 =
+  const PolytileDirection field3 =
       polytileBilinearField(vec3(0.5, -0.5, -0.5), vec3(1.0, 1.0, -1.0), c, d, s, tx, ty);
+  const PolytileDirection n3 = polytileNormalized(field3.v, field3.dvx, field3.dvy);
   // T(e1, e11) vanishes only on e1, e11 (where w = 1), T(e3, e12) only on e3, e12 (w = 0).
   if ((w > 0.0 && !n1.ok) || (w < 1.0 && !n3.ok)) return none;
   const vec3 difference = n1.v - n3.v;
@@ -158,40 +163,56 @@ int polytileFaceletOctant(uint pattern, int k, vec3 point, float tolerance) {
 // qualify only within the tolerance (rounding put them just off their facelet or the cell) are
 // tried only when none qualifies exactly: otherwise a point a rounding away from a facelet
 // edge could take the facelet across it, far from the reference's crossing where the lines
-// run nearly parallel to the facelets (Stair6b near its axis). The second, tolerant round is
-// a loop iteration, not a branch: a CPU device runs both sides of a branch, but a loop only
-// as long as one of its lanes is still in it (the tolerance is assigned, not counted, so the
-// compiler does not unroll the loop into a branch).
+// run nearly parallel to the facelets (Stair6b near its axis). The candidates are tried in
+// the order the line meets their planes, nearest first, so the first that qualifies is the
+// one; each is a loop iteration, not a branch: a CPU device runs both sides of a branch, but a
+// loop only as long as one of its lanes is still in it, and most lanes stop at the first
+// candidate (the counter is reset for the tolerant round, so the compiler does not unroll the
+// loop into branches).
 PolytileProjection polytileCrossSurface(uint pattern, vec3 q, PolytileDirection d, vec3 tx,
                                         vec3 ty) {
   PolytileProjection result = polytileInvalidProjection(q);
+  // The planes by |mu|, the plane the line runs along (v_k = 0) last; a stable sort, so of two
+  // at the same distance the lower axis comes first, as in the reference.
+  vec3 mus;
+  for (int k = 0; k < 3; ++k) mus[k] = d.v[k] != 0.0 ? -q[k] / d.v[k] : 0.0;
+  const vec3 reach = mix(abs(mus), vec3(1e30), equal(d.v, vec3(0.0)));
+  ivec3 order = ivec3(0, 1, 2);
+  vec3 sorted_reach = reach;
+  if (sorted_reach.y < sorted_reach.x) { order.xy = order.yx; sorted_reach.xy = sorted_reach.yx; }
+  if (sorted_reach.z < sorted_reach.y) { order.yz = order.zy; sorted_reach.yz = sorted_reach.zy; }
+  if (sorted_reach.y < sorted_reach.x) { order.xy = order.yx; sorted_reach.xy = sorted_reach.yx; }
   float tolerance = 0.0;
+  int i = 0;
   while (true) {
-    float best_mu = 0.0;
-    for (int k = 0; k < 3; ++k) {
-      if (d.v[k] == 0.0) continue;
-      const float mu = -q[k] / d.v[k];
-      vec3 point = q + mu * d.v;
-      point[k] = 0.0;
-      const float extent = max(abs(point.x), max(abs(point.y), abs(point.z)));
-      const int solid_octant =
-          extent <= 0.5 + tolerance ? polytileFaceletOctant(pattern, k, point, tolerance) : -1;
-      if (solid_octant < 0 || (result.valid && abs(mu) >= best_mu)) continue;
-      best_mu = abs(mu);
+    const int k = i == 0 ? order.x : (i == 1 ? order.y : order.z);
+    const float mu = mus[k];
+    vec3 point = q + mu * d.v;
+    point[k] = 0.0;
+    const float extent = max(abs(point.x), max(abs(point.y), abs(point.z)));
+    const int solid_octant = d.v[k] != 0.0 && extent <= 0.5 + tolerance
+                                 ? polytileFaceletOctant(pattern, k, point, tolerance)
+                                 : -1;
+    if (solid_octant >= 0) {
       result.valid = true;
       result.axis = k;
       result.octant = solid_octant;
       result.point = clamp(point, vec3(-0.5), vec3(0.5));
+      break;
     }
-    if (result.valid || tolerance > 0.0) break;
-    tolerance = polytileProjectionTolerance;
+    ++i;
+    if (i == 3) {
+      if (tolerance > 0.0) break;
+      tolerance = polytileProjectionTolerance;
+      i = 0;
+    }
   }
   if (!result.valid) return result;
   // Once, for the crossing chosen: P = q + mu(q) v(q) with mu = -q_k / v_k, so
   // dP t = t + v (grad mu . t) + mu dv t with grad mu . t = -(t_k + mu (dv t)_k) / v_k.
   const int k = result.axis;
   const float vk = d.v[k];
-  const float mu = -q[k] / vk;
+  const float mu = mus[k];
   result.dpoint_x = tx + d.v * (-(tx[k] + mu * d.dvx[k]) / vk) + mu * d.dvx;
   result.dpoint_y = ty + d.v * (-(ty[k] + mu * d.dvy[k]) / vk) + mu * d.dvy;
   result.dpoint_x[k] = 0.0;  // P_k is 0 identically
