@@ -21,6 +21,13 @@
 #include "shared/polytile_layout.h"
 #include "polytile_projection.glsl"
 
+// Whether the tables store every brick (kPolytileEveryBrick in the uniforms' offsets.x): an
+// includer that knows it (a specialization constant, say) defines it true first, and the lookup
+// then skips the brick index, one dependent fetch a fragment.
+#ifndef POLYTILE_EVERY_BRICK
+#define POLYTILE_EVERY_BRICK false
+#endif
+
 layout(std140, set = POLYTILE_SET, binding = kPolytileUniformsBinding) uniform PolytileUniformBlock {
   PolytileUniforms polytile_uniforms;
 };
@@ -82,8 +89,9 @@ PolytileMapping polytileMapThroughCell(vec3 g, ivec3 v, bool outside, vec3 dpdx,
   m.cell = v;
   const uvec3 b = uvec3(v) >> kPolytileBrickShift;
   const uvec3 bricks = uvec3(polytile_uniforms.bricks.xyz);
-  const uint brick = polytileWord(polytile_uniforms.offsets.y + b.x + bricks.x * (b.y + bricks.y * b.z));
-  if (brick == kPolytileNoCell) return m;
+  const uint brick_slot = b.x + bricks.x * (b.y + bricks.y * b.z);
+  const uint brick = POLYTILE_EVERY_BRICK ? brick_slot : polytileWord(polytile_uniforms.offsets.y + brick_slot);
+  if (!POLYTILE_EVERY_BRICK && brick == kPolytileNoCell) return m;
   const uvec3 local = uvec3(v) & (kPolytileBrickSize - 1u);
   const uint record_index =
       polytileWord(polytile_uniforms.offsets.z + brick * kPolytileBrickSize * kPolytileBrickSize * kPolytileBrickSize +

@@ -13,7 +13,10 @@
 // The cells the triangles drawn map through (kPolytileCells*: 0 direct Flat4b records, 1 direct
 // records of no Stair6b cell, 2 any; triangleCases in host/mapping/polycell_map.h).
 layout(constant_id = 3) const uint kCells = 2u;
+// The tables store every brick (PolycellResources::everyBrick): the lookup skips the brick index.
+layout(constant_id = 4) const bool kEveryBrick = false;
 #define POLYTILE_CELLS kCells
+#define POLYTILE_EVERY_BRICK kEveryBrick
 #define POLYTILE_SET kRenderPolytileSet
 #include "polytile.glsl"
 

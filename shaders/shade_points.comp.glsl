@@ -3,14 +3,17 @@
 // through the polycell include, sampled with polytileSample exactly as the forward shader does,
 // then lit like render_polytile.frag. Specialized like it to the case of the pixels' triangles
 // (TriangleCase in host/mapping/polycell_map.h): kThinParts false, they cannot need the
-// thin-part blend and take polytileMap alone; kCells, the cells they map through.
+// thin-part blend and take polytileMap alone; kCells, the cells they map through; kEveryBrick,
+// the tables' layout.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
 #include "shared/render_layout.h"
 layout(constant_id = 0) const bool kThinParts = true;
 layout(constant_id = 1) const uint kCells = 2u;  // kPolytileCells*
+layout(constant_id = 2) const bool kEveryBrick = false;  // the tables store every brick
 #define POLYTILE_CELLS kCells
+#define POLYTILE_EVERY_BRICK kEveryBrick
 #define POLYTILE_SET 1
 #include "polytile.glsl"
 

@@ -420,6 +420,44 @@ TEST(RenderPolytile, TriangleCaseSplitDrawsTheSameImage) {
   }
 }
 
+// A small grid's tables store every brick (kPolytileEveryBrick), and the renderer and the shade
+// then skip the brick index: the same image, forward and deferred, as through the tables that
+// store only the bricks holding a record.
+TEST(RenderPolytile, EveryBrickTablesDrawTheSameImage) {
+  const Fixture& f = spot();
+  PolycellScene scene(f.asset, f.mesh);
+  PolycellTablesOptions sparse_options;
+  sparse_options.every_brick_limit = 0;
+  const PolycellTables sparse = buildPolycellTables(f.asset, &f.mesh, sparse_options);
+  ASSERT_NE(scene.tables.uniforms.offsets.x & gpu::kPolytileEveryBrick, 0u);
+  ASSERT_EQ(sparse.uniforms.offsets.x & gpu::kPolytileEveryBrick, 0u);
+  EXPECT_LT(sparse.stats.bricks, scene.tables.stats.bricks);
+  const PolycellResources sparse_resources(test::sharedContext(), sparse, f.asset);
+  GpuPolycellMapper sparse_mapper(test::sharedContext(), sparse_resources);
+  ASSERT_TRUE(scene.resources.everyBrick());
+  ASSERT_FALSE(sparse_resources.everyBrick());
+  RenderOptions options;
+  options.width = 320;
+  options.height = 240;
+  options.mode = ShadingMode::Polytile;
+  for (double yaw : {30.0, 200.0}) {
+    options.camera.yaw_degrees = yaw;
+    scene.renderer.setPolycell(&scene.resources);
+    const Image every = scene.renderer.render(options).image;
+    const Image every_deferred = renderDeferred(scene.renderer, scene.mapper, f.mesh, options);
+    scene.renderer.setPolycell(&sparse_resources);
+    const Image only_used = scene.renderer.render(options).image;
+    const Image only_used_deferred = renderDeferred(scene.renderer, sparse_mapper, f.mesh, options);
+    EXPECT_EQ(differentBytes(every, only_used), 0u) << "yaw " << yaw;
+    EXPECT_EQ(differentBytes(every_deferred, only_used_deferred), 0u) << "deferred, yaw " << yaw;
+  }
+  scene.renderer.setPolycell(&scene.resources);
+  std::printf("spot 32: %llu bricks stored with every brick, %llu without (%llu and %llu bytes)\n",
+              (unsigned long long)scene.tables.stats.bricks,
+              (unsigned long long)sparse.stats.bricks, (unsigned long long)scene.tables.stats.bytes,
+              (unsigned long long)sparse.stats.bytes);
+}
+
 // A slab thinner than a cube: both sides share cells, so one side maps through the cells
 // across (polytileTextureBlend); the include must do what the CPU does there.
 TEST(RenderPolytile, ThinPartsMatchTheCpuReferenceFromBothSides) {

@@ -22,6 +22,7 @@ static_assert(offsetof(gpu::PolytileUniforms, lattice) == 16 && offsetof(gpu::Po
 struct PolycellResources::Impl {
   VkDevice device = VK_NULL_HANDLE;
   VkShaderStageFlags stages = 0;
+  bool every_brick = false;
   PolytileDeviceObjects objects;
   ~Impl() { destroyPolytileDeviceObjects(device, objects); }
 };
@@ -31,6 +32,7 @@ PolycellResources::PolycellResources(gpu::Context& context, const PolycellTables
     : impl_(std::make_unique<Impl>()) {
   impl_->device = context.device();
   impl_->stages = stages;
+  impl_->every_brick = (tables.uniforms.offsets.x & gpu::kPolytileEveryBrick) != 0;
   // A transient pool on the context's queue family, for the one upload submission.
   auto pool_info = gpu::makeInfo<VkCommandPoolCreateInfo>(VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO);
   pool_info.flags = VK_COMMAND_POOL_CREATE_TRANSIENT_BIT;
@@ -46,6 +48,9 @@ PolycellResources::~PolycellResources() = default;
 VkDescriptorSetLayout PolycellResources::setLayout() const { return impl_->objects.set_layout; }
 VkDescriptorSet PolycellResources::set() const { return impl_->objects.set; }
 VkShaderStageFlags PolycellResources::stages() const { return impl_->stages; }
+bool PolycellResources::everyBrick() const {
+  return impl_->every_brick;
+}
 uint64_t PolycellResources::deviceBytes() const { return impl_->objects.device_bytes; }
 
 namespace {
@@ -65,27 +70,32 @@ struct GpuPolycellMapper::Impl {
   gpu::Context& context;
   VkDescriptorSet polycell_set;
   // The polycell include's set is their set 1. The shade has a pipeline per TriangleCase
-  // (shade_points.comp's kThinParts and kCells), built on first use.
+  // (shade_points.comp's kThinParts and kCells, with kEveryBrick of the tables), built on
+  // first use.
   gpu::PointPass map_pass;
   std::unique_ptr<gpu::PointPass> shade_pass;
   VkDescriptorSetLayout polycell_layout;
+  bool every_brick;
   double shade_gpu_ms = 0.0;     // of the last shade()
   double shade_submit_ms = 0.0;  // of the last shade()
   Impl(gpu::Context& c, const PolycellResources& resources)
       : context(c),
         polycell_set(resources.set()),
         map_pass(c, "map_points.comp", kMapSet, resources.setLayout(), 1, 0),
-        polycell_layout(resources.setLayout()) {}
+        polycell_layout(resources.setLayout()),
+        every_brick(resources.everyBrick()) {}
   gpu::PointPass& shadePass() {
     if (shade_pass) return *shade_pass;
-    uint32_t values[kTriangleCaseCount][2];
-    const VkSpecializationMapEntry entries[2] = {{0, 0, sizeof(uint32_t)},
-                                                 {1, sizeof(uint32_t), sizeof(uint32_t)}};
+    uint32_t values[kTriangleCaseCount][3];
+    const VkSpecializationMapEntry entries[3] = {{0, 0, sizeof(uint32_t)},
+                                                 {1, sizeof(uint32_t), sizeof(uint32_t)},
+                                                 {2, 2 * sizeof(uint32_t), sizeof(uint32_t)}};
     VkSpecializationInfo specializations[kTriangleCaseCount];
     for (int c = 0; c < kTriangleCaseCount; ++c) {
       values[c][0] = thinPartsConstant(TriangleCase(c));
       values[c][1] = cellsConstant(TriangleCase(c));
-      specializations[c] = {2, entries, sizeof(values[c]), values[c]};
+      values[c][2] = every_brick ? 1u : 0u;
+      specializations[c] = {3, entries, sizeof(values[c]), values[c]};
     }
     shade_pass = std::make_unique<gpu::PointPass>(
         context, "shade_points.comp", kShadeSet, polycell_layout, 1,

@@ -35,9 +35,13 @@ class PolycellResources {
   VkDescriptorSetLayout setLayout() const;
   // Resources made with the same stages have identically defined set layouts (a uniform
   // block, the table words, one tile array), so a pipeline made with one's layout binds
-  // another's set (Vulkan's layout compatibility): swapping assets rebuilds no pipeline.
+  // another's set (Vulkan's layout compatibility): swapping assets rebuilds no pipeline
+  // (except for a change of everyBrick, a specialization constant of the renderer's).
   VkShaderStageFlags stages() const;
   VkDescriptorSet set() const;   // bind at the index the shader's POLYTILE_SET names
+  // The tables store every brick (gpu::kPolytileEveryBrick): shaders for them may define
+  // POLYTILE_EVERY_BRICK true.
+  bool everyBrick() const;
   uint64_t deviceBytes() const;  // tables + tiles + uniforms
 
  private:

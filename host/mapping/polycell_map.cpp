@@ -86,7 +86,8 @@ struct Record {
 
 }  // namespace
 
-PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh) {
+PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh,
+                                   const PolycellTablesOptions& options) {
   const Occupancy& occupancy = asset.occupancy;
   const PolycubeSurface& surface = asset.surface;
   const glm::ivec3 lattice = occupancy.dims + 1;
@@ -230,9 +231,12 @@ PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh)
     return uint64_t(b.x) + uint64_t(bricks.x) * (uint64_t(b.y) + uint64_t(bricks.y) * uint64_t(b.z));
   };
   for (const glm::ivec3& v : record_cells) brick_index[brickOf(v)] = 0;
+  // A small grid stores every brick, brick b at index b: the include may then skip the brick
+  // index (kPolytileEveryBrick).
+  const bool every_brick = brick_count <= options.every_brick_limit;
   uint32_t used_bricks = 0;
   for (uint32_t& b : brick_index)
-    if (b == 0) b = used_bricks++;
+    if (b == 0 || every_brick) b = used_bricks++;
   stats.bricks = used_bricks;
 
   const uint64_t total = brick_count + uint64_t(used_bricks) * kBrickVolume +
@@ -247,7 +251,7 @@ PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh)
   u.lattice = glm::ivec4(lattice, asset.parameters.up_axis);
   u.bricks = glm::ivec4(bricks, int(surface.faces.size()));
   u.tiles = glm::ivec4(asset.tile_size, asset.gutter, asset.mip_levels, int(asset.tile_count));
-  u.offsets.x = 0;  // reserved
+  u.offsets.x = every_brick ? gpu::kPolytileEveryBrick : 0u;
   u.offsets.y = 0;
   u.offsets.z = uint32_t(u.offsets.y + brick_count);
   u.offsets.w = uint32_t(u.offsets.z + uint64_t(used_bricks) * kBrickVolume);

@@ -23,7 +23,7 @@ uint32_t polycellConfigWord(uint8_t pattern);
 uint32_t polycellFaceletMask(uint8_t pattern);
 
 struct PolycellTableStats {
-  uint64_t bricks = 0;             // bricks holding at least one record
+  uint64_t bricks = 0;             // bricks stored: those holding a record, or every brick
   uint64_t direct_cells = 0;       // surface cells (their own projection)
   uint64_t rectangular_cells = 0;  // trivial model cells merged with a face neighbour
   uint64_t nearest_cells = 0;      // trivial model cells with no non-trivial face neighbour
@@ -46,7 +46,15 @@ struct PolycellTables {
 // touch (the mesh's triangles over asset.polycube_positions) get the same. Without a mesh only
 // surface cells have
 // records. Throws polytile::Error when the tables would not fit 32-bit word offsets.
-PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh = nullptr);
+struct PolycellTablesOptions {
+  // Grids of at most this many bricks (8^3 lattice vertices each) store every brick, brick b at
+  // index b (gpu::kPolytileEveryBrick: a shader may skip the brick index), 2 MiB of brick
+  // cells at most: every grid of 64 cubes along its longest axis, none of 128 or more, where
+  // the tables follow the surface. 0: only the bricks that hold a record.
+  uint64_t every_brick_limit = 1024;
+};
+PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh = nullptr,
+                                   const PolycellTablesOptions& options = {});
 
 enum class PolycellKind : uint8_t { Unmapped, Direct, Rectangular, Nearest };
 

@@ -238,10 +238,10 @@ struct Renderer::Impl {
   gpu::GpuTimer timer;  // around every frame's render pass
   // Declared before the targets and pipelines that were made with them.
   std::map<std::pair<Pass, VkSampleCountFlagBits>, gpu::UniqueRenderPass> render_passes;
-  // Keyed by pass, mode, samples and, for the polycell modes, level 0 only and the triangle
-  // case (specialization constants, as the view is: a CPU device runs every branch a shader
-  // has); the G-buffer's by the case it marks.
-  std::map<std::tuple<Pass, ShadingMode, VkSampleCountFlagBits, bool, TriangleCase>,
+  // Keyed by pass, mode, samples and, for the polycell modes, level 0 only, the triangle case
+  // and whether the tables store every brick (specialization constants, as the view is: a CPU
+  // device runs every branch a shader has); the G-buffer's by the case it marks.
+  std::map<std::tuple<Pass, ShadingMode, VkSampleCountFlagBits, bool, TriangleCase, bool>,
            gpu::UniquePipeline>
       pipelines;
   std::unique_ptr<Targets> targets;
@@ -533,7 +533,10 @@ VkPipeline Renderer::Impl::pipeline(Pass pass, ShadingMode mode, VkSampleCountFl
   level0 = level0 && polycell_shader;
   // The G-buffer marks its pixels' cases, for the shade.
   if (!(polycell_shader || pass == Pass::GBuffer)) triangle_case = TriangleCase::ThinPart;
-  gpu::UniquePipeline& pipeline = pipelines[{pass, mode, samples, level0, triangle_case}];
+  // The tables' layout, for the polycell modes (kEveryBrick).
+  const bool every_brick = polycell_shader && polycell != nullptr && polycell->everyBrick();
+  gpu::UniquePipeline& pipeline =
+      pipelines[{pass, mode, samples, level0, triangle_case, every_brick}];
   if (!pipeline) {
     const VkVertexInputBindingDescription bindings[kVertexBindingCount] = {
         {kPositionBinding, sizeof(glm::vec3), VK_VERTEX_INPUT_RATE_VERTEX},
@@ -545,10 +548,10 @@ VkPipeline Renderer::Impl::pipeline(Pass pass, ShadingMode mode, VkSampleCountFl
         {gpu::kRenderPolytilePositionLocation, kPolytilePositionBinding, VK_FORMAT_R32G32B32_SFLOAT,
          0}};
     // render_polytile.frag's specialization constants: the view, level 0 only, the blend, the
-    // cells.
-    const uint32_t polycell_constants[4] = {polycellView(mode), level0 ? 1u : 0u,
+    // cells, the tables' layout.
+    const uint32_t polycell_constants[5] = {polycellView(mode), level0 ? 1u : 0u,
                                             thinPartsConstant(triangle_case),
-                                            cellsConstant(triangle_case)};
+                                            cellsConstant(triangle_case), every_brick ? 1u : 0u};
     // render_gbuffer.frag's: the case.
     const uint32_t gbuffer_constants[1] = {uint32_t(triangle_case)};
     pipeline = gpu::createMeshPipeline(

@@ -11,7 +11,9 @@
 // Lookup of a point g in grid coordinates (cube edge = 1): the cell is the nearest lattice
 // vertex v = round(g). Its brick (kPolytileBrickSize^3 lattice vertices) is found in the brick
 // index; a brick with no surface cell is absent, so memory follows the surface, not the grid
-// volume. The brick's word for v is the cell's record index or kPolytileNoCell.
+// volume. The brick's word for v is the cell's record index or kPolytileNoCell. Where every
+// brick is stored, brick b at index b (kPolytileEveryBrick: small grids, where the whole volume
+// costs little), a shader may skip reading the brick index (POLYTILE_EVERY_BRICK).
 #ifndef POLYTILE_POLYTILE_LAYOUT_H
 #define POLYTILE_POLYTILE_LAYOUT_H
 
@@ -38,6 +40,8 @@ POLYTILE_CONSTANT uint kPolytileTilesBinding = 2u;
 POLYTILE_CONSTANT uint kPolytileBrickSize = 8u;
 POLYTILE_CONSTANT uint kPolytileBrickShift = 3u;
 POLYTILE_CONSTANT uint kPolytileNoCell = 0xFFFFFFFFu;
+// PolytileUniforms::offsets.x, flag bits: every brick is stored, in brick index order.
+POLYTILE_CONSTANT uint kPolytileEveryBrick = 1u;
 
 // Configuration word of an 8-cube pattern (cell_config.h bit order), held in cell records:
 //   bits 0..3   cell class (CellClass: 3 Corner3 .. 8 Stair6b; 0..2 have no projection)
@@ -121,8 +125,8 @@ struct PolytileUniforms {
   ivec4 lattice;   // xyz: lattice vertices per axis (cube dims + 1); w: up axis (0, 1, 2)
   ivec4 bricks;    // xyz: bricks per axis; w: number of surface faces
   ivec4 tiles;     // x: T, y: G, z: mip levels, w: stored tiles (layers)
-  uvec4 offsets;   // word offsets in the tables: x reserved (0), y brick index, z brick
-                   // cells, w cell records
+  uvec4 offsets;   // x: flags (kPolytileEveryBrick); word offsets in the tables: y brick
+                   // index, z brick cells, w cell records
   uvec4 offsets2;  // x: facelet faces, y: facelet tiles, z: total words, w: tiles per atlas
                    // row: each array layer holds w x w stored tiles (1 unless there are more
                    // tiles than the device's array layers); tile t is in layer t / w^2, at
