@@ -176,9 +176,8 @@ PolytileProjection polytileCrossSurface(uint pattern, vec3 q, PolytileDirection 
   // at the same distance the lower axis comes first, as in the reference.
   vec3 mus;
   for (int k = 0; k < 3; ++k) mus[k] = d.v[k] != 0.0 ? -q[k] / d.v[k] : 0.0;
-  const vec3 reach = mix(abs(mus), vec3(1e30), equal(d.v, vec3(0.0)));
+  vec3 sorted_reach = mix(abs(mus), vec3(1e30), equal(d.v, vec3(0.0)));
   ivec3 order = ivec3(0, 1, 2);
-  vec3 sorted_reach = reach;
   if (sorted_reach.y < sorted_reach.x) { order.xy = order.yx; sorted_reach.xy = sorted_reach.yx; }
   if (sorted_reach.z < sorted_reach.y) { order.yz = order.zy; sorted_reach.yz = sorted_reach.zy; }
   if (sorted_reach.y < sorted_reach.x) { order.xy = order.yx; sorted_reach.xy = sorted_reach.yx; }

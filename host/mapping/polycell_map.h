@@ -38,21 +38,22 @@ struct PolycellTables {
   PolycellTableStats stats;
 };
 
+struct PolycellTablesOptions {
+  // Grids of at most this many bricks (8^3 lattice vertices each) store every brick, brick b at
+  // index b (gpu::kPolytileEveryBrick: a shader may skip the brick index), 2 MiB of brick
+  // cells at most: any grid of up to 64 cubes along its longest axis; finer ones (but the
+  // flattest) store only the bricks around the surface. 0: only the bricks that hold a record.
+  uint64_t every_brick_limit = 1024;
+};
+
 // Builds the lookup data of an asset. With `mesh` (the mesh the asset was built from), every
 // trivial cell the mesh touches (dual-lattice voxelization) gets a fallback record: a
 // rectangular cell with a non-trivial face neighbour (priority 4b, 4a, 3, 5, then the others;
 // ties by direction order -x, +x, -y, +y, -z, +z) or, failing that, the nearest non-trivial
 // cell by breadth-first search over face neighbours. The cells the asset's polycube coordinates
 // touch (the mesh's triangles over asset.polycube_positions) get the same. Without a mesh only
-// surface cells have
-// records. Throws polytile::Error when the tables would not fit 32-bit word offsets.
-struct PolycellTablesOptions {
-  // Grids of at most this many bricks (8^3 lattice vertices each) store every brick, brick b at
-  // index b (gpu::kPolytileEveryBrick: a shader may skip the brick index), 2 MiB of brick
-  // cells at most: every grid of 64 cubes along its longest axis, none of 128 or more, where
-  // the tables follow the surface. 0: only the bricks that hold a record.
-  uint64_t every_brick_limit = 1024;
-};
+// surface cells have records. Throws polytile::Error when the tables would not fit 32-bit word
+// offsets.
 PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh = nullptr,
                                    const PolycellTablesOptions& options = {});
 
