@@ -219,18 +219,6 @@ PolytileProjection polytileCrossSurface(uint pattern, vec3 q, PolytileDirection 
   return result;
 }
 
-// polytileCrossSurface of Flat4b's field, v = e_z in the sorted frame: the line meets the plane
-// z = 0 at (s.x, s.y, 0), which the pattern's facelets cover wherever the cell does; the same
-// point, octant, tolerance rounds and derivatives (tangents less their z) without the field.
-PolytileProjection polytileCrossFlat(vec3 s, vec3 sx, vec3 sy) {
-  const vec3 point = vec3(s.xy, 0.0);
-  const float extent = max(abs(point.x), abs(point.y));
-  const float tolerance = extent <= 0.5 ? 0.0 : polytileProjectionTolerance;
-  if (!(extent <= 0.5 + tolerance)) return polytileInvalidProjection(s);
-  return PolytileProjection(clamp(point, vec3(-0.5), vec3(0.5)), polytileFaceletOctant(0x0Fu, 2, point, tolerance), 2,
-                            true, vec3(sx.xy, 0.0), vec3(sy.xy, 0.0));
-}
-
 // projectInCell, with the derivative of the point along the tangents tx and ty (d q of two
 // screen steps; pass the unit vectors for the Jacobian's columns). `configWord` is the
 // pattern's configuration word (polytile_layout.h, produced by polycellConfigWord). M
@@ -240,15 +228,47 @@ PolytileProjection polytileCrossFlat(vec3 s, vec3 sx, vec3 sy) {
 // between frames exactly (the entries are 0 and +-1); the complement has the same surface, its
 // solid octant is the one across the facelet.
 PolytileProjection polytileProjectInCell(uint configWord, vec3 q, vec3 tx, vec3 ty) {
-  const bool flat_only = POLYTILE_CELLS == kPolytileCellsFlat;
-  const uint cell_class = flat_only ? 5u : configWord & kPolytileConfigClassMask;
   uvec3 codes;  // per column j of M: the row of its non-zero entry | 4 when it is -1
   for (int j = 0; j < 3; ++j) codes[j] = (configWord >> (kPolytileConfigSymmetryShift + 3u * uint(j))) & 7u;
+  if (POLYTILE_CELLS == kPolytileCellsFlat) {
+    // Flat4b's field is v = e_z in the sorted frame (which M alone gives: no chamber): the line
+    // meets the plane z = 0 at (s.x, s.y, 0), covered by the pattern's facelets wherever the
+    // cell is, so polytileCrossSurface's point, octant, tolerance rounds and derivatives come
+    // without the field or the frames. The sorted z is the cell's row codes[2]: the crossing is
+    // q with that coordinate zeroed (M moves coordinates exactly), the tangents likewise; the
+    // sorted octant's in-plane bits are s_j >= -tolerance (s_j = +-q[row j]: a coordinate on a
+    // facelet edge takes the + side, as polytileFaceletOctant does), its z bit 0 (the solid
+    // side).
+    const int axis = int(codes[2] & 3u);
+    vec3 point = q;
+    point[axis] = 0.0;
+    const float extent = max(abs(point.x), max(abs(point.y), abs(point.z)));
+    const float tolerance = extent <= 0.5 ? 0.0 : polytileProjectionTolerance;
+    if (!(extent <= 0.5 + tolerance)) return polytileInvalidProjection(q);
+    PolytileProjection result;
+    result.valid = true;
+    result.point = clamp(point, vec3(-0.5), vec3(0.5));
+    result.dpoint_x = tx;
+    result.dpoint_x[axis] = 0.0;
+    result.dpoint_y = ty;
+    result.dpoint_y[axis] = 0.0;
+    result.axis = axis;
+    result.octant = int(codes[2] >> 2u) << axis;
+    for (int j = 0; j < 2; ++j) {
+      const int row = int(codes[j] & 3u);
+      const bool negative = (codes[j] & 4u) != 0u;
+      const bool high = (negative ? -q[row] : q[row]) >= -tolerance;
+      result.octant |= int(high != negative) << row;
+    }
+    if (((configWord >> kPolytileConfigComplementBit) & 1u) != 0u) result.octant ^= 1 << axis;
+    return result;
+  }
+  const uint cell_class = configWord & kPolytileConfigClassMask;
   vec3 canonical;  // M^T q
   for (int j = 0; j < 3; ++j) canonical[j] = (codes[j] & 4u) != 0u ? -q[codes[j] & 3u] : q[codes[j] & 3u];
   // The chamber: L5 orders x, y; Tripod6a all three (the C++ sort, the same swaps).
   ivec3 index = ivec3(0, 1, 2);
-  if (!flat_only && (cell_class == 6u || cell_class == 7u)) {
+  if (cell_class == 6u || cell_class == 7u) {
     if (canonical[index.x] < canonical[index.y]) index.xy = index.yx;
     if (cell_class == 7u) {
       if (canonical[index.y] < canonical[index.z]) index.yz = index.zy;
@@ -261,14 +281,9 @@ PolytileProjection polytileProjectInCell(uint configWord, vec3 q, vec3 tx, vec3 
   const mat3 to_sorted = transpose(R);
   const vec3 s = to_sorted * q, sx = to_sorted * tx, sy = to_sorted * ty;
 
-  PolytileProjection sorted;
-  if (flat_only) {
-    sorted = polytileCrossFlat(s, sx, sy);
-  } else {
-    const PolytileDirection d = polytileCanonicalDirection(cell_class, s, sx, sy);
-    if (!d.ok || all(equal(d.v, vec3(0.0)))) return polytileInvalidProjection(q);
-    sorted = polytileCrossSurface(polytileCanonicalPattern(cell_class), s, d, sx, sy);
-  }
+  const PolytileDirection d = polytileCanonicalDirection(cell_class, s, sx, sy);
+  if (!d.ok || all(equal(d.v, vec3(0.0)))) return polytileInvalidProjection(q);
+  const PolytileProjection sorted = polytileCrossSurface(polytileCanonicalPattern(cell_class), s, d, sx, sy);
   if (!sorted.valid) return polytileInvalidProjection(q);
   PolytileProjection result;
   result.valid = true;
