@@ -33,6 +33,7 @@ PointPass::PointPass(Context& context, std::string_view shader_id,
     : context_(context),
       shared_index_(shared_index),
       extra_push_bytes_(extra_push_bytes),
+      shader_id_(shader_id),
       timer_(context) {
   const VkDevice device = context.device();
   set_layout_ = computeSetLayout(device, types);
@@ -40,11 +41,30 @@ PointPass::PointPass(Context& context, std::string_view shader_id,
   set_layouts[shared_index_] = shared_layout;
   set_layouts[1 - shared_index_] = set_layout_.get();
   layout_ = computePipelineLayout(device, set_layouts, sizeof(PointBatch) + extra_push_bytes);
-  if (specializations.empty())
-    pipelines_.push_back(createComputePipeline(context, shader_id, layout_.get(), nullptr));
-  for (const VkSpecializationInfo& specialization : specializations)
-    pipelines_.push_back(createComputePipeline(context, shader_id, layout_.get(), &specialization));
+  for (const VkSpecializationInfo& specialization : specializations) {
+    const auto* bytes = static_cast<const std::byte*>(specialization.pData);
+    specializations_.push_back(
+        {std::vector(specialization.pMapEntries,
+                     specialization.pMapEntries + specialization.mapEntryCount),
+         std::vector(bytes, bytes + specialization.dataSize)});
+  }
+  pipelines_.resize(std::max<size_t>(1, specializations_.size()));
   pool_ = computeSetPool(device, 1, types);
+}
+
+VkPipeline PointPass::pipeline(uint32_t index) {
+  UniquePipeline& made = pipelines_[index];
+  if (!made) {
+    if (specializations_.empty()) {
+      made = createComputePipeline(context_, shader_id_, layout_.get(), nullptr);
+    } else {
+      const Specialization& s = specializations_[index];
+      const VkSpecializationInfo info{uint32_t(s.entries.size()), s.entries.data(), s.data.size(),
+                                      s.data.data()};
+      made = createComputePipeline(context_, shader_id_, layout_.get(), &info);
+    }
+  }
+  return made.get();
 }
 
 PointPass::Times PointPass::run(VkDescriptorSet shared_set, VkBufferView texels,
@@ -82,6 +102,9 @@ PointPass::Times PointPass::run(VkDescriptorSet shared_set, VkBufferView texels,
                 std::min<size_t>(extra.size(), extra_push_bytes_));
   const uint32_t max_groups = context_.limits().maxComputeWorkGroupCount[0];
   const auto submitted = std::chrono::steady_clock::now();
+  // Built before recording: a compile inside the recording would hold the command buffer.
+  for (const Range& range : ranges)
+    if (range.first != range.end) pipeline(range.pipeline);
   context_.submitAndWait([&](VkCommandBuffer command_buffer) {
     timer_.begin(command_buffer);
     VkDescriptorSet sets[2];

@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -30,6 +31,8 @@ class PointPass {
             VkDescriptorSetLayout shared_layout, uint32_t shared_index, uint32_t extra_push_bytes,
             const VkSpecializationInfo* specialization = nullptr);
   // The same with a pipeline per entry of `specializations` (at least one), for run's ranges.
+  // Each pipeline is built when a range first uses it: a caller that never shades a case pays
+  // no compile for it.
   PointPass(Context& context, std::string_view shader_id, std::span<const VkDescriptorType> types,
             VkDescriptorSetLayout shared_layout, uint32_t shared_index, uint32_t extra_push_bytes,
             std::span<const VkSpecializationInfo> specializations);
@@ -61,7 +64,15 @@ class PointPass {
   uint32_t extra_push_bytes_ = 0;
   UniqueDescriptorSetLayout set_layout_;
   UniquePipelineLayout layout_;
-  std::vector<UniquePipeline> pipelines_;  // one a specialization
+  // A specialization's constants, copied (the caller's may not outlive the constructor).
+  struct Specialization {
+    std::vector<VkSpecializationMapEntry> entries;
+    std::vector<std::byte> data;
+  };
+  std::string shader_id_;
+  std::vector<Specialization> specializations_;  // empty: none
+  std::vector<UniquePipeline> pipelines_;        // one a specialization, null until first used
+  VkPipeline pipeline(uint32_t index);
   UniqueDescriptorPool pool_;
   GpuTimer timer_;
 };
