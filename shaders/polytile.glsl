@@ -144,16 +144,28 @@ PolytileMapping polytileMapThroughCell(vec3 g, ivec3 v, bool outside, vec3 dpdx,
   // wait for the face (the compiler drops its fetch).
   m.face = polytileWord(polytile_uniforms.offsets2.x + facelet_base + facelet);
   const uint face_word = polytileWord(polytile_uniforms.offsets2.y + facelet_base + facelet);
-  m.tile = face_word & ((1u << kPolytileRotationShift) - 1u);
+  m.tile = face_word & kPolytileTileMask;
   m.rotation = face_word >> kPolytileRotationShift;
 
-  // The face's frame (faceFrame in host/wang/edge_colouring.cpp): normal n out of the solid
-  // cube; side faces have v = up, top and bottom u = the axis after up.
   const bool solid_on_plus = ((octant >> axis) & 1) != 0;
-  const vec3 n = polytileAxis(axis, solid_on_plus ? -1.0 : 1.0);
   m.facelet_axis = axis;
-  m.facelet_normal = n;
+  m.facelet_normal = polytileAxis(axis, solid_on_plus ? -1.0 : 1.0);  // out of the solid cube
   m.slab_across = ((facelet_word >> (kPolytileSlabShift + uint(2 * axis) + (solid_on_plus ? 1u : 0u))) & 1u) != 0u;
+
+  // The point from the centre of the face's solid cube (along the face's axis it is not read).
+  const vec3 from_centre =
+      projection.point + 0.5 - vec3(ivec3(octant & 1, (octant >> 1) & 1, (octant >> 2) & 1));
+  // Stored tile coordinates and their screen steps through the tile frame (signed axes).
+  const uint frame = face_word >> kPolytileTileFrameShift;
+  const int axis_u = int(frame & 3u), axis_v = int((frame >> 3) & 3u);
+  const vec2 frame_sign = vec2((frame & 4u) != 0u ? -1.0 : 1.0, (frame & 32u) != 0u ? -1.0 : 1.0);
+  m.tile_uv = clamp(0.5 + frame_sign * vec2(from_centre[axis_u], from_centre[axis_v]), 0.0, 1.0);
+  m.duv_dx = frame_sign * vec2(projection.dpoint_x[axis_u], projection.dpoint_x[axis_v]);
+  m.duv_dy = frame_sign * vec2(projection.dpoint_y[axis_u], projection.dpoint_y[axis_v]);
+
+  // The face's own frame (faceFrame in host/wang/edge_colouring.cpp; a shader that reads only
+  // the tile drops it): side faces have v = up, top and bottom u = the axis after up.
+  const vec3 n = m.facelet_normal;
   const int up = polytile_uniforms.lattice.w;
   vec3 fu, fv;
   if (axis != up) {
@@ -163,21 +175,7 @@ PolytileMapping polytileMapThroughCell(vec3 g, ivec3 v, bool outside, vec3 dpdx,
     fu = polytileAxis((up + 1) % 3, 1.0);
     fv = cross(n, fu);
   }
-  // Face coordinates from the solid cube's centre: 1/2 + the offset along u and v.
-  const vec3 cube_centre = vec3(target - 1 + ivec3(octant & 1, (octant >> 1) & 1, (octant >> 2) & 1)) + 0.5;
-  m.face_uv = clamp(vec2(dot(fu, m.surface - cube_centre), dot(fv, m.surface - cube_centre)) + 0.5, 0.0, 1.0);
-
-  // Derivatives: rows (u, v) of the projected screen steps.
-  const vec2 dx = vec2(dot(fu, projection.dpoint_x), dot(fv, projection.dpoint_x));
-  const vec2 dy = vec2(dot(fu, projection.dpoint_y), dot(fv, projection.dpoint_y));
-
-  // Stored tile: turn counter-clockwise `rotation` times about the centre; a quarter turn
-  // takes (x, y) to (-y, x).
-  const bool odd = (m.rotation & 1u) != 0u;
-  const vec2 turn_sign = vec2(m.rotation == 1u || m.rotation == 2u ? -1.0 : 1.0, m.rotation >= 2u ? -1.0 : 1.0);
-  m.tile_uv = 0.5 + turn_sign * (odd ? m.face_uv.yx - 0.5 : m.face_uv - 0.5);
-  m.duv_dx = turn_sign * (odd ? dx.yx : dx);
-  m.duv_dy = turn_sign * (odd ? dy.yx : dy);
+  m.face_uv = clamp(vec2(dot(fu, from_centre), dot(fv, from_centre)) + 0.5, 0.0, 1.0);
   m.kind = kind + 1u;
   return m;
 }

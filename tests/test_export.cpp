@@ -159,7 +159,7 @@ TEST(Export, GlbHoldsTheMeshAndTheExtension) {
 
   // The extension, byte for byte what the runtime include binds.
   const json& ext = primitive.at("extensions").at("EXT_polytile");
-  EXPECT_EQ(ext.at("version"), 1);
+  EXPECT_EQ(ext.at("version"), kGltfPolytileExtensionVersion);
   EXPECT_EQ(ext.at("attribute"), "_POLYTILE_POS");
   EXPECT_EQ(ext.at("optimized_positions"), !asset.polycube_positions.empty());
   EXPECT_EQ(ext.at("tile_size"), asset.tile_size);

@@ -91,6 +91,43 @@ void expectOnFace(const Built& b, const PolycellPoint& point) {
 // At resolution 128 the tables follow the surface, not the grid volume: bricks exist only
 // around surface cells, so bytes per surface face stay bounded and far below one word per
 // lattice vertex.
+// The tile frame of a facelet word takes a point of the face to the same stored tile coordinates
+// as the face's frame turned by the rotation (the CPU reference's way), for every face direction,
+// up axis and rotation.
+TEST(PolycellMap, TileFrameWordsTurnFaceCoordinatesLikeTheRotation) {
+  std::mt19937 random(7);
+  std::uniform_real_distribution<double> offset(-0.5, 0.5);
+  for (int d = 0; d < 6; ++d)
+    for (int up = 0; up < 3; ++up)
+      for (int rotation = 0; rotation < 4; ++rotation) {
+        const Direction direction = Direction(d);
+        const uint32_t tile = 12345u + uint32_t(d);
+        const uint32_t word = faceletTileWord(tile, rotation, direction, up);
+        EXPECT_EQ(word & gpu::kPolytileTileMask, tile);
+        EXPECT_EQ(word >> gpu::kPolytileRotationShift, uint32_t(rotation));
+        const uint32_t frame = word >> gpu::kPolytileTileFrameShift;
+        const int axis_u = int(frame & 3u), axis_v = int((frame >> 3) & 3u);
+        ASSERT_LT(axis_u, 3);
+        ASSERT_LT(axis_v, 3);
+        const FaceFrame face = faceFrame(direction, up);
+        for (int i = 0; i < 20; ++i) {
+          // A point of the face from its solid cube's centre.
+          glm::dvec3 p(offset(random), offset(random), offset(random));
+          p[directionAxis(direction)] = 0.5 * directionSign(direction);
+          glm::dvec2 t(glm::dot(glm::dvec3(face.u), p) + 0.5,
+                       glm::dot(glm::dvec3(face.v), p) + 0.5);
+          for (int r = 0; r < rotation; ++r) t = glm::dvec2(1.0 - t.y, t.x);
+          const glm::dvec2 framed(0.5 + ((frame & 4u) ? -p[axis_u] : p[axis_u]),
+                                  0.5 + ((frame & 32u) ? -p[axis_v] : p[axis_v]));
+          EXPECT_NEAR(framed.x, t.x, 1e-12)
+              << "direction " << d << " up " << up << " rotation " << rotation;
+          EXPECT_NEAR(framed.y, t.y, 1e-12)
+              << "direction " << d << " up " << up << " rotation " << rotation;
+        }
+      }
+  EXPECT_THROW(faceletTileWord(gpu::kPolytileTileMask + 1u, 0, Direction::PosX, 1), Error);
+}
+
 TEST(PolycellMap, TablesScaleWithTheSurface) {
   const Mesh mesh = test::loadSharedMesh("bunny");
   double coarse_per_face = 0.0;

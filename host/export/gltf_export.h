@@ -14,7 +14,7 @@
 namespace polytile {
 
 inline constexpr const char* kGltfPolytileExtension = "EXT_polytile";
-inline constexpr int kGltfPolytileExtensionVersion = 1;
+inline constexpr int kGltfPolytileExtensionVersion = 2;
 
 // Sizes of what was written (docs/gltf-extension.md, "Export statistics").
 struct GltfExportStats {

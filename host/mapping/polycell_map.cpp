@@ -86,6 +86,29 @@ struct Record {
 
 }  // namespace
 
+uint32_t faceletTileWord(uint32_t tile, int rotation, Direction direction, int up_axis) {
+  if (tile > gpu::kPolytileTileMask)
+    throw Error("polycell tables: tile " + std::to_string(tile) + " exceeds the " +
+                std::to_string(gpu::kPolytileTileMask + 1) + " a facelet word can index");
+  // Rows of the centred stored tile coordinates as signed axes: the face's (u, v), each
+  // counter-clockwise quarter turn taking (x, y) to (-y, x).
+  const FaceFrame frame = faceFrame(direction, up_axis);
+  auto row = [](const glm::ivec3& e) {
+    const int axis = e.x != 0 ? 0 : e.y != 0 ? 1 : 2;
+    return std::pair{axis, e[axis] < 0};
+  };
+  auto row_u = row(frame.u), row_v = row(frame.v);
+  for (int r = 0; r < (rotation & 3); ++r) {
+    const auto turned_u = std::pair{row_v.first, !row_v.second};
+    row_v = row_u;
+    row_u = turned_u;
+  }
+  const uint32_t code = uint32_t(row_u.first) | (row_u.second ? 4u : 0u) |
+                        (uint32_t(row_v.first) << 3) | (row_v.second ? 32u : 0u);
+  return tile | (code << gpu::kPolytileTileFrameShift) |
+         (uint32_t(rotation & 3) << gpu::kPolytileRotationShift);
+}
+
 PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh,
                                    const PolycellTablesOptions& options) {
   const Occupancy& occupancy = asset.occupancy;
@@ -284,7 +307,9 @@ PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh,
   std::copy(facelet_faces.begin(), facelet_faces.end(), w.begin() + u.offsets2.x);
   for (size_t i = 0; i < facelet_faces.size(); ++i) {
     const AssetFace& face = asset.faces[facelet_faces[i]];
-    w[u.offsets2.y + i] = face.tile | (uint32_t(face.rotation) << gpu::kPolytileRotationShift);
+    w[u.offsets2.y + i] =
+        faceletTileWord(face.tile, face.rotation, surface.faces[facelet_faces[i]].direction,
+                        asset.parameters.up_axis);
   }
 
   stats.bytes = total * 4 + sizeof(gpu::PolytileUniforms);
@@ -379,7 +404,7 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
   const uint32_t facelet_index = (record[1] & gpu::kPolytileFaceletBaseMask) + facelet;
   result.face = w[u.offsets2.x + facelet_index];
   const uint32_t face_word = w[u.offsets2.y + facelet_index];
-  result.tile = face_word & ((1u << gpu::kPolytileRotationShift) - 1u);
+  result.tile = face_word & gpu::kPolytileTileMask;
   result.rotation = face_word >> gpu::kPolytileRotationShift;
 
   // Face coordinates in the face's frame, origin at its corner of smallest u and v.

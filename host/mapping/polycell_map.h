@@ -46,6 +46,11 @@ struct PolycellTablesOptions {
   uint64_t every_brick_limit = 1024;
 };
 
+// The facelet tile word of a surface face (gpu::kPolytileTileFrameShift): its stored tile, its
+// rotation and the tile frame the two make with the face's frame (faceFrame with `up_axis`).
+// Throws polytile::Error for a tile index beyond kPolytileTileMask.
+uint32_t faceletTileWord(uint32_t tile, int rotation, Direction direction, int up_axis);
+
 // Builds the lookup data of an asset. With `mesh` (the mesh the asset was built from), every
 // trivial cell the mesh touches (dual-lattice voxelization) gets a fallback record: a
 // rectangular cell with a non-trivial face neighbour (priority 4b, 4a, 3, 5, then the others;

@@ -88,9 +88,16 @@ POLYTILE_CONSTANT uint kPolytileTargetPatternShift = 16u;
 POLYTILE_CONSTANT uint kPolytileFaceletBaseMask = 0x3FFFFFFu;
 POLYTILE_CONSTANT uint kPolytileSlabShift = 26u;
 
-// Facelet tiles: beside each facelet face word, its face's stored tile | rotation << 30 (face
-// texel x = stored texel at x turned counter-clockwise `rotation` quarter turns about the
-// centre), so that a lookup that wants the tile alone reads one word less.
+// Facelet tiles: beside each facelet face word, its face's stored tile (bits 0..23) | tile frame
+// << 24 | rotation << 30 (face texel x = stored texel at x turned counter-clockwise `rotation`
+// quarter turns about the centre), so that a lookup that wants the tile alone reads one word
+// less. The tile frame is the face frame and the rotation in one: stored tile coordinate c (u, v)
+// = 1/2 + sign_c * (p - centre)[axis_c] for a point p on the face, centre that of the face's
+// solid cube, with axis_c in bits 3c..3c+1 and sign_c negative where bit 3c+2 is set
+// (faceletTileWord in host/mapping/polycell_map.h), so the include neither builds the face's
+// frame nor turns its coordinates.
+POLYTILE_CONSTANT uint kPolytileTileMask = 0xFFFFFFu;
+POLYTILE_CONSTANT uint kPolytileTileFrameShift = 24u;
 POLYTILE_CONSTANT uint kPolytileRotationShift = 30u;
 
 // Within this many level-0 texels of a tile corner, lookups read the texel circle of that
