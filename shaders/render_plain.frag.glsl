@@ -10,6 +10,10 @@ layout(std140, set = kRenderSet, binding = kRenderUniformsBinding) uniform Unifo
 };
 layout(set = kRenderSet, binding = kRenderTextureBinding) uniform sampler2D albedo_texture;
 
+// Lit (RenderOptions::lit): a constant, so an unlit pipeline neither lights nor interpolates the
+// normal (a CPU device interpolates every input a shader reads, even in a branch not taken).
+layout(constant_id = 0) const bool kLit = true;
+
 layout(location = 0) in vec3 object_position;
 layout(location = 1) in vec3 object_normal;
 // Unused here (the polytile modes map it); declared so the vertex stage's output is consumed.
@@ -22,7 +26,7 @@ void main() {
                   u.texture_params.x;
   const vec3 albedo = texture(albedo_texture, uv).rgb;
   vec3 colour = albedo;
-  if (u.texture_params.z > 0.5) {  // normalize only when lighting needs the normal
+  if (kLit) {
     const float length_n = length(object_normal);
     const vec3 n = length_n > 0.0 ? object_normal / length_n : vec3(0.0, 1.0, 0.0);
     colour = renderLight(albedo, n, u.camera_position.xyz - object_position,

@@ -3,9 +3,9 @@
 // position) and its screen derivatives; lighting and the distortion measure use the real
 // surface (object position and normal). Specialization constants pick the view (kView:
 // 0 the tiles, 1 cells coloured by class, 2 a distortion heat map, 3 the tiles with their
-// borders drawn), the filter (kLevel0: mip level 0 only, the CPU reference's filter) and the
-// thin-part blend (kThinParts): a uniform would leave every view's code in the shader, and a
-// CPU device runs all of it.
+// borders drawn), the filter (kLevel0: mip level 0 only, the CPU reference's filter), the
+// thin-part blend (kThinParts) and the lighting (kLit): a uniform would leave every view's code
+// in the shader, and a CPU device runs all of it.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
@@ -30,6 +30,9 @@ layout(constant_id = 1) const bool kLevel0 = false;
 // (thinPartTriangles in host/mapping/polycell_map.h), so they take polytileMap alone, which a
 // CPU device runs without the blend's loop.
 layout(constant_id = 2) const bool kThinParts = true;
+// Lit (RenderOptions::lit): unlit, the tile views read neither the object position nor (but
+// for the blend) the normal, which a CPU device would interpolate even in a branch not taken.
+layout(constant_id = 5) const bool kLit = true;
 
 layout(location = 0) in vec3 object_position;
 layout(location = 1) in vec3 object_normal;
@@ -102,7 +105,7 @@ void main() {
     }
   }
   vec3 colour = albedo;
-  if (u.texture_params.z > 0.5) {
+  if (kLit) {
     const float length_n = length(object_normal);
     const vec3 n = length_n > 0.0 ? object_normal / length_n : vec3(0.0, 1.0, 0.0);
     colour = renderLight(albedo, n, u.camera_position.xyz - object_position, u.light_direction.xyz, true);

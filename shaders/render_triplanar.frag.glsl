@@ -11,6 +11,9 @@ layout(std140, set = kRenderSet, binding = kRenderUniformsBinding) uniform Unifo
 };
 layout(set = kRenderSet, binding = kRenderTextureBinding) uniform sampler2D albedo_texture;
 
+// Lit (RenderOptions::lit), as render_plain.frag.
+layout(constant_id = 0) const bool kLit = true;
+
 layout(location = 0) in vec3 object_position;
 layout(location = 1) in vec3 object_normal;
 // Unused here (the polytile modes map it); declared so the vertex stage's output is consumed.
@@ -29,6 +32,6 @@ void main() {
                       w.y * texture(albedo_texture, q.xz).rgb +
                       w.z * texture(albedo_texture, vec2(q.x, -q.y)).rgb;
   out_colour = vec4(renderLight(albedo, n, u.camera_position.xyz - object_position,
-                                u.light_direction.xyz, u.texture_params.z > 0.5),
+                                u.light_direction.xyz, kLit),
                     1.0);
 }

@@ -238,10 +238,11 @@ struct Renderer::Impl {
   gpu::GpuTimer timer;  // around every frame's render pass
   // Declared before the targets and pipelines that were made with them.
   std::map<std::pair<Pass, VkSampleCountFlagBits>, gpu::UniqueRenderPass> render_passes;
-  // Keyed by pass, mode, samples and, for the polycell modes, level 0 only, the triangle case
-  // and whether the tables store every brick (specialization constants, as the view is: a CPU
-  // device runs every branch a shader has); the G-buffer's by the case it marks.
-  std::map<std::tuple<Pass, ShadingMode, VkSampleCountFlagBits, bool, TriangleCase, bool>,
+  // Keyed by pass, mode, samples, lit (the textured modes) and, for the polycell modes, level 0
+  // only, the triangle case and whether the tables store every brick (specialization constants,
+  // as the view is: a CPU device runs every branch a shader has); the G-buffer's by the case it
+  // marks.
+  std::map<std::tuple<Pass, ShadingMode, VkSampleCountFlagBits, bool, TriangleCase, bool, bool>,
            gpu::UniquePipeline>
       pipelines;
   std::unique_ptr<Targets> targets;
@@ -255,10 +256,10 @@ struct Renderer::Impl {
   void checkDevice(Pass pass, const RenderOptions& options, const char* what) const;
   VkRenderPass renderPass(Pass pass, VkSampleCountFlagBits samples);
   // For the polycell modes and the G-buffer, specialized to `triangle_case`.
-  VkPipeline pipeline(Pass pass, ShadingMode mode, VkSampleCountFlagBits samples,
+  VkPipeline pipeline(Pass pass, ShadingMode mode, VkSampleCountFlagBits samples, bool lit,
                       bool level0 = false, TriangleCase triangle_case = TriangleCase::ThinPart);
   // The pipeline of each case (all `pipeline(...)` alike unless the cases are split).
-  CasePipelines casePipelines(Pass pass, ShadingMode mode, VkSampleCountFlagBits samples,
+  CasePipelines casePipelines(Pass pass, ShadingMode mode, VkSampleCountFlagBits samples, bool lit,
                               bool level0, bool split);
   Targets& ensureTargets(Pass pass, uint32_t width, uint32_t height, VkSampleCountFlagBits samples);
   void writeUniforms(const RenderOptions& options);
@@ -527,7 +528,7 @@ VkRenderPass Renderer::Impl::renderPass(Pass pass, VkSampleCountFlagBits samples
 }
 
 VkPipeline Renderer::Impl::pipeline(Pass pass, ShadingMode mode, VkSampleCountFlagBits samples,
-                                    bool level0, TriangleCase triangle_case) {
+                                    bool lit, bool level0, TriangleCase triangle_case) {
   if (pass == Pass::GBuffer) mode = ShadingMode::Triplanar;  // one G-buffer pipeline
   const bool polycell_shader = pass == Pass::Forward && isPolycellMode(mode);
   level0 = level0 && polycell_shader;
@@ -535,8 +536,10 @@ VkPipeline Renderer::Impl::pipeline(Pass pass, ShadingMode mode, VkSampleCountFl
   if (!(polycell_shader || pass == Pass::GBuffer)) triangle_case = TriangleCase::ThinPart;
   // The tables' layout, for the polycell modes (kEveryBrick).
   const bool every_brick = polycell_shader && polycell != nullptr && polycell->everyBrick();
+  // Only the forward modes that texture light (kLit).
+  lit = lit && pass == Pass::Forward && mode != ShadingMode::Normals;
   gpu::UniquePipeline& pipeline =
-      pipelines[{pass, mode, samples, level0, triangle_case, every_brick}];
+      pipelines[{pass, mode, samples, level0, triangle_case, every_brick, lit}];
   if (!pipeline) {
     const VkVertexInputBindingDescription bindings[kVertexBindingCount] = {
         {kPositionBinding, sizeof(glm::vec3), VK_VERTEX_INPUT_RATE_VERTEX},
@@ -548,12 +551,14 @@ VkPipeline Renderer::Impl::pipeline(Pass pass, ShadingMode mode, VkSampleCountFl
         {gpu::kRenderPolytilePositionLocation, kPolytilePositionBinding, VK_FORMAT_R32G32B32_SFLOAT,
          0}};
     // render_polytile.frag's specialization constants: the view, level 0 only, the blend, the
-    // cells, the tables' layout.
-    const uint32_t polycell_constants[5] = {polycellView(mode), level0 ? 1u : 0u,
-                                            thinPartsConstant(triangle_case),
-                                            cellsConstant(triangle_case), every_brick ? 1u : 0u};
+    // cells, the tables' layout, the lighting.
+    const uint32_t polycell_constants[6] = {
+        polycellView(mode),           level0 ? 1u : 0u,      thinPartsConstant(triangle_case),
+        cellsConstant(triangle_case), every_brick ? 1u : 0u, lit ? 1u : 0u};
     // render_gbuffer.frag's: the case.
     const uint32_t gbuffer_constants[1] = {uint32_t(triangle_case)};
+    // render_plain.frag's and render_triplanar.frag's: the lighting.
+    const uint32_t baseline_constants[1] = {lit ? 1u : 0u};
     pipeline = gpu::createMeshPipeline(
         context,
         {.vertex_shader = "render_mesh.vert",
@@ -565,10 +570,11 @@ VkPipeline Renderer::Impl::pipeline(Pass pass, ShadingMode mode, VkSampleCountFl
          .color_attachments = pass == Pass::GBuffer ? gpu::kGBufferTargetCount : 1u,
          .bindings = bindings,
          .attributes = attributes,
-         .fragment_constants = polycell_shader ? std::span<const uint32_t>(polycell_constants)
-                               : pass == Pass::GBuffer
-                                   ? std::span<const uint32_t>(gbuffer_constants)
-                                   : std::span<const uint32_t>()});
+         .fragment_constants =
+             polycell_shader                ? std::span<const uint32_t>(polycell_constants)
+             : pass == Pass::GBuffer        ? std::span<const uint32_t>(gbuffer_constants)
+             : mode == ShadingMode::Normals ? std::span<const uint32_t>()
+                                            : std::span<const uint32_t>(baseline_constants)});
   }
   return pipeline.get();
 }
@@ -844,14 +850,14 @@ void Renderer::setTriangleCases(std::span<const TriangleCase> cases) {
 }
 
 CasePipelines Renderer::Impl::casePipelines(Pass pass, ShadingMode mode,
-                                            VkSampleCountFlagBits samples, bool level0,
+                                            VkSampleCountFlagBits samples, bool lit, bool level0,
                                             bool split) {
   CasePipelines made;
-  made.fill(pipeline(pass, mode, samples, level0, TriangleCase::ThinPart));
+  made.fill(pipeline(pass, mode, samples, lit, level0, TriangleCase::ThinPart));
   if (split)
     for (int c = 0; c < kTriangleCaseCount - 1; ++c)
       if (case_triangles[size_t(c)] > 0)
-        made[size_t(c)] = pipeline(pass, mode, samples, level0, TriangleCase(c));
+        made[size_t(c)] = pipeline(pass, mode, samples, lit, level0, TriangleCase(c));
   return made;
 }
 
@@ -870,8 +876,9 @@ Renderer::Impl::ForwardFrame Renderer::Impl::prepareForward(const RenderOptions&
   const auto samples = VkSampleCountFlagBits(options.msaa);
   // Each case's triangles take their own pipeline; not with MSAA, whose pixel centres may lie
   // outside the triangle.
-  frame.pipelines = casePipelines(Pass::Forward, options.mode, samples, !options.mipmaps,
-                                  frame.polycell_set && samples == VK_SAMPLE_COUNT_1_BIT);
+  frame.pipelines =
+      casePipelines(Pass::Forward, options.mode, samples, options.lit, !options.mipmaps,
+                    frame.polycell_set && samples == VK_SAMPLE_COUNT_1_BIT);
   ensureTargets(Pass::Forward, uint32_t(options.width), uint32_t(options.height), samples);
   writeUniforms(options);
   frame.set = options.mipmaps ? mip_set : level0_set;
@@ -912,8 +919,8 @@ GBuffer Renderer::renderGBuffer(const RenderOptions& options) {
                 "; the G-buffer holds one sample per pixel (use msaa 1)");
   impl_->checkDevice(Pass::GBuffer, options, "renderGBuffer");
   const uint32_t width = uint32_t(options.width), height = uint32_t(options.height);
-  const CasePipelines case_pipelines = impl_->casePipelines(Pass::GBuffer, ShadingMode::Triplanar,
-                                                            VK_SAMPLE_COUNT_1_BIT, false, true);
+  const CasePipelines case_pipelines = impl_->casePipelines(
+      Pass::GBuffer, ShadingMode::Triplanar, VK_SAMPLE_COUNT_1_BIT, false, false, true);
   const Targets& target = impl_->ensureTargets(Pass::GBuffer, width, height, VK_SAMPLE_COUNT_1_BIT);
   impl_->writeUniforms(options);
   VkClearValue clear_values[gpu::kGBufferTargetCount + 1]{};  // zeros: uncovered
