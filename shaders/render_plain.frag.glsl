@@ -10,8 +10,8 @@ layout(std140, set = kRenderSet, binding = kRenderUniformsBinding) uniform Unifo
 };
 layout(set = kRenderSet, binding = kRenderTextureBinding) uniform sampler2D albedo_texture;
 
-// Lit (RenderOptions::lit): a constant, so an unlit pipeline neither lights nor interpolates the
-// normal (a CPU device interpolates every input a shader reads, even in a branch not taken).
+// Lit (RenderOptions::lit): a constant, not a uniform, because a CPU device runs both sides of a
+// branch, so an unlit frame would light every pixel too (5% of spot's unlit frame on lavapipe).
 layout(constant_id = 0) const bool kLit = true;
 
 layout(location = 0) in vec3 object_position;

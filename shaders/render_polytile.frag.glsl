@@ -30,8 +30,8 @@ layout(constant_id = 1) const bool kLevel0 = false;
 // (thinPartTriangles in host/mapping/polycell_map.h), so they take polytileMap alone, which a
 // CPU device runs without the blend's loop.
 layout(constant_id = 2) const bool kThinParts = true;
-// Lit (RenderOptions::lit): unlit, the tile views read neither the object position nor (but
-// for the blend) the normal, which a CPU device would interpolate even in a branch not taken.
+// Lit (RenderOptions::lit), as render_plain.frag: unlit, the tile views neither light nor read
+// the object position (nor, but for the blend, the normal).
 layout(constant_id = 5) const bool kLit = true;
 
 layout(location = 0) in vec3 object_position;

@@ -536,7 +536,7 @@ VkPipeline Renderer::Impl::pipeline(Pass pass, ShadingMode mode, VkSampleCountFl
   if (!(polycell_shader || pass == Pass::GBuffer)) triangle_case = TriangleCase::ThinPart;
   // The tables' layout, for the polycell modes (kEveryBrick).
   const bool every_brick = polycell_shader && polycell != nullptr && polycell->everyBrick();
-  // Only the forward modes that texture light (kLit).
+  // kLit: a constant of the forward shaders that texture (the G-buffer and normals never light).
   lit = lit && pass == Pass::Forward && mode != ShadingMode::Normals;
   gpu::UniquePipeline& pipeline =
       pipelines[{pass, mode, samples, level0, triangle_case, every_brick, lit}];
