@@ -2,7 +2,8 @@
 // position, its screen derivatives and normal (packed by Renderer::shadeGBuffer as texels)
 // shaded as render_plain.frag (kTriplanar false) or render_triplanar.frag (true) do, with
 // textureGrad from the G-buffer's derivatives where the forward shaders differentiate
-// implicitly. The mode is a specialization constant: a CPU device runs both sides of a branch.
+// implicitly. The mode and the lighting are specialization constants: a CPU device runs both
+// sides of a branch.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
@@ -11,6 +12,8 @@
 layout(local_size_x = 64) in;
 
 layout(constant_id = 0) const bool kTriplanar = false;
+// Lit (RenderOptions::lit), a constant for the same reason, as in render_plain.frag.
+layout(constant_id = 1) const bool kLit = true;
 
 layout(std140, set = kRenderSet, binding = kRenderUniformsBinding) uniform Uniforms {
   RenderUniforms u;
@@ -48,5 +51,5 @@ void main() {
     albedo = fetch(p * axes * frequency, dx * axes * frequency, dy * axes * frequency);
   }
   colours[i] =
-      vec4(renderLight(albedo, n, u.camera_position.xyz - p, u.light_direction.xyz, u.texture_params.z > 0.5), 1.0);
+      vec4(renderLight(albedo, n, u.camera_position.xyz - p, u.light_direction.xyz, kLit), 1.0);
 }

@@ -4,7 +4,8 @@
 // then lit like render_polytile.frag. Specialized like it to the case of the pixels' triangles
 // (TriangleCase in host/mapping/polycell_map.h): kThinParts false, they cannot need the
 // thin-part blend and take polytileMap alone; kCells, the cells they map through; kEveryBrick,
-// the tables' layout.
+// the tables' layout; kLit, the lighting (as render_polytile.frag: a CPU device runs both sides
+// of a branch, so a lighting flag would light every unlit pixel too).
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
@@ -12,6 +13,7 @@
 layout(constant_id = 0) const bool kThinParts = true;
 layout(constant_id = 1) const uint kCells = 2u;  // kPolytileCells*
 layout(constant_id = 2) const bool kEveryBrick = false;  // the tables store every brick
+layout(constant_id = 3) const bool kLit = true;
 #define POLYTILE_CELLS kCells
 #define POLYTILE_EVERY_BRICK kEveryBrick
 #define POLYTILE_SET 1
@@ -25,7 +27,6 @@ layout(std430, set = 0, binding = 1) writeonly buffer Colours { vec4 colours[]; 
 layout(push_constant) uniform Shade {
   uint first;
   uint count;
-  uint lit;
   uint mip0;             // 1: level 0 only (RenderOptions::mipmaps off)
   vec4 camera_position;  // object space
   vec4 light_direction;  // object space, unit, towards the light
@@ -49,6 +50,6 @@ void main() {
   }
   const float length_n = length(normal);
   const vec3 n = length_n > 0.0 ? normal / length_n : vec3(0.0, 1.0, 0.0);
-  colours[i] = vec4(renderLight(albedo, n, shade.camera_position.xyz - p, shade.light_direction.xyz, shade.lit != 0u),
+  colours[i] = vec4(renderLight(albedo, n, shade.camera_position.xyz - p, shade.light_direction.xyz, kLit),
                     1.0);
 }

@@ -60,7 +60,8 @@ constexpr VkDeviceSize kIdBytes = 16, kValueBytes = 48;
 
 // Push constants of shade_points.comp after {first, count}.
 struct ShadeConstants {
-  uint32_t lit, mip0;
+  uint32_t mip0;
+  uint32_t unused;  // the vec4s' 16-byte alignment in the shader's block
   glm::vec4 camera_position, light_direction;
 };
 // After the pass's {first, count}: offset 8 of the shader's push constants.
@@ -69,9 +70,9 @@ static_assert(sizeof(ShadeConstants) == 40 && offsetof(ShadeConstants, camera_po
 struct GpuPolycellMapper::Impl {
   gpu::Context& context;
   VkDescriptorSet polycell_set;
-  // The polycell include's set is their set 1. The shade has a pipeline per TriangleCase
-  // (shade_points.comp's kThinParts and kCells, with kEveryBrick of the tables), built on
-  // first use.
+  // The polycell include's set is their set 1. The shade has a pipeline per TriangleCase and
+  // lighting (shade_points.comp's kThinParts, kCells and kLit, with kEveryBrick of the tables),
+  // built on first use: pipeline c + kTriangleCaseCount * lit.
   gpu::PointPass map_pass;
   std::unique_ptr<gpu::PointPass> shade_pass;
   VkDescriptorSetLayout polycell_layout;
@@ -86,16 +87,20 @@ struct GpuPolycellMapper::Impl {
         every_brick(resources.everyBrick()) {}
   gpu::PointPass& shadePass() {
     if (shade_pass) return *shade_pass;
-    uint32_t values[kTriangleCaseCount][3];
-    const VkSpecializationMapEntry entries[3] = {{0, 0, sizeof(uint32_t)},
+    constexpr int kPipelines = 2 * kTriangleCaseCount;
+    uint32_t values[kPipelines][4];
+    const VkSpecializationMapEntry entries[4] = {{0, 0, sizeof(uint32_t)},
                                                  {1, sizeof(uint32_t), sizeof(uint32_t)},
-                                                 {2, 2 * sizeof(uint32_t), sizeof(uint32_t)}};
-    VkSpecializationInfo specializations[kTriangleCaseCount];
-    for (int c = 0; c < kTriangleCaseCount; ++c) {
-      values[c][0] = thinPartsConstant(TriangleCase(c));
-      values[c][1] = cellsConstant(TriangleCase(c));
-      values[c][2] = every_brick ? 1u : 0u;
-      specializations[c] = {3, entries, sizeof(values[c]), values[c]};
+                                                 {2, 2 * sizeof(uint32_t), sizeof(uint32_t)},
+                                                 {3, 3 * sizeof(uint32_t), sizeof(uint32_t)}};
+    VkSpecializationInfo specializations[kPipelines];
+    for (int p = 0; p < kPipelines; ++p) {
+      const TriangleCase c = TriangleCase(p % kTriangleCaseCount);
+      values[p][0] = thinPartsConstant(c);
+      values[p][1] = cellsConstant(c);
+      values[p][2] = every_brick ? 1u : 0u;
+      values[p][3] = p >= kTriangleCaseCount ? 1u : 0u;
+      specializations[p] = {4, entries, sizeof(values[p]), values[p]};
     }
     shade_pass = std::make_unique<gpu::PointPass>(
         context, "shade_points.comp", kShadeSet, polycell_layout, 1,
@@ -160,14 +165,16 @@ std::vector<glm::vec4> GpuPolycellMapper::shade(const ShadeInput& input) {
     throw Error("GpuPolycellMapper::shade: the G-buffer's planes differ in size");
   impl_->shade_gpu_ms = 0.0;
   impl_->shade_submit_ms = 0.0;
-  const ShadeConstants constants{input.lit ? 1u : 0u, input.mip0 ? 1u : 0u, glm::vec4(input.camera_position, 1.0f),
+  const ShadeConstants constants{input.mip0 ? 1u : 0u, 0u, glm::vec4(input.camera_position, 1.0f),
                                  glm::vec4(input.light_direction, 0.0f)};
   return shadeCoveredPixels(context, input.positions, input.ddx, input.ddy, input.normals,
                             input.cases, kMapBatch, [&](const ShadeSubmission& batch) {
                               // Each case's pixels with its pipeline, in one submission.
                               std::vector<gpu::PointPass::Range> ranges;
+                              const uint32_t lit = input.lit ? uint32_t(kTriangleCaseCount) : 0u;
                               for (uint32_t c = 0; c < uint32_t(kTriangleCaseCount); ++c)
-                                ranges.push_back({c, batch.case_begin[c], batch.case_begin[c + 1]});
+                                ranges.push_back(
+                                    {c + lit, batch.case_begin[c], batch.case_begin[c + 1]});
                               const auto times = impl_->shadePass().run(
                                   impl_->polycell_set, batch.input, std::span(&batch.colours, 1),
                                   ranges, std::as_bytes(std::span(&constants, 1)));

@@ -247,8 +247,9 @@ struct Renderer::Impl {
       pipelines;
   std::unique_ptr<Targets> targets;
   // The baselines' deferred shade (shadeGBuffer, shaders/shade_baseline.comp.glsl), a pass per
-  // mode (plain, triplanar) with the renderer's set as set 0, built on first use.
-  std::unique_ptr<gpu::PointPass> shade_passes[2];
+  // mode (plain, triplanar) and lighting (unlit, lit) with the renderer's set as set 0, built on
+  // first use.
+  std::unique_ptr<gpu::PointPass> shade_passes[2][2];
   double shade_submit_ms = 0.0;
 
   Impl(gpu::Context& context_in, const Mesh& mesh, const Image& texture_image);
@@ -283,7 +284,7 @@ struct Renderer::Impl {
     bool polycell_set = false;
   };
   ForwardFrame prepareForward(const RenderOptions& options, const char* what);
-  gpu::PointPass& shadePass(bool triplanar);
+  gpu::PointPass& shadePass(bool triplanar, bool lit);
 };
 
 Renderer::Impl::Impl(gpu::Context& context_in, const Mesh& mesh, const Image& texture_image)
@@ -977,12 +978,13 @@ constexpr VkDescriptorType kShadeSet[2] = {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFF
                                            VK_DESCRIPTOR_TYPE_STORAGE_BUFFER};
 }  // namespace
 
-gpu::PointPass& Renderer::Impl::shadePass(bool triplanar) {
-  std::unique_ptr<gpu::PointPass>& made = shade_passes[triplanar ? 1 : 0];
+gpu::PointPass& Renderer::Impl::shadePass(bool triplanar, bool lit) {
+  std::unique_ptr<gpu::PointPass>& made = shade_passes[triplanar ? 1 : 0][lit ? 1 : 0];
   if (made) return *made;
-  const VkBool32 triplanar_value = triplanar ? VK_TRUE : VK_FALSE;
-  const VkSpecializationMapEntry entry{0, 0, sizeof(VkBool32)};
-  const VkSpecializationInfo specialization{1, &entry, sizeof(triplanar_value), &triplanar_value};
+  const VkBool32 values[2] = {triplanar ? VK_TRUE : VK_FALSE, lit ? VK_TRUE : VK_FALSE};
+  const VkSpecializationMapEntry entries[2] = {{0, 0, sizeof(VkBool32)},
+                                               {1, sizeof(VkBool32), sizeof(VkBool32)}};
+  const VkSpecializationInfo specialization{2, entries, sizeof(values), values};
   made = std::make_unique<gpu::PointPass>(context, "shade_baseline.comp", kShadeSet,
                                           set_layout.get(), gpu::kRenderSet, 0, &specialization);
   return *made;
@@ -1012,7 +1014,7 @@ std::vector<glm::vec4> Renderer::shadeGBuffer(const GBuffer& gbuffer,
                 "; shading it needs the options it was rendered with (" +
                 std::to_string(options.width) + " x " + std::to_string(options.height) + ")");
   gpu::Context& context = impl_->context;
-  gpu::PointPass& pass = impl_->shadePass(options.mode == ShadingMode::Triplanar);
+  gpu::PointPass& pass = impl_->shadePass(options.mode == ShadingMode::Triplanar, options.lit);
   impl_->writeUniforms(options);
   const VkDescriptorSet render_set = options.mipmaps ? impl_->mip_set : impl_->level0_set;
   impl_->shade_submit_ms = 0.0;
