@@ -171,10 +171,11 @@ std::vector<glm::vec4> GpuPolycellMapper::shade(const ShadeInput& input) {
                             input.cases, kMapBatch, [&](const ShadeSubmission& batch) {
                               // Each case's pixels with its pipeline, in one submission.
                               std::vector<gpu::PointPass::Range> ranges;
-                              const uint32_t lit = input.lit ? uint32_t(kTriangleCaseCount) : 0u;
+                              const uint32_t lit_pipelines =
+                                  input.lit ? uint32_t(kTriangleCaseCount) : 0u;
                               for (uint32_t c = 0; c < uint32_t(kTriangleCaseCount); ++c)
-                                ranges.push_back(
-                                    {c + lit, batch.case_begin[c], batch.case_begin[c + 1]});
+                                ranges.push_back({c + lit_pipelines, batch.case_begin[c],
+                                                  batch.case_begin[c + 1]});
                               const auto times = impl_->shadePass().run(
                                   impl_->polycell_set, batch.input, std::span(&batch.colours, 1),
                                   ranges, std::as_bytes(std::span(&constants, 1)));
