@@ -664,8 +664,8 @@ void Renderer::Impl::writeUniforms(const RenderOptions& options) {
   values.model = glm::mat4(1.0f);
   values.camera_position = glm::vec4(glm::vec3(view.eye), 1.0f);
   values.light_direction = glm::vec4(glm::vec3(view.light), 0.0f);
-  values.texture_params = glm::vec4(float(view.texture_frequency), gpu::kTriplanarSharpness,
-                                    options.lit ? 1.0f : 0.0f, 0.0f);
+  values.texture_params =
+      glm::vec4(float(view.texture_frequency), gpu::kTriplanarSharpness, 0.0f, 0.0f);
   values.plain_u = glm::vec4(glm::vec3(view.plain_u), 0.0f);
   values.plain_v = glm::vec4(glm::vec3(view.plain_v), 0.0f);
   // The previous submission has completed (submitAndWait), so nothing reads the buffer now.

@@ -56,7 +56,8 @@ struct RenderUniforms {
   vec4 camera_position;  // object space, w = 1
   vec4 light_direction;  // object space, unit, pointing towards the light; w = 0
   vec4 texture_params;   // x: texture repeats per object unit (1 / texture_scale);
-                         // y: triplanar exponent k; z: 1 = lit, 0 = unlit; w: 0
+                         // y: triplanar exponent k; z, w: 0 (lighting is each
+                         // pipeline's kLit specialization constant)
   vec4 plain_u;          // Plain: u = dot(plain_u.xyz, p) * texture_params.x
   vec4 plain_v;          // Plain: v = dot(plain_v.xyz, p) * texture_params.x
 };
