@@ -2,6 +2,8 @@
 // reference, in the same run, on bunny, spot and teapot at resolutions 64 and 256. Both
 // lattices per iteration; counters: triangles/s and touched voxels (cubes + cells)/s.
 //   voxelize_cpu/...       voxelizeReference, single-threaded.
+//   cells_exact/...        voxelizeReference of the dual cells alone, and beside it
+//   cells_margin/...       voxelizeWithMargin (1 unit), as the lookup tables build them.
 //   voxelize_gpu/...       voxelizeGpu on one Context kept across iterations (the pipeline is
 //                          built once), fresh buffers and results every call.
 //   voxelize_gpu_warm/...  one GpuVoxelizer and one result kept across iterations: buffers
@@ -58,6 +60,15 @@ void voxelizeCpu(benchmark::State& state, const Input& input) {
   setCounters(state, input, voxels);
 }
 
+void voxelizeCells(benchmark::State& state, const Input& input, int64_t margin) {
+  VoxelBits cells;
+  for (auto _ : state) {
+    cells = voxelizeWithMargin(input.mesh, input.grid, Lattice::Cells, margin);
+    benchmark::DoNotOptimize(cells.words.data());
+  }
+  state.counters["cells"] = double(cells.count());
+}
+
 void voxelizeOnGpu(benchmark::State& state, gpu::Context& context, const Input& input) {
   Voxels voxels = voxelizeGpu(context, input.mesh, input.grid);  // builds the pipeline once
   for (auto _ : state) {
@@ -107,6 +118,12 @@ int main(int argc, char** argv) {
             [&input](benchmark::State& state) { voxelizeCpu(state, input); })
             ->Unit(benchmark::kMillisecond)
             ->UseRealTime();
+        for (int64_t margin : {0, 1})
+          benchmark::RegisterBenchmark(
+              ((margin ? "cells_margin/" : "cells_exact/") + suffix).c_str(),
+              [&input, margin](benchmark::State& state) { voxelizeCells(state, input, margin); })
+              ->Unit(benchmark::kMillisecond)
+              ->UseRealTime();
         benchmark::RegisterBenchmark(
             ("voxelize_gpu/" + suffix).c_str(),
             [&input, &context](benchmark::State& state) { voxelizeOnGpu(state, context, input); })

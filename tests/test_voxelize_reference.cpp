@@ -133,5 +133,54 @@ TEST(VoxelizeReference, BoxOnGridPlanesTouchesTheShellOnBothSides) {
   EXPECT_EQ(voxels.cells.count(), uint64_t((n + 1) * (n + 1) * (n + 1) - (n - 1) * (n - 1) * (n - 1)));
 }
 
+TEST(TriangleBox, MarginGrowsTheBoxOnEverySide) {
+  // A triangle one fixed-point unit beyond each face of cube (3, 3, 3) in turn.
+  for (int axis = 0; axis < 3; ++axis)
+    for (int side = 0; side < 2; ++side) {
+      glm::dvec3 a(3.5), b(3.5), c(3.5);
+      const double beyond = side ? 4.0 + 1.0 / 256.0 : 3.0 - 1.0 / 256.0;
+      a[axis] = b[axis] = c[axis] = beyond;
+      b[(axis + 1) % 3] += 0.25;
+      c[(axis + 2) % 3] += 0.25;
+      const FixedTriangle tri = fixedTriangle(a, b, c);
+      EXPECT_FALSE(triangleTouchesBox(tri, {3, 3, 3})) << axis << side;
+      EXPECT_TRUE(triangleTouchesBox(tri, {3, 3, 3}, 1)) << axis << side;
+    }
+}
+
+// Points of the unsnapped mesh lie within half a fixed-point unit of the snapped triangles, so
+// the cell a point rounds to can be one the snapped mesh only comes near; the margin holds it.
+TEST(VoxelizeWithMargin, HoldsTheCellOfEveryPointOfTheUnsnappedMesh) {
+  const Mesh mesh = test::loadSharedMesh("wingnut");
+  const Grid grid = makeGrid(meshBounds(mesh), {.resolution = 64});
+  const SnappedMesh snapped = snapToLattice(mesh, grid);
+  const VoxelBits exact = voxelizeReference(snapped, grid, Lattice::Cells);
+  const VoxelBits grown = voxelizeWithMargin(snapped, grid, Lattice::Cells, 1);
+  EXPECT_EQ(voxelizeWithMargin(snapped, grid, Lattice::Cells, 0), exact);
+  for (size_t w = 0; w < exact.words.size(); ++w) ASSERT_EQ(exact.words[w] & ~grown.words[w], 0u);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  uint64_t points = 0, missed_exact = 0, missed_grown = 0;
+  for (const glm::uvec3& tri : mesh.triangles) {
+    const glm::dvec3 a = grid.toGrid(glm::dvec3(mesh.positions[tri.x]));
+    const glm::dvec3 b = grid.toGrid(glm::dvec3(mesh.positions[tri.y]));
+    const glm::dvec3 c = grid.toGrid(glm::dvec3(mesh.positions[tri.z]));
+    for (int s = 0; s < 64; ++s) {
+      double r1 = unit(rng), r2 = unit(rng);
+      if (r1 + r2 > 1) r1 = 1 - r1, r2 = 1 - r2;
+      const glm::ivec3 cell(glm::floor(a + r1 * (b - a) + r2 * (c - a) + 0.5));
+      ++points;
+      missed_exact += !exact.test(cell.x, cell.y, cell.z);
+      missed_grown += !grown.test(cell.x, cell.y, cell.z);
+    }
+  }
+  std::printf(
+      "wingnut 64: %llu points, %llu in cells only the margin holds, %llu cells grown of %llu\n",
+      (unsigned long long)points, (unsigned long long)missed_exact,
+      (unsigned long long)(grown.count() - exact.count()), (unsigned long long)exact.count());
+  EXPECT_EQ(missed_grown, 0u);
+  EXPECT_GT(missed_exact, 0u);  // the case the margin is for does occur on this mesh
+}
+
 }  // namespace
 }  // namespace polytile

@@ -144,13 +144,18 @@ PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh,
   stats.direct_cells = records.size();
 
   if (mesh != nullptr) {
-    VoxelBits cells = voxelizeReference(snapToLattice(*mesh, asset.grid), asset.grid, Lattice::Cells);
+    // Grown by twice the snapping error, so every point of the unsnapped mesh (and of its
+    // interpolation in float on a GPU) finds a record in the cell it lies in.
+    constexpr int64_t kCellMargin = 1;
+    VoxelBits cells = voxelizeWithMargin(snapToLattice(*mesh, asset.grid), asset.grid,
+                                         Lattice::Cells, kCellMargin);
     // Interpolated polycube coordinates cut under the surface between vertices on different
     // faces: their cells need records too.
     if (asset.polycube_positions.size() == mesh->positions.size()) {
       Mesh attribute = *mesh;
       attribute.positions = asset.polycube_positions;
-      const VoxelBits more = voxelizeReference(snapToLattice(attribute, asset.grid), asset.grid, Lattice::Cells);
+      const VoxelBits more = voxelizeWithMargin(snapToLattice(attribute, asset.grid), asset.grid,
+                                                Lattice::Cells, kCellMargin);
       for (size_t w = 0; w < cells.words.size(); ++w) cells.words[w] |= more.words[w];
     }
     for (int z = 0; z < lattice.z; ++z)

@@ -52,7 +52,8 @@ struct PolycellTablesOptions {
 uint32_t faceletTileWord(uint32_t tile, int rotation, Direction direction, int up_axis);
 
 // Builds the lookup data of an asset. With `mesh` (the mesh the asset was built from), every
-// trivial cell the mesh touches (dual-lattice voxelization) gets a fallback record: a
+// trivial cell the mesh touches or comes within 1/256 cube of (voxelizeWithMargin: every
+// point of the unsnapped mesh, not only of the snapped one) gets a fallback record: a
 // rectangular cell with a non-trivial face neighbour (priority 4b, 4a, 3, 5, then the others;
 // ties by direction order -x, +x, -y, +y, -z, +z) or, failing that, the nearest non-trivial
 // cell by breadth-first search over face neighbours. The cells the asset's polycube coordinates

@@ -58,9 +58,9 @@ struct FixedTriangle {
   glm::i64vec3 a, b, c;
 };
 
-// True iff the closed box [256 * cube, 256 * (cube + 1)] and the closed triangle intersect.
-// Exact (separating axis theorem with the 13 axes, in 64-bit integers).
-bool triangleTouchesBox(const FixedTriangle& tri, const glm::i64vec3& cube);
+// True iff the closed box [256 * cube - margin, 256 * (cube + 1) + margin] and the closed
+// triangle intersect. Exact (separating axis theorem with the 13 axes, in 64-bit integers).
+bool triangleTouchesBox(const FixedTriangle& tri, const glm::i64vec3& cube, int64_t margin = 0);
 
 // The walk that makes work grow with touched voxels: rows of the triangle's bounding box
 // along its second non-dominant axis, per row a range of columns, per column the few voxels
@@ -88,6 +88,13 @@ struct VoxelizeOptions {
 Voxels voxelizeReference(const SnappedMesh& mesh, const Grid& grid,
                          const VoxelizeOptions& options = {});
 VoxelBits voxelizeReference(const SnappedMesh& mesh, const Grid& grid, Lattice lattice);
+
+// The voxels whose boxes, grown by `margin` fixed-point units on every side, the snapped mesh
+// touches: a superset of voxelizeReference (equal at margin 0). With a margin of at least the
+// snapping error (half a unit) every point of the unsnapped mesh lies in a voxel it holds,
+// which the lookup tables need (a point reads the record of the cell it lies in).
+VoxelBits voxelizeWithMargin(const SnappedMesh& mesh, const Grid& grid, Lattice lattice,
+                             int64_t margin);
 
 }  // namespace polytile
 

@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <bit>
 #include <cstdlib>
+#include <stdexcept>
 
 #include "voxelize/voxelize.h"
 
@@ -20,21 +21,21 @@ uint64_t VoxelBits::count() const {
 
 static int64_t abs64(int64_t value) { return value < 0 ? -value : value; }
 
-bool triangleTouchesBox(const FixedTriangle& tri, const glm::i64vec3& cube) {
-  constexpr int64_t kHalf = kFixedPointScale / 2;
-  const glm::i64vec3 centre = cube * kFixedPointScale + kHalf;
+bool triangleTouchesBox(const FixedTriangle& tri, const glm::i64vec3& cube, int64_t margin) {
+  const int64_t half_size = kFixedPointScale / 2 + margin;
+  const glm::i64vec3 centre = cube * kFixedPointScale + kFixedPointScale / 2;
   const glm::i64vec3 p[3] = {tri.a - centre, tri.b - centre, tri.c - centre};
 
   // Box face normals: the bounding boxes must overlap (closed: touching counts).
   for (int axis = 0; axis < 3; ++axis) {
     const int64_t lo = std::min({p[0][axis], p[1][axis], p[2][axis]});
     const int64_t hi = std::max({p[0][axis], p[1][axis], p[2][axis]});
-    if (lo > kHalf || hi < -kHalf) return false;
+    if (lo > half_size || hi < -half_size) return false;
   }
   // Triangle normal: the box must reach the triangle's plane.
   const glm::i64vec3 normal = voxel_detail::cross(p[1] - p[0], p[2] - p[0]);
   const int64_t plane_offset = voxel_detail::dot(normal, p[0]);
-  const int64_t plane_radius = kHalf * (abs64(normal.x) + abs64(normal.y) + abs64(normal.z));
+  const int64_t plane_radius = half_size * (abs64(normal.x) + abs64(normal.y) + abs64(normal.z));
   if (abs64(plane_offset) > plane_radius) return false;
   // Edge x box-axis directions.
   for (int e = 0; e < 3; ++e) {
@@ -44,7 +45,7 @@ bool triangleTouchesBox(const FixedTriangle& tri, const glm::i64vec3& cube) {
       unit[axis] = 1;
       const glm::i64vec3 direction = voxel_detail::cross(edge, unit);
       const int64_t radius =
-          kHalf * (abs64(direction.x) + abs64(direction.y) + abs64(direction.z));
+          half_size * (abs64(direction.x) + abs64(direction.y) + abs64(direction.z));
       const int64_t d0 = voxel_detail::dot(direction, p[0]), d1 = voxel_detail::dot(direction, p[1]),
                     d2 = voxel_detail::dot(direction, p[2]);
       if (std::min({d0, d1, d2}) > radius || std::max({d0, d1, d2}) < -radius) return false;
@@ -85,6 +86,34 @@ VoxelBits voxelizeReference(const SnappedMesh& mesh, const Grid& grid, Lattice l
     const TriangleWalk walk = planTriangleWalk(tri, dims);
     for (int row = 0; row < walk.rowCount(); ++row)
       walkTriangleRow(tri, walk, row, [&](glm::ivec3 voxel) { bits.set(voxel.x, voxel.y, voxel.z); });
+  }
+  return bits;
+}
+
+VoxelBits voxelizeWithMargin(const SnappedMesh& mesh, const Grid& grid, Lattice lattice,
+                             int64_t margin) {
+  if (margin < 0 || margin >= kFixedPointScale / 2)
+    throw std::invalid_argument("voxelizeWithMargin: margin outside [0, half a voxel)");
+  if (margin == 0) return voxelizeReference(mesh, grid, lattice);
+  const glm::ivec3 dims = latticeDims(grid, lattice);
+  const int64_t offset = latticeOffset(lattice);
+  VoxelBits bits(dims);
+  for (const glm::uvec3& indices : mesh.triangles) {
+    const FixedTriangle tri{mesh.vertices[indices.x] + offset, mesh.vertices[indices.y] + offset,
+                            mesh.vertices[indices.z] + offset};
+    // Every voxel of the grown bounding box, tested by the grown predicate: the triangles of
+    // a mapped mesh span a few voxels, so the box is small.
+    glm::ivec3 lo, hi;
+    for (int axis = 0; axis < 3; ++axis) {
+      const int64_t low = std::min({tri.a[axis], tri.b[axis], tri.c[axis]}) - margin;
+      const int64_t high = std::max({tri.a[axis], tri.b[axis], tri.c[axis]}) + margin;
+      lo[axis] = int(std::max<int64_t>(0, voxel_detail::firstVoxelTouching(low)));
+      hi[axis] = int(std::min<int64_t>(dims[axis] - 1, voxel_detail::lastVoxelTouching(high)));
+    }
+    for (int z = lo.z; z <= hi.z; ++z)
+      for (int y = lo.y; y <= hi.y; ++y)
+        for (int x = lo.x; x <= hi.x; ++x)
+          if (!bits.test(x, y, z) && triangleTouchesBox(tri, {x, y, z}, margin)) bits.set(x, y, z);
   }
   return bits;
 }
