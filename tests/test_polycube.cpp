@@ -186,5 +186,29 @@ TEST(Polycube, SameResultForAnyThreadCount) {
   EXPECT_EQ(one.occupancy.solid, two.occupancy.solid);
 }
 
+// The lowest row of cubes of an open box's walls lies in the band where the thesis rule
+// decides, and thinning keeps it in places; the trivial-cell fixes then complete the row. With
+// |w| alone (which differs by ~1e-4 along a wall) they added every other cube, a staircase of
+// corners whose count grew with the resolution (138 corners and 130 L cells at 32, 266 and 258
+// at 64); preferring the candidate that fills a notch leaves the corners of the box's shape,
+// the same at any resolution (28 and 20).
+TEST(Polycube, TrivialCellFixesCompleteAStraightRow) {
+  const Mesh mesh = test::loadSharedMesh("cube_no_bottom");
+  std::array<uint64_t, kCellClassCount> histogram[2];
+  for (int i = 0; i < 2; ++i) {
+    const Polycube polycube = polycubeOf(mesh, i ? 64 : 32);
+    expectManifold(polycube, "cube_no_bottom");
+    EXPECT_GT(polycube.stats.trivial_cell_fixes, 0u);
+    EXPECT_EQ(polycube.stats.model_cells_trivial, 0u);
+    histogram[i] = polycube.stats.config_histogram;
+  }
+  for (CellClass feature :
+       {CellClass::Corner3, CellClass::L5, CellClass::Tripod6a, CellClass::Stair6b})
+    EXPECT_EQ(histogram[0][size_t(feature)], histogram[1][size_t(feature)])
+        << cellClassName(feature);
+  EXPECT_LE(histogram[0][size_t(CellClass::Corner3)], 28u);
+  EXPECT_LE(histogram[0][size_t(CellClass::L5)], 20u);
+}
+
 }  // namespace
 }  // namespace polytile

@@ -24,11 +24,11 @@ struct Distortion {
 
 // Surface -> face coordinates through the attribute `positions` (raw when empty), per sample:
 // face_jacobian at the interpolated attribute times the triangle's linear map.
-Distortion measure(const Mesh& mesh, const PolycellTables& tables, const std::vector<glm::vec3>& positions,
-                   double cube_size) {
+Distortion measure(const Mesh& mesh, const PolycellTables& tables,
+                   const std::vector<glm::vec3>& positions, double cube_size, int samples = 50000) {
   std::vector<double> anisotropy, scale;
   const std::vector<glm::vec3> normals = vertexNormals(mesh);
-  for (const SurfaceSample& sample : sampleSurface(mesh, 50000, 3)) {
+  for (const SurfaceSample& sample : sampleSurface(mesh, samples, 3)) {
     const glm::uvec3 t = mesh.triangles[sample.triangle];
     const glm::dvec3 p0(mesh.positions[t.x]), p1(mesh.positions[t.y]), p2(mesh.positions[t.z]);
     const glm::dvec3 e1 = glm::normalize(p1 - p0), e2 = glm::normalize(glm::cross(sample.normal, e1));
@@ -159,9 +159,13 @@ TEST_P(PolycubeCoordinates, FullRefinementLowersTheRenderedDistortion) {
   PolycubeCoordinatesOptions one_thread = full;
   one_thread.threads = 1;
   EXPECT_EQ(refined, optimizePolycubeCoordinates(mesh, tables, one_thread)) << "thread count";
-  const Distortion relaxed =
-      measure(mesh, tables, optimizePolycubeCoordinates(mesh, tables), asset.grid.cube_size);
-  const Distortion d = measure(mesh, tables, refined, asset.grid.cube_size);
+  // 2*10^5 samples: a compressed area of 0.05% is then 100 samples, and the comparison below is
+  // not decided by a handful of them (at 5*10^4, spot 32 read 0.048% -> 0.054%, at 2*10^5 and
+  // 4*10^5 0.04% -> 0.03%).
+  constexpr int kSamples = 200000;
+  const Distortion relaxed = measure(mesh, tables, optimizePolycubeCoordinates(mesh, tables),
+                                     asset.grid.cube_size, kSamples);
+  const Distortion d = measure(mesh, tables, refined, asset.grid.cube_size, kSamples);
   std::printf(
       "%s %d full (%.1f ms): anisotropy mean %.3f -> %.3f, p95 %.3f -> %.3f; area scale "
       "p05 %.3f, p95 %.3f; compressed %.4f -> %.4f\n",

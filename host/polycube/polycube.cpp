@@ -2,10 +2,11 @@
 
 #include <algorithm>
 #include <bit>
-#include <cstdint>
 #include <chrono>
+#include <cstdint>
 #include <deque>
 #include <iomanip>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <unordered_map>
@@ -117,10 +118,16 @@ const Neighbourhood& neighbourhood() {
   return kNeighbourhood;
 }
 
-// One pass over the model cells in index order: a cell whose 8 cubes are all empty gets the
-// model-touching cube with the largest |w| among those face-adjacent to a solid cube (so no
-// island appears); an all-solid cell loses the touching cube with the smallest |w| among
-// those face-adjacent to an empty cube (so no cavity appears). Returns cubes changed.
+// One pass over the model cells in index order: a cell whose 8 cubes are all empty gets a
+// model-touching cube face-adjacent to a solid cube (so no island appears), one with about the
+// largest |w|; an all-solid cell loses a touching cube face-adjacent to an empty cube (so no
+// cavity appears), one with about the smallest |w|. Among the candidates within
+// kTrivialFixWindingTie of the best |w| the one with the most face neighbours of the kind it
+// joins goes first: it fills a notch rather than starting a bump, so a row of such cells
+// along a wall gets a straight row of cubes, not every other one (|w| alone differs by ~1e-4
+// along it). Returns cubes changed.
+constexpr double kTrivialFixWindingTie = 0.01;
+
 uint64_t fixTrivialModelCells(Occupancy& occupancy, const VoxelBits& cells,
                               const std::vector<glm::ivec3>& model_cubes,
                               const std::vector<double>& winding, bool preserve_topology) {
@@ -128,11 +135,12 @@ uint64_t fixTrivialModelCells(Occupancy& occupancy, const VoxelBits& cells,
   winding_of.reserve(model_cubes.size());
   for (size_t i = 0; i < model_cubes.size(); ++i)
     winding_of[occupancy.index(model_cubes[i])] = winding[i];
-  auto hasNeighbour = [&](glm::ivec3 cube, bool solid) {
+  auto faceNeighbours = [&](glm::ivec3 cube, bool solid) {
+    int count = 0;
     for (int axis = 0; axis < 3; ++axis)
       for (int sign = -1; sign <= 1; sign += 2)
-        if (occupancy.at(cube + unitVector(axis, sign)) == solid) return true;
-    return false;
+        count += occupancy.at(cube + unitVector(axis, sign)) == solid;
+    return count;
   };
   uint64_t changed = 0;
   const glm::ivec3 vertex_dims = occupancy.dims + 1;
@@ -145,19 +153,33 @@ uint64_t fixTrivialModelCells(Occupancy& occupancy, const VoxelBits& cells,
         const bool full = pattern == 0xFF;
         // Candidates best first; take the first whose change keeps its corners manifold (a
         // change that repair would undo helps nobody).
-        std::pair<double, int> ranked[8];
+        struct Candidate {
+          bool outside_tie;  // |w| further than the tie from the best
+          int joined;        // minus the face neighbours of the kind the change joins
+          double key;        // |w| to remove, -|w| to add: smaller is better
+          int corner;
+          auto operator<=>(const Candidate&) const = default;
+        };
+        Candidate ranked[8];
         int candidates = 0;
+        double best_key = std::numeric_limits<double>::infinity();
         for (int corner = 0; corner < 8; ++corner) {
           const glm::ivec3 cube = glm::ivec3(x, y, z) - 1 + cornerOffset(corner);
           if (!occupancy.inside(cube)) continue;
           const auto it = winding_of.find(occupancy.index(cube));
-          if (it == winding_of.end() || !hasNeighbour(cube, !full)) continue;
-          ranked[candidates++] = {full ? it->second : -it->second, corner};
+          if (it == winding_of.end()) continue;
+          const int joined = faceNeighbours(cube, !full);
+          if (joined == 0) continue;
+          const double key = full ? it->second : -it->second;
+          best_key = std::min(best_key, key);
+          ranked[candidates++] = {false, -joined, key, corner};
         }
+        for (int i = 0; i < candidates; ++i)
+          ranked[i].outside_tie = ranked[i].key > best_key + kTrivialFixWindingTie;
         for (int i = 1; i < candidates; ++i)  // insertion sort: at most 8 entries
           for (int j = i; j > 0 && ranked[j] < ranked[j - 1]; --j) std::swap(ranked[j], ranked[j - 1]);
         for (int r = 0; r < candidates; ++r) {
-          const glm::ivec3 cube = glm::ivec3(x, y, z) - 1 + cornerOffset(ranked[r].second);
+          const glm::ivec3 cube = glm::ivec3(x, y, z) - 1 + cornerOffset(ranked[r].corner);
           if (preserve_topology && !isSimpleCube(occupancy, cube)) continue;
           uint8_t& bit = occupancy.solid[occupancy.index(cube)];
           bit = full ? 0 : 1;
