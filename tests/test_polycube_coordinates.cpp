@@ -183,11 +183,13 @@ TEST_P(PolycubeCoordinates, FullRefinementLowersTheRenderedDistortion) {
   }
 }
 
-// --optimize full maps the mesh subdivided to edges of kFullSubdivisionEdge cubes. On meshes
-// whose triangles are about a cube or more, where the coordinates of the mesh itself cannot
-// follow the polycube surface (bunny: edges of 0.9 cubes at 32, sphere: 2.4), it meets every
-// distortion goal of the low-distortion mapping (measured: bunny mean 1.27, p95 1.59,
-// compressed 0.07%, area scale 0.89..2.37; sphere 1.24 / 1.49 / 0% / 0.94..2.36).
+// --optimize full maps the mesh subdivided to edges of kFullSubdivisionEdge cubes. It meets
+// every distortion goal of the low-distortion mapping on meshes whose triangles are about a
+// cube or more, where the coordinates of the mesh itself cannot follow the polycube surface
+// (bunny: edges of 0.9 cubes at 32, sphere: 2.4), on the wingnut's plates and rims and on an
+// open box (measured, mean / p95 / compressed / area scale: bunny 1.24 / 1.55 / 0.03% /
+// 0.90..2.36; sphere 1.24 / 1.48 / 0% / 0.94..2.35; wingnut 1.24 / 1.77 / 0.03% /
+// 0.85..2.11; cube_no_bottom 1.00 / 1.00 / 0.04% / 1.00..1.00).
 class SubdividedCoordinates : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(SubdividedCoordinates, FullMeetsEveryDistortionGoal) {
@@ -216,7 +218,8 @@ TEST_P(SubdividedCoordinates, FullMeetsEveryDistortionGoal) {
   EXPECT_LE(d.scale_p95, 2.5);
 }
 
-INSTANTIATE_TEST_SUITE_P(CoarseMeshes, SubdividedCoordinates, ::testing::Values("bunny", "sphere"));
+INSTANTIATE_TEST_SUITE_P(SharedMeshes, SubdividedCoordinates,
+                         ::testing::Values("bunny", "sphere", "wingnut", "cube_no_bottom"));
 
 TEST(PolycubeCoordinatesOptions, OutOfRangeIsRefusedWithTheValue) {
   const Scene scene("sphere", 8);

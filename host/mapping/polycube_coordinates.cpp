@@ -38,6 +38,11 @@ PolycubeCoordinatesOptions coordinatesOptionsFor(Optimization optimization,
 
 namespace {
 
+// Cap on a refinement point's emphasis. Measured with --optimize full over the shared meshes at
+// 32 and 64: every distortion goal met on 19 of 28 against 17 without emphasis (wingnut 32
+// and 64), mean compressed area 0.24% -> 0.17%; caps of 4 and 16 give much the same.
+constexpr double kRefinementEmphasisCap = 8.0;
+
 // A mesh triangle in an orthonormal frame of its own plane: its area and the gradients of its
 // three hat functions, so that the Jacobian of the piecewise-linear map to images x_i is
 // sum_i x_i gradient_i^T (3 x 2). Degenerate triangles have area 0 and take no part.
@@ -296,8 +301,9 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   // area when triangles are about a cube large). Per sweep, at three interior points of each
   // triangle: F = d face_uv / d attribute there (the projection's Jacobian), the rendered
   // Jacobian R = F J and its closest similarity S with bounded scale (local step); then each
-  // vertex takes a Gauss-Newton step of sum_points area/3 |F J - S|^2, F and S held (its
-  // Hessian is rank 2: regularized), at most max_step cubes long, and back onto the surface.
+  // vertex takes a Gauss-Newton step of sum_points e area/3 |F J - S|^2 (e: the emphasis
+  // below), F, S and e held (its Hessian is rank 2: regularized), at most max_step cubes long,
+  // and back onto the surface.
   struct PointTarget {
     glm::dmat3x2 f{0.0};  // d face_uv / d object position at the point's attribute
     glm::dmat3 ftf{0.0};  // F^T F, shared by the Hessians of the triangle's three vertices
@@ -333,7 +339,13 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
           target.f = point.face_jacobian;
           target.ftf = glm::transpose(target.f) * target.f;
           target.s = glm::dmat2(glm::dvec2(k * qx, k * qy), glm::dvec2(-k * qy, k * qx));
-          target.weight = f.area / 3.0;
+          // Weighted by how far R is from a similarity: (s1 + s2)^2 / (4 s1 s2) for an unfolded
+          // R with singular values s1, s2, capped. The few points a squeeze over a polycube
+          // edge leaves badly stretched then count more than the many nearly right ones.
+          const double det = rendered[0][0] * rendered[1][1] - rendered[0][1] * rendered[1][0];
+          const double emphasis =
+              std::clamp(q * q / std::max(std::fabs(det), 1e-300), 1.0, kRefinementEmphasisCap);
+          target.weight = emphasis * f.area / 3.0;
         }
       }
     });
