@@ -148,6 +148,42 @@ TEST(TriangleBox, MarginGrowsTheBoxOnEverySide) {
     }
 }
 
+TEST(VoxelizeWithMargin, EqualsTheGrownPredicateOverTheWholeGrid) {
+  // Small triangles (the grown bounding box tested whole) and large ones (the neighbours of
+  // the walked voxels), against a scan of every voxel.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  Grid grid;
+  grid.dims = glm::ivec3(20, 18, 22);
+  for (const double size : {0.6, 3.0, 15.0}) {
+    SnappedMesh mesh;
+    for (int t = 0; t < 40; ++t) {
+      const glm::dvec3 corner =
+          glm::dvec3(unit(rng), unit(rng), unit(rng)) * (glm::dvec3(grid.dims) - size);
+      for (int k = 0; k < 3; ++k)
+        mesh.vertices.push_back(
+            glm::i64vec3(glm::round((corner + glm::dvec3(unit(rng), unit(rng), unit(rng)) * size) *
+                                    double(kFixedPointScale))));
+      mesh.triangles.push_back(glm::uvec3(3 * t, 3 * t + 1, 3 * t + 2));
+    }
+    for (const int64_t margin : {1, 5}) {
+      const VoxelBits grown = voxelizeWithMargin(mesh, grid, Lattice::Cubes, margin);
+      VoxelBits expected(grid.dims);
+      for (const glm::uvec3& t : mesh.triangles) {
+        const FixedTriangle tri{mesh.vertices[t.x], mesh.vertices[t.y], mesh.vertices[t.z]};
+        for (int z = 0; z < grid.dims.z; ++z)
+          for (int y = 0; y < grid.dims.y; ++y)
+            for (int x = 0; x < grid.dims.x; ++x)
+              if (triangleTouchesBox(tri, {x, y, z}, margin)) expected.set(x, y, z);
+      }
+      EXPECT_EQ(grown, expected) << "size " << size << " margin " << margin;
+      EXPECT_GT(grown.count(), voxelizeReference(mesh, grid, Lattice::Cubes).count()) << size;
+    }
+  }
+  EXPECT_THROW(voxelizeWithMargin({}, grid, Lattice::Cubes, kFixedPointScale / 2),
+               std::invalid_argument);
+}
+
 // Points of the unsnapped mesh lie within half a fixed-point unit of the snapped triangles, so
 // the cell a point rounds to can be one the snapped mesh only comes near; the margin holds it.
 TEST(VoxelizeWithMargin, HoldsTheCellOfEveryPointOfTheUnsnappedMesh) {

@@ -2,6 +2,7 @@
 #include <bit>
 #include <cstdlib>
 #include <stdexcept>
+#include <vector>
 
 #include "voxelize/voxelize.h"
 
@@ -76,17 +77,23 @@ TriangleWalk planTriangleWalk(const FixedTriangle& tri, glm::ivec3 dims) {
   return walk;
 }
 
+// Calls visit(triangle) for every triangle of `mesh` in the fixed-point frame of `lattice`.
+template <typename Visit>
+static void forEachFixedTriangle(const SnappedMesh& mesh, Lattice lattice, Visit&& visit) {
+  const int64_t offset = latticeOffset(lattice);
+  for (const glm::uvec3& indices : mesh.triangles)
+    visit(FixedTriangle{mesh.vertices[indices.x] + offset, mesh.vertices[indices.y] + offset,
+                        mesh.vertices[indices.z] + offset});
+}
+
 VoxelBits voxelizeReference(const SnappedMesh& mesh, const Grid& grid, Lattice lattice) {
   const glm::ivec3 dims = latticeDims(grid, lattice);
-  const int64_t offset = latticeOffset(lattice);
   VoxelBits bits(dims);
-  for (const glm::uvec3& indices : mesh.triangles) {
-    const FixedTriangle tri{mesh.vertices[indices.x] + offset, mesh.vertices[indices.y] + offset,
-                            mesh.vertices[indices.z] + offset};
+  forEachFixedTriangle(mesh, lattice, [&](const FixedTriangle& tri) {
     const TriangleWalk walk = planTriangleWalk(tri, dims);
     for (int row = 0; row < walk.rowCount(); ++row)
       walkTriangleRow(tri, walk, row, [&](glm::ivec3 voxel) { bits.set(voxel.x, voxel.y, voxel.z); });
-  }
+  });
   return bits;
 }
 
@@ -95,26 +102,49 @@ VoxelBits voxelizeWithMargin(const SnappedMesh& mesh, const Grid& grid, Lattice 
   if (margin < 0 || margin >= kFixedPointScale / 2)
     throw std::invalid_argument("voxelizeWithMargin: margin outside [0, half a voxel)");
   if (margin == 0) return voxelizeReference(mesh, grid, lattice);
+  constexpr int64_t kSmallBox = 512;  // voxels: test the whole grown bounding box
   const glm::ivec3 dims = latticeDims(grid, lattice);
-  const int64_t offset = latticeOffset(lattice);
   VoxelBits bits(dims);
-  for (const glm::uvec3& indices : mesh.triangles) {
-    const FixedTriangle tri{mesh.vertices[indices.x] + offset, mesh.vertices[indices.y] + offset,
-                            mesh.vertices[indices.z] + offset};
-    // Every voxel of the grown bounding box, tested by the grown predicate: the triangles of
-    // a mapped mesh span a few voxels, so the box is small.
-    glm::ivec3 lo, hi;
+  auto grow = [&](const FixedTriangle& tri, glm::ivec3 voxel) {
+    if (!bits.test(voxel.x, voxel.y, voxel.z) &&
+        triangleTouchesBox(tri, glm::i64vec3(voxel), margin))
+      bits.set(voxel.x, voxel.y, voxel.z);
+  };
+  std::vector<glm::ivec3> touched;
+  forEachFixedTriangle(mesh, lattice, [&](const FixedTriangle& tri) {
+    glm::ivec3 lo, hi;  // the grown bounding box
     for (int axis = 0; axis < 3; ++axis) {
       const int64_t low = std::min({tri.a[axis], tri.b[axis], tri.c[axis]}) - margin;
       const int64_t high = std::max({tri.a[axis], tri.b[axis], tri.c[axis]}) + margin;
       lo[axis] = int(std::max<int64_t>(0, voxel_detail::firstVoxelTouching(low)));
       hi[axis] = int(std::min<int64_t>(dims[axis] - 1, voxel_detail::lastVoxelTouching(high)));
     }
-    for (int z = lo.z; z <= hi.z; ++z)
-      for (int y = lo.y; y <= hi.y; ++y)
-        for (int x = lo.x; x <= hi.x; ++x)
-          if (!bits.test(x, y, z) && triangleTouchesBox(tri, {x, y, z}, margin)) bits.set(x, y, z);
-  }
+    const glm::i64vec3 extent = glm::max(glm::i64vec3(hi - lo + 1), glm::i64vec3(0));
+    if (extent.x * extent.y * extent.z <= kSmallBox) {  // a mapped mesh's triangles mostly
+      for (int z = lo.z; z <= hi.z; ++z)
+        for (int y = lo.y; y <= hi.y; ++y)
+          for (int x = lo.x; x <= hi.x; ++x) grow(tri, {x, y, z});
+      return;
+    }
+    // A voxel the grown predicate accepts holds a point within the margin (under a voxel) of
+    // the triangle, so it is one of the 26 neighbours of a voxel the triangle touches: for a
+    // large triangle the work grows with its touched voxels, not with its bounding box.
+    touched.clear();
+    const TriangleWalk walk = planTriangleWalk(tri, dims);
+    for (int row = 0; row < walk.rowCount(); ++row)
+      walkTriangleRow(tri, walk, row, [&](glm::ivec3 voxel) {
+        bits.set(voxel.x, voxel.y, voxel.z);
+        touched.push_back(voxel);
+      });
+    for (const glm::ivec3& voxel : touched)
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const glm::ivec3 n = voxel + glm::ivec3(dx, dy, dz);
+            if (glm::all(glm::greaterThanEqual(n, lo)) && glm::all(glm::lessThanEqual(n, hi)))
+              grow(tri, n);
+          }
+  });
   return bits;
 }
 
