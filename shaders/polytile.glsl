@@ -252,9 +252,11 @@ vec3 polytileTexcoord(uint tile, vec2 tile_uv) {
 vec4 polytileSample(PolytileMapping m) {
   if (m.kind == kPolytileUnmapped) return vec4(1.0, 0.0, 1.0, 1.0);
   const float texels_per_tile = float(polytile_uniforms.tiles.x);
-  const float rho = max(length(m.duv_dx), length(m.duv_dy)) * texels_per_tile;
+  // log2 rho = log2(rho^2) / 2: no square roots.
+  const float rho_squared = max(dot(m.duv_dx, m.duv_dx), dot(m.duv_dy, m.duv_dy)) *
+                            (texels_per_tile * texels_per_tile);
   const float coarsest = float(polytile_uniforms.tiles.z - 1);
-  const float level = min(log2(max(rho, 1e-30)), coarsest);
+  const float level = min(0.5 * log2(max(rho_squared, 1e-30)), coarsest);
   return textureLod(polytile_tiles, polytileTexcoord(m.tile, m.tile_uv), level);
 }
 
