@@ -508,10 +508,11 @@ Evaluation evaluate(const Mesh& input_mesh, const PolytileAsset& asset, const Im
       const TileSet set = buildTileSet(asset.surface, *texture, tile_options);
       const gpu::PolytileUniforms& u = tables.uniforms;
       for (uint64_t i = 0; i < tables.stats.facelet_words; ++i) {
-        const auto& face = set.faces.at(tables.words[u.offsets2.x + i]);
-        tables.words[u.offsets2.y + i] = faceletTileWord(
-            face.tile, face.rotation, asset.surface.faces[tables.words[u.offsets2.x + i]].direction,
-            asset.parameters.up_axis);
+        const uint32_t face_index = tables.words[u.offsets2.x + i];
+        const auto& face = set.faces.at(face_index);
+        tables.words[u.offsets2.y + i] =
+            faceletTileWord(face.tile, face.rotation, asset.surface.faces.at(face_index).direction,
+                            asset.parameters.up_axis);
       }
       tables.uniforms.tiles.w = int(set.tiles.size());
       std::vector<const uint8_t*> pointers;
