@@ -2,8 +2,10 @@
 // manifold edges), the input's vertices first and untouched, no edge longer than asked, and the
 // same result every time.
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -114,6 +116,50 @@ TEST_P(MeshSubdivision, KeepsTheSurfaceAndBoundsEveryEdge) {
   EXPECT_EQ(stats.passes, 0);
   EXPECT_EQ(same.positions, mesh.positions);
   EXPECT_EQ(same.triangles, mesh.triangles);
+}
+
+// Longest side squared over area, 1 for an equilateral triangle (4 / sqrt(3) normalized away).
+double aspect(const Mesh& mesh, const glm::uvec3& t) {
+  const glm::dvec3 a(mesh.positions[t.x]), b(mesh.positions[t.y]), c(mesh.positions[t.z]);
+  const double longest = std::max({glm::length(b - a), glm::length(c - b), glm::length(a - c)});
+  const double area = 0.5 * glm::length(glm::cross(b - a, c - a));
+  return area > 0.0 ? longest * longest / area * std::sqrt(3.0) / 4.0 : 1e30;
+}
+
+// Area-weighted quantile of the aspects of the triangles not in an axis plane.
+double aspectQuantile(const Mesh& mesh, double quantile) {
+  std::vector<std::pair<double, double>> weighted;  // (aspect, area)
+  double total = 0.0;
+  for (const glm::uvec3& t : mesh.triangles) {
+    if (degenerate(t) || inAxisPlane(mesh, t)) continue;
+    const glm::dvec3 a(mesh.positions[t.x]), b(mesh.positions[t.y]), c(mesh.positions[t.z]);
+    const double area = 0.5 * glm::length(glm::cross(b - a, c - a));
+    weighted.emplace_back(aspect(mesh, t), area);
+    total += area;
+  }
+  std::sort(weighted.begin(), weighted.end());
+  double sum = 0.0;
+  for (const auto& [value, area] : weighted)
+    if ((sum += area) >= quantile * total) return value;
+  return weighted.empty() ? 0.0 : weighted.back().first;
+}
+
+// The teapot's long thin triangles: splitting a triangle's short side with its long ones (red
+// for two split sides) would keep every piece as thin as its parent; the blue split halves the
+// long sides alone, so the pieces grow rounder and fewer.
+TEST(MeshSubdivisionShapes, ThinTrianglesSplitIntoRounderPieces) {
+  const Mesh mesh = test::loadSharedMesh("teapot");
+  const Bounds bounds = meshBounds(mesh);
+  const double extent = std::max({bounds.extent().x, bounds.extent().y, bounds.extent().z});
+  SubdivisionOptions options;
+  options.max_edge = 0.3 * extent / 32.0;
+  const Mesh subdivided = subdivideMesh(mesh, options);
+  const double before = aspectQuantile(mesh, 0.9), after = aspectQuantile(subdivided, 0.9);
+  std::printf("teapot: area-weighted p90 aspect %.2f -> %.2f, %zu -> %zu triangles\n", before,
+              after, mesh.triangles.size(), subdivided.triangles.size());
+  EXPECT_LT(after, 0.75 * before);  // red: 4.21 -> 4.27
+  // Red splits of the two-split triangles took the teapot to 184718 triangles.
+  EXPECT_LT(subdivided.triangles.size(), 130000u);
 }
 
 INSTANTIATE_TEST_SUITE_P(SharedMeshes, MeshSubdivision,

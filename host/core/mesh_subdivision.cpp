@@ -99,27 +99,13 @@ Mesh subdivideMesh(const Mesh& mesh, const SubdivisionOptions& options, Subdivis
       const glm::dvec3 d = b - a;
       split[e] = table.curved[e] && glm::dot(d, d) > max_squared;
     }
-    // Closure: a triangle with two split sides splits its third too (red), so that every
-    // triangle splits into 1, 2 or 4 and none into 3 (whose diagonal would be a choice).
     const size_t triangles = current.triangles.size();
-    for (bool changed = true; changed;) {
-      changed = false;
-      for (size_t t = 0; t < triangles; ++t) {
-        const uint32_t* sides = &table.side_edge[3 * t];
-        if (sides[0] == kUnsplit) continue;
-        const int count = split[sides[0]] + split[sides[1]] + split[sides[2]];
-        if (count == 2) {
-          split[sides[0]] = split[sides[1]] = split[sides[2]] = 1;
-          changed = true;
-        }
-      }
-    }
     size_t next_triangles = 0;
     for (size_t t = 0; t < triangles; ++t) {
       const uint32_t* sides = &table.side_edge[3 * t];
       const int count =
           sides[0] == kUnsplit ? 0 : split[sides[0]] + split[sides[1]] + split[sides[2]];
-      next_triangles += count == 3 ? 4 : count == 1 ? 2 : 1;
+      next_triangles += size_t(count) + (count == 3);  // 1, 2, 3 or 4
     }
     if (next_triangles > options.max_triangles) {
       local.complete = false;
@@ -152,6 +138,27 @@ Mesh subdivideMesh(const Mesh& mesh, const SubdivisionOptions& options, Subdivis
         next.triangles.push_back({ab, tri.y, bc});
         next.triangles.push_back({ca, bc, tri.z});
         next.triangles.push_back({ab, bc, ca});
+      } else if (count == 2) {
+        // Blue: the corner between the split sides p q r -> q r, r p cut off, and the rest (a
+        // quadrilateral p q m_qr m_rp) cut along its shorter diagonal. Splitting the third side
+        // too (red) would keep a long thin triangle's shape through every pass; this way the
+        // pieces' long sides halve while the short side stays, and they grow rounder.
+        int c = 0;
+        while (split[sides[c]]) ++c;  // the unsplit side p -> q
+        const uint32_t p = tri[c], q = tri[(c + 1) % 3], r = tri[(c + 2) % 3];
+        const uint32_t qr = midpoint[sides[(c + 1) % 3]], rp = midpoint[sides[(c + 2) % 3]];
+        next.triangles.push_back({qr, r, rp});
+        auto squared = [&](uint32_t i, uint32_t j) {
+          const glm::dvec3 d = glm::dvec3(next.positions[i]) - glm::dvec3(next.positions[j]);
+          return glm::dot(d, d);
+        };
+        if (squared(p, qr) <= squared(q, rp)) {
+          next.triangles.push_back({p, q, qr});
+          next.triangles.push_back({p, qr, rp});
+        } else {
+          next.triangles.push_back({p, q, rp});
+          next.triangles.push_back({q, qr, rp});
+        }
       } else {
         // Green: the split side c -> c + 1 and the opposite corner c + 2.
         int c = 0;

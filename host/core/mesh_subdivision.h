@@ -22,13 +22,14 @@ struct SubdivisionStats {
 };
 
 // The input's vertices first, unchanged and in order, then the midpoints; every triangle's
-// orientation kept. Each pass splits every edge longer than max_edge, and every edge of a
-// triangle that has two such edges (red: 1 -> 4 triangles; green, one split edge: 1 -> 2), until
-// no edge is longer. Edges whose triangles all lie in axis planes (x, y or z constant) stay
-// long: the polycube face under such a triangle is parallel to it, so coordinates interpolated
-// across it stay on that face. Triangles with repeated indices are kept as they are.
-// Deterministic: the result depends on the input alone. Throws polytile::Error for
-// max_edge <= 0.
+// orientation kept. Each pass splits every edge longer than max_edge at its midpoint until no
+// edge is longer: a triangle with three split edges into 4 (red), with two into 3 (blue: the
+// corner between them cut off, the rest along its shorter diagonal), with one into 2 (green).
+// Short edges stay whole, so a long thin triangle's pieces grow rounder pass by pass. Edges whose
+// triangles all lie in axis planes (x, y or z constant) stay long: the polycube face under such a
+// triangle is parallel to it, so coordinates interpolated across it stay on that face. Triangles
+// with repeated indices are kept as they are. Deterministic: the result depends on the input alone.
+// Throws polytile::Error for max_edge <= 0.
 Mesh subdivideMesh(const Mesh& mesh, const SubdivisionOptions& options,
                    SubdivisionStats* stats = nullptr);
 
