@@ -140,16 +140,21 @@ TEST_P(PolycubeCoordinates, OnTheSurfaceAndLessDistorted) {
   }
 }
 
-// --optimize full: the relaxation, then sweeps on the map the renderer applies. On spot at 32
-// it meets every distortion goal of the low-distortion mapping (measured: mean 1.26, p95
-// 1.65, compressed 0.04%, area scale 0.90..2.24); elsewhere it is no worse than relax at the
-// 95th percentile and in compressed area. The same on any thread count.
+// --optimize full on the mesh it maps (subdivided): the relaxation, then sweeps on the map the
+// renderer applies. They lower p95 below the relaxation's alone and the compressed area is no
+// larger (measured at 32, p95 / compressed: spot 1.64 -> 1.47 / 0.03% -> 0.03%, bunny 1.70 ->
+// 1.53 / 0.03% -> 0.03%, sphere 1.70 -> 1.48 / 0%, teapot 2.27 -> 2.16 / 1.39% -> 0.70%); on
+// spot every distortion goal is met (mean 1.24, p95 1.47, area scale 0.90..2.28). The same on
+// any thread count.
 TEST_P(PolycubeCoordinates, FullRefinementLowersTheRenderedDistortion) {
   const auto& [name, resolution] = GetParam();
   const Scene scene(name, resolution);
-  const Mesh& mesh = scene.mesh;
   const PolytileAsset& asset = scene.asset;
-  const PolycellTables& tables = scene.tables;
+  // The mesh full maps: subdivided to kFullSubdivisionEdge cubes.
+  SubdivisionOptions subdivision;
+  subdivision.max_edge = kFullSubdivisionEdge * asset.grid.cube_size;
+  const Mesh mesh = subdivideMesh(scene.mesh, subdivision);
+  const PolycellTables tables = buildPolycellTables(asset, &mesh);
   const PolycubeCoordinatesOptions full = coordinatesOptionsFor(Optimization::Full);
   EXPECT_EQ(full.refinement_sweeps, kFullRefinementSweeps);
   EXPECT_EQ(coordinatesOptionsFor(Optimization::Relax, full).refinement_sweeps, 0);
@@ -163,8 +168,12 @@ TEST_P(PolycubeCoordinates, FullRefinementLowersTheRenderedDistortion) {
   // not decided by a handful of them (at 5*10^4, spot 32 read 0.048% -> 0.054%, at 2*10^5 and
   // 4*10^5 0.04% -> 0.03%).
   constexpr int kSamples = 200000;
-  const Distortion relaxed = measure(mesh, tables, optimizePolycubeCoordinates(mesh, tables),
-                                     asset.grid.cube_size, kSamples);
+  // Against its own start: the same relaxation, without the sweeps.
+  PolycubeCoordinatesOptions unrefined = full;
+  unrefined.refinement_sweeps = 0;
+  const Distortion relaxed =
+      measure(mesh, tables, optimizePolycubeCoordinates(mesh, tables, unrefined),
+              asset.grid.cube_size, kSamples);
   const Distortion d = measure(mesh, tables, refined, asset.grid.cube_size, kSamples);
   std::printf(
       "%s %d full (%.1f ms): anisotropy mean %.3f -> %.3f, p95 %.3f -> %.3f; area scale "
@@ -238,7 +247,9 @@ TEST(PolycubeCoordinatesOptions, OutOfRangeIsRefusedWithTheValue) {
   refused(options, "relaxation iterations must be in [0, 10000], not -1");
   options = {};
   options.step = 0.0;
-  refused(options, "relaxation step must be in (0, 1]");
+  refused(options, "relaxation step must be in (0, 2)");
+  options.step = 2.0;
+  refused(options, "relaxation step must be in (0, 2)");
   options = {};
   options.refinement_sweeps = 10001;
   refused(options, "refinement sweeps must be in [0, 10000], not 10001");

@@ -115,7 +115,8 @@ void addBuildOptions(CLI::App& command, BuildCommand& options, bool texture_requ
   command
       .add_option("--optimize", options.optimize,
                   "polycube coordinates per mesh vertex: relax (low distortion), full (lower "
-                  "still, about twice the time) or none (map the raw positions)")
+                  "still, on the mesh subdivided: some 10x the time) or none (map the raw "
+                  "positions)")
       ->check(CLI::IsMember({"none", "relax", "full"}));
   command.add_option("--subdivide", options.subdivide,
                      "map the mesh subdivided to edges of at most CUBES cubes (the coordinates, "

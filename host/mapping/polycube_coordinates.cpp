@@ -104,8 +104,8 @@ void validate(const PolycubeCoordinatesOptions& options) {
   if (options.iterations < 0 || options.iterations > 10000)
     throw Error("relaxation iterations must be in [0, 10000], not " +
                 std::to_string(options.iterations));
-  if (!(options.step > 0.0 && options.step <= 1.0))
-    throw Error("relaxation step must be in (0, 1], not " + std::to_string(options.step));
+  if (!(options.step > 0.0 && options.step < 2.0))
+    throw Error("relaxation step must be in (0, 2), not " + std::to_string(options.step));
   if (options.refinement_sweeps < 0 || options.refinement_sweeps > 10000)
     throw Error("refinement sweeps must be in [0, 10000], not " +
                 std::to_string(options.refinement_sweeps));
@@ -205,10 +205,10 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   // similarity closest to it with bounded scale (local step). For images on one face that is
   // the map the renderer applies; across a polycube edge the image chord stands in for the
   // unfolded triangle, which the cell projection of a small triangle near the edge is close
-  // to. The global step is one Gauss-Seidel sweep (in the order below): each vertex moves to
-  // the minimizer of its triangles' energy (a 3D point; the Hessian is a multiple of the
-  // identity, so within a flat face its projection is the constrained minimizer) and back onto
-  // the surface through its cell.
+  // to. The global step is one Gauss-Seidel sweep (in the order below), over-relaxed by
+  // `step`: each vertex moves towards the minimizer of its triangles' energy (a 3D point; the
+  // Hessian is a multiple of the identity, so within a flat face its projection is the
+  // constrained minimizer) and back onto the surface through its cell.
   //
   // Vertex v's gradient is sum over its corners (t, c) of area_t (J_t - T_t) g_c, and
   // J_t g_c = sum_i x_i (g_i . g_c): so each corner keeps the weights area_t (g_i . g_c) of its
@@ -291,7 +291,19 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
                     row.weights[1] * image[row.vertices[1]] +
                     row.weights[2] * image[row.vertices[2]] - target_terms[corners[k]];
       }
-      moveTo(v, image[v] - options.step * gradient / hessians[v]);
+      const glm::dvec3 move = gradient / hessians[v];
+      if (options.step != 1.0) {
+        // Over-relaxed only where the vertex stays on its facelet's plane side: across a
+        // polycube edge, or to the far side of a thin part, the longer move overshoots and folds
+        // (penguin at 32 unguarded: seam ratio 1.06 -> 1.14, compressed area 2.9% -> 3.7%).
+        const PolycellPoint point =
+            mapSurfacePoint(tables, image[v] - options.step * move, normals[v]);
+        if (point.kind == PolycellKind::Direct && point.facelet_normal == facelet[v]) {
+          image[v] = toObject(point.surface);
+          return;
+        }
+      }
+      moveTo(v, image[v] - move);
     });
   }
 

@@ -17,16 +17,21 @@ namespace polytile {
 enum class Optimization {
   None,   // raw positions (the thesis's mapping)
   Relax,  // cell projection of every vertex, then a bounded number of relaxation sweeps
-  Full,   // Relax, then sweeps on the map the renderer applies (lower distortion, ~2x the time)
+  Full,   // on the mesh subdivided: Relax, then sweeps on the map the renderer applies (lower
+          // distortion, some 10x the time)
 };
 std::string_view optimizationName(Optimization optimization);  // "none", "relax", "full"
 // Throws polytile::Error listing the names for anything else.
 Optimization parseOptimization(std::string_view name);
 
 struct PolycubeCoordinatesOptions {
-  int iterations = 30;  // local/global iterations (each O(vertices + triangles)); measured on
-                        // spot at 32: anisotropy mean 1.28 at 30, p95 1.84
-  double step = 1.0;    // fraction of each vertex's move to its energy minimizer
+  int iterations = 15;  // local/global iterations (each O(vertices + triangles))
+  // Each vertex moves this multiple of the way to its energy minimizer where that keeps it on
+  // its facelet (else the whole way, once): 1 is a Gauss-Seidel sweep, (1, 2) over-relaxed.
+  // Measured over the shared meshes at 32 and 64 against 30 sweeps at 1: relax in 0.63x the
+  // time, mean compressed area 1.335% -> 1.295%; full in 0.88x, every goal met on 20 of 28
+  // against 19, mean compressed area 0.166% -> 0.152%.
+  double step = 1.7;
   // Bounds on a triangle's target scale, relative to sqrt(polycube area / mesh area): the
   // map is as similar as possible (low anisotropy) with its area change kept within them.
   double min_scale = 0.8;
