@@ -211,27 +211,18 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   // constrained minimizer) and back onto the surface through its cell.
   //
   // Vertex v's gradient is sum over its corners (t, c) of area_t (J_t - T_t) g_c, and
-  // J_t g_c = sum_i x_i (g_i . g_c): so each corner keeps the weights area_t (g_i . g_c) of its
-  // triangle's three images (a cotangent Laplacian row) and, per sweep, area_t T_t g_c; the
+  // J_t g_c = sum_i x_i (g_i . g_c): a cotangent Laplacian row of weights area_t (g_i . g_c)
+  // on the triangle's three images (computed where used: storing them per corner would take
+  // more memory than the rest together), less area_t T_t g_c with T_t from the local step; the
   // Hessian, sum of area_t |g_c|^2, is fixed.
-  struct Corner {
-    std::array<uint32_t, 3> vertices{};
-    std::array<double, 3> weights{};
-  };
-  std::vector<Corner> corner_rows(corners.size());  // in `corners` order (by vertex)
   std::vector<double> hessians(count, 0.0);
   for (size_t v = 0; v < count; ++v)
     for (uint32_t k = first[v]; k < first[v + 1]; ++k) {
-      const uint32_t t = corners[k] / 3, c = corners[k] % 3;
-      const TriangleFrame& f = frames[t];
-      if (!(f.area > 0.0)) continue;
-      for (int i = 0; i < 3; ++i) {
-        corner_rows[k].vertices[i] = mesh.triangles[t][i];
-        corner_rows[k].weights[i] = f.area * glm::dot(f.gradient[i], f.gradient[c]);
-      }
-      hessians[v] += corner_rows[k].weights[c];
+      const TriangleFrame& f = frames[corners[k] / 3];
+      const glm::dvec2 g = f.gradient[corners[k] % 3];
+      if (f.area > 0.0) hessians[v] += f.area * glm::dot(g, g);
     }
-  std::vector<glm::dvec3> target_terms(3 * triangles, glm::dvec3(0.0));  // area_t T_t g_c
+  std::vector<glm::dmat2x3> targets(triangles, glm::dmat2x3(0.0));  // T_t
 
   // The global step in parallel, the same whatever the thread count: the vertices (in Morton
   // order, see optimizePolycubeCoordinates) fall into kBlocks index ranges, compact patches of
@@ -247,8 +238,8 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
       if (!mapped[v] || fixed[v] || !(hessians[v] > 0.0)) continue;
       bool inside = true;
       for (uint32_t k = first[v]; k < first[v + 1] && inside; ++k)
-        for (const uint32_t u : corner_rows[k].vertices)
-          inside = inside && blockOf(u) == blockOf(v);
+        for (int i = 0; i < 3; ++i)
+          inside = inside && blockOf(mesh.triangles[corners[k] / 3][i]) == blockOf(v);
       (inside ? interiors[blockOf(v)] : interface).push_back(uint32_t(v));
     }
   }
@@ -277,19 +268,22 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
         if (!(f.area > 0.0)) continue;
         const glm::uvec3 tri = mesh.triangles[t];
         const glm::dvec3 reference = facelet[tri.x] + facelet[tri.y] + facelet[tri.z];
-        const glm::dmat2x3 target = closestSimilarity(jacobian(t), reference, low, high);
-        for (int c = 0; c < 3; ++c)
-          target_terms[3 * t + c] =
-              f.area * (target[0] * f.gradient[c].x + target[1] * f.gradient[c].y);
+        targets[t] = closestSimilarity(jacobian(t), reference, low, high);
       }
     });
     sweepVertices([&](uint32_t v) {
       glm::dvec3 gradient(0.0);
       for (uint32_t k = first[v]; k < first[v + 1]; ++k) {
-        const Corner& row = corner_rows[k];
-        gradient += row.weights[0] * image[row.vertices[0]] +
-                    row.weights[1] * image[row.vertices[1]] +
-                    row.weights[2] * image[row.vertices[2]] - target_terms[corners[k]];
+        const uint32_t t = corners[k] / 3;
+        const TriangleFrame& f = frames[t];
+        if (!(f.area > 0.0)) continue;
+        const glm::uvec3 tri = mesh.triangles[t];
+        const glm::dvec2 g = f.gradient[corners[k] % 3];
+        const glm::dmat2x3& target = targets[t];
+        gradient += f.area * glm::dot(f.gradient[0], g) * image[tri.x] +
+                    f.area * glm::dot(f.gradient[1], g) * image[tri.y] +
+                    f.area * glm::dot(f.gradient[2], g) * image[tri.z] -
+                    f.area * (target[0] * g.x + target[1] * g.y);
       }
       const glm::dvec3 move = gradient / hessians[v];
       if (options.step != 1.0) {
@@ -318,7 +312,6 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   // and back onto the surface.
   struct PointTarget {
     glm::dmat3x2 f{0.0};  // d face_uv / d object position at the point's attribute
-    glm::dmat3 ftf{0.0};  // F^T F, shared by the Hessians of the triangle's three vertices
     glm::dmat2 s{0.0};    // the target similarity of F J
     double weight = 0.0;  // area / 3; 0: no target (unmapped or degenerate)
   };
@@ -349,7 +342,6 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
           const double k = std::clamp(q, face_low, face_high) / q;
           PointTarget& target = point_targets[3 * t + p];
           target.f = point.face_jacobian;
-          target.ftf = glm::transpose(target.f) * target.f;
           target.s = glm::dmat2(glm::dvec2(k * qx, k * qy), glm::dvec2(-k * qy, k * qx));
           // Weighted by how far R is from a similarity: (s1 + s2)^2 / (4 s1 s2) for an unfolded
           // R with singular values s1, s2, capped. The few points a squeeze over a polycube
@@ -374,7 +366,7 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
           const PointTarget& target = point_targets[3 * t + p];
           if (!(target.weight > 0.0)) continue;
           gradient += target.weight * (glm::transpose(target.f) * ((target.f * j - target.s) * g));
-          hessian += target.weight * glm::dot(g, g) * target.ftf;
+          hessian += target.weight * glm::dot(g, g) * (glm::transpose(target.f) * target.f);
         }
       }
       const double trace = hessian[0][0] + hessian[1][1] + hessian[2][2];
