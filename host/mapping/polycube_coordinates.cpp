@@ -43,6 +43,12 @@ namespace {
 // and 64), mean compressed area 0.24% -> 0.17%; caps of 4 and 16 give much the same.
 constexpr double kRefinementEmphasisCap = 8.0;
 
+// How far (cubes) a refinement point's triangle may move before its point is mapped again.
+// Measured with --optimize full against mapping every sweep: 0.68x the time over the shared
+// meshes at 32 and 64 (teapot at 32: 761 -> 608 ms), the same distortion (means over the 28
+// pairs: p95 1.578 both, compressed area 0.152% both).
+constexpr double kRefinementRemapDrift = 0.01;
+
 // A mesh triangle in an orthonormal frame of its own plane: its area and the gradients of its
 // three hat functions, so that the Jacobian of the piecewise-linear map to images x_i is
 // sum_i x_i gradient_i^T (3 x 2). Degenerate triangles have area 0 and take no part.
@@ -310,12 +316,20 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   // vertex takes a Gauss-Newton step of sum_points e area/3 |F J - S|^2 (e: the emphasis
   // below), F, S and e held (its Hessian is rank 2: regularized), at most max_step cubes long,
   // and back onto the surface.
+  //
+  // F at a point changes only as its attribute moves: a triangle's points are mapped again once
+  // its vertices have moved kRefinementRemapDrift cubes (the most any of them moved, summed
+  // over the sweeps) since they last were; S and e follow J every sweep.
   struct PointTarget {
     glm::dmat3x2 f{0.0};  // d face_uv / d object position at the point's attribute
     glm::dmat2 s{0.0};    // the target similarity of F J
     double weight = 0.0;  // area / 3; 0: no target (unmapped or degenerate)
+    bool direct = false;  // f is a direct cell's (else the point has no target)
   };
-  std::vector<PointTarget> point_targets(options.refinement_sweeps > 0 ? 3 * triangles : 0);
+  const size_t refined = options.refinement_sweeps > 0 ? triangles : 0;
+  std::vector<PointTarget> point_targets(3 * refined);
+  std::vector<double> drift(refined, 0.0);                                    // per triangle, cubes
+  std::vector<double> moved(options.refinement_sweeps > 0 ? count : 0, 0.0);  // last sweep's
   const double face_low = low / cube_size, face_high = high / cube_size;  // face_uv per unit
   const glm::dvec3 kInteriorPoints[3] = {
       {4.0 / 6, 1.0 / 6, 1.0 / 6}, {1.0 / 6, 4.0 / 6, 1.0 / 6}, {1.0 / 6, 1.0 / 6, 4.0 / 6}};
@@ -327,21 +341,27 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
         if (!(f.area > 0.0)) continue;
         const glm::uvec3 tri = mesh.triangles[t];
         const glm::dmat2x3 j = jacobian(t);
+        const double moved_since = drift[t] + std::max({moved[tri.x], moved[tri.y], moved[tri.z]});
+        const bool remap = refinement == 0 || !(moved_since < kRefinementRemapDrift);
+        drift[t] = remap ? 0.0 : moved_since;
         const glm::dvec3 normal = normals[tri.x] + normals[tri.y] + normals[tri.z];
         for (int p = 0; p < 3; ++p) {
-          const glm::dvec3& w = kInteriorPoints[p];
-          const PolycellPoint point = mapPoint(
-              tables, w.x * image[tri.x] + w.y * image[tri.y] + w.z * image[tri.z], normal);
-          if (point.kind != PolycellKind::Direct) continue;
-          const glm::dmat2 rendered = point.face_jacobian * j;
+          PointTarget& target = point_targets[3 * t + p];
+          if (remap) {
+            const glm::dvec3& w = kInteriorPoints[p];
+            const PolycellPoint point = mapPoint(
+                tables, w.x * image[tri.x] + w.y * image[tri.y] + w.z * image[tri.z], normal);
+            target.direct = point.kind == PolycellKind::Direct;
+            target.f = point.face_jacobian;
+          }
+          if (!target.direct) continue;
+          const glm::dmat2 rendered = target.f * j;
           // Conformal part q (rotation and scale) of the 2 x 2 rendered Jacobian.
           const double qx = 0.5 * (rendered[0][0] + rendered[1][1]);
           const double qy = 0.5 * (rendered[0][1] - rendered[1][0]);
           const double q = std::sqrt(qx * qx + qy * qy);
           if (!(q > 1e-12 * face_low) || !std::isfinite(q)) continue;
           const double k = std::clamp(q, face_low, face_high) / q;
-          PointTarget& target = point_targets[3 * t + p];
-          target.f = point.face_jacobian;
           target.s = glm::dmat2(glm::dvec2(k * qx, k * qy), glm::dvec2(-k * qy, k * qx));
           // Weighted by how far R is from a similarity: (s1 + s2)^2 / (4 s1 s2) for an unfolded
           // R with singular values s1, s2, capped. The few points a squeeze over a polycube
@@ -354,6 +374,7 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
       }
     });
     sweepVertices([&](uint32_t v) {
+      moved[v] = 0.0;
       glm::dvec3 gradient(0.0);
       glm::dmat3 hessian(0.0);
       for (uint32_t k = first[v]; k < first[v + 1]; ++k) {
@@ -375,7 +396,9 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
       const double length = glm::length(step) / cube_size;
       if (!std::isfinite(length)) return;
       if (length > options.refinement_max_step) step *= options.refinement_max_step / length;
+      const glm::dvec3 before = image[v];
       moveTo(v, image[v] + step);
+      moved[v] = glm::length(image[v] - before) / cube_size;
     });
   }
 
