@@ -38,29 +38,49 @@ struct EdgeTable {
 EdgeTable edgeTable(const Mesh& mesh) {
   EdgeTable table;
   const size_t triangles = mesh.triangles.size();
-  table.keys.reserve(3 * triangles);
+  table.side_edge.assign(3 * triangles, kUnsplit);
+  // The sides bucketed by their lower vertex (a counting sort), each bucket (a vertex's few
+  // sides) ordered by the higher vertex: edges numbered in (lower, higher) order in O(sides).
+  std::vector<uint32_t> bucket_start(mesh.positions.size() + 1, 0);
+  auto lower = [&](const glm::uvec3& t, int c) { return std::min(t[c], t[(c + 1) % 3]); };
+  auto higher = [&](const glm::uvec3& t, int c) { return std::max(t[c], t[(c + 1) % 3]); };
   for (const glm::uvec3& t : mesh.triangles) {
     if (degenerate(t)) continue;
-    for (int c = 0; c < 3; ++c) {
-      const uint32_t a = t[c], b = t[(c + 1) % 3];
-      table.keys.push_back(uint64_t(std::min(a, b)) << 32 | std::max(a, b));
+    for (int c = 0; c < 3; ++c) ++bucket_start[lower(t, c) + 1];
+  }
+  for (size_t v = 0; v + 1 < bucket_start.size(); ++v) bucket_start[v + 1] += bucket_start[v];
+  struct Side {
+    uint32_t higher, side;
+    bool operator<(const Side& other) const {
+      return higher != other.higher ? higher < other.higher : side < other.side;
+    }
+  };
+  std::vector<Side> sides(bucket_start.back());
+  {
+    std::vector<uint32_t> fill(bucket_start.begin(), bucket_start.end() - 1);
+    for (size_t t = 0; t < triangles; ++t) {
+      const glm::uvec3 tri = mesh.triangles[t];
+      if (degenerate(tri)) continue;
+      for (int c = 0; c < 3; ++c)
+        sides[fill[lower(tri, c)]++] = {higher(tri, c), uint32_t(3 * t + uint32_t(c))};
     }
   }
-  std::sort(table.keys.begin(), table.keys.end());
-  table.keys.erase(std::unique(table.keys.begin(), table.keys.end()), table.keys.end());
-  table.side_edge.assign(3 * triangles, kUnsplit);
-  table.curved.assign(table.keys.size(), 0);
-  for (size_t t = 0; t < triangles; ++t) {
-    const glm::uvec3 tri = mesh.triangles[t];
-    if (degenerate(tri)) continue;
-    const bool curved = !inAxisPlane(mesh, tri);
-    for (int c = 0; c < 3; ++c) {
-      const uint32_t a = tri[c], b = tri[(c + 1) % 3];
-      const uint64_t key = uint64_t(std::min(a, b)) << 32 | std::max(a, b);
-      const uint32_t edge = uint32_t(std::lower_bound(table.keys.begin(), table.keys.end(), key) -
-                                     table.keys.begin());
-      table.side_edge[3 * t + c] = edge;
-      table.curved[edge] = table.curved[edge] || curved;
+  std::vector<uint8_t> curved_triangle(triangles, 0);
+  for (size_t t = 0; t < triangles; ++t)
+    curved_triangle[t] = !degenerate(mesh.triangles[t]) && !inAxisPlane(mesh, mesh.triangles[t]);
+  table.keys.reserve(sides.size() / 2 + 1);
+  table.curved.reserve(sides.size() / 2 + 1);
+  for (size_t v = 0; v + 1 < bucket_start.size(); ++v) {
+    const auto begin = sides.begin() + bucket_start[v], end = sides.begin() + bucket_start[v + 1];
+    std::sort(begin, end);
+    for (auto side = begin; side != end; ++side) {
+      if (side == begin || side->higher != (side - 1)->higher) {
+        table.keys.push_back(uint64_t(v) << 32 | side->higher);
+        table.curved.push_back(0);
+      }
+      const uint32_t edge = uint32_t(table.keys.size() - 1);
+      table.side_edge[side->side] = edge;
+      table.curved[edge] = table.curved[edge] || curved_triangle[side->side / 3];
     }
   }
   return table;
