@@ -139,29 +139,35 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   // mapPoint's side choice on parts thinner than a cube: the normals the renderer interpolates.
   const std::vector<glm::vec3> float_normals = vertexNormals(mesh);
   const std::vector<glm::dvec3> normals(float_normals.begin(), float_normals.end());
+  WorkerTeam team(options.threads);
   std::vector<glm::dvec3> image(count), facelet(count);
   std::vector<uint8_t> mapped(count, 0);
-  uint64_t unmapped = 0;
-  for (size_t v = 0; v < count; ++v) {
-    const PolycellPoint point = mapSurfacePoint(tables, glm::dvec3(mesh.positions[v]), normals[v]);
-    mapped[v] = point.mapped();
-    image[v] = point.mapped() ? toObject(point.surface) : glm::dvec3(mesh.positions[v]);
-    facelet[v] = point.mapped() ? point.facelet_normal : normals[v];
-    unmapped += !point.mapped();
-  }
+  team.run(count, [&](size_t begin, size_t end) {
+    for (size_t v = begin; v < end; ++v) {
+      const glm::dvec3 position(mesh.positions[v]);
+      const PolycellPoint point = mapSurfacePoint(tables, position, normals[v]);
+      mapped[v] = point.mapped();
+      image[v] = point.mapped() ? toObject(point.surface) : position;
+      facelet[v] = point.mapped() ? point.facelet_normal : normals[v];
+    }
+  });
+  const uint64_t unmapped = uint64_t(std::count(mapped.begin(), mapped.end(), uint8_t(0)));
 
   // Triangles in their own frames, and the triangles around each vertex (corner = 3t + c).
   const size_t triangles = mesh.triangles.size();
   std::vector<TriangleFrame> frames(triangles);
+  team.run(triangles, [&](size_t begin, size_t end) {
+    for (size_t t = begin; t < end; ++t) {
+      const glm::uvec3 tri = mesh.triangles[t];
+      if (tri.x != tri.y && tri.y != tri.z && tri.x != tri.z)
+        frames[t] =
+            triangleFrame(glm::dvec3(mesh.positions[tri.x]), glm::dvec3(mesh.positions[tri.y]),
+                          glm::dvec3(mesh.positions[tri.z]));
+    }
+  });
   std::vector<uint32_t> first(count + 1, 0), corners(3 * triangles);
-  for (size_t t = 0; t < triangles; ++t) {
-    const glm::uvec3 tri = mesh.triangles[t];
-    if (tri.x != tri.y && tri.y != tri.z && tri.x != tri.z)
-      frames[t] = triangleFrame(glm::dvec3(mesh.positions[tri.x]),
-                                glm::dvec3(mesh.positions[tri.y]),
-                                glm::dvec3(mesh.positions[tri.z]));
+  for (const glm::uvec3& tri : mesh.triangles)
     for (int c = 0; c < 3; ++c) ++first[tri[c] + 1];
-  }
   for (size_t v = 0; v < count; ++v) first[v + 1] += first[v];
   {
     std::vector<uint32_t> fill(first.begin(), first.end() - 1);
@@ -179,25 +185,32 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
     return j;
   };
 
-  // Boundary vertices (on an edge with one triangle) stay at their projection: free ones
-  // would slide inwards.
+  // Boundary vertices (on an edge without exactly two triangle sides) stay at their
+  // projection: free ones would slide inwards. Every side on vertex v belongs to a triangle
+  // around v, so v counts its edges' sides among its own triangles (each once).
   std::vector<uint8_t> fixed(count, 0);
-  {
-    std::vector<uint64_t> edges;  // (lower, higher) vertex, one per triangle side
-    edges.reserve(3 * triangles);
-    for (const glm::uvec3& t : mesh.triangles)
-      for (int c = 0; c < 3; ++c) {
-        const uint32_t a = t[c], b = t[(c + 1) % 3];
-        edges.push_back(uint64_t(std::min(a, b)) << 32 | std::max(a, b));
+  team.run(count, [&](size_t begin, size_t end) {
+    std::vector<uint32_t> ends;  // the far vertex of each side on v (v itself for a side v-v)
+    for (size_t v = begin; v < end; ++v) {
+      ends.clear();
+      for (uint32_t k = first[v]; k < first[v + 1]; ++k) {
+        const uint32_t t = corners[k] / 3;
+        if (k > first[v] && corners[k - 1] / 3 == t) continue;  // v twice in t: once
+        const glm::uvec3 tri = mesh.triangles[t];
+        for (int c = 0; c < 3; ++c) {
+          const uint32_t a = tri[c], b = tri[(c + 1) % 3];
+          if (a == v || b == v) ends.push_back(a == v ? b : a);
+        }
       }
-    std::sort(edges.begin(), edges.end());
-    for (size_t i = 0; i < edges.size();) {
-      size_t j = i;
-      while (j < edges.size() && edges[j] == edges[i]) ++j;
-      if (j - i != 2) fixed[edges[i] >> 32] = fixed[edges[i] & 0xFFFFFFFFu] = 1;
-      i = j;
+      std::sort(ends.begin(), ends.end());
+      for (size_t i = 0; i < ends.size() && !fixed[v];) {
+        size_t j = i;
+        while (j < ends.size() && ends[j] == ends[i]) ++j;
+        fixed[v] = j - i != 2;
+        i = j;
+      }
     }
-  }
+  });
 
   // The polycube's area against the mesh's sets the scale of an ideal map; each triangle's
   // target similarity keeps its scale within [min_scale, max_scale] of it.
@@ -249,7 +262,6 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
       (inside ? interiors[blockOf(v)] : interface).push_back(uint32_t(v));
     }
   }
-  WorkerTeam team(options.threads);
   // A vertex moved to `target` and back onto the surface through its cell (kept where that
   // is not a surface cell of its own).
   auto moveTo = [&](uint32_t v, const glm::dvec3& target) {
