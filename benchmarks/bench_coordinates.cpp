@@ -1,9 +1,9 @@
-// Polycube coordinates (the relaxation of `polytile build --optimize relax`) against the tile
+// Polycube coordinates (`polytile build --optimize relax`, the default) against the tile
 // synthesis of the same build, side by side in one run: each iteration runs both on the same
 // polycube and times each, and the counters are their medians and the ratio of the medians
-// (goal: optimization <= synthesis on the teapot and on spot), and --optimize full beside them
-// (the subdivision of the mesh included, as a build times it). All use every core, as a build
-// does.
+// (goal: optimization <= synthesis on the teapot and on spot), and --optimize full beside them.
+// Both optimizations on the mesh subdivided as the build subdivides it, the subdivision timed
+// with them (as a build times it). All use every core, as a build does.
 #include <algorithm>
 #include <chrono>
 #include <string>
@@ -39,12 +39,14 @@ void coordinatesAgainstSynthesis(benchmark::State& state, const std::string& nam
   options.polycube.grid.resolution = resolution;
   options.polycube.voxelizer = Voxelizer::Cpu;
   const Polycube polycube = runPolycubePipeline(mesh, options.polycube, nullptr).polycube;
-  const PolycellTables tables = polycubeTables(polycube, mesh);
+  SubdivisionOptions relax_subdivision;
+  relax_subdivision.max_edge = kRelaxSubdivisionEdge * polycube.grid.cube_size;
+  const PolycellTables tables = polycubeTables(polycube, subdivideMesh(mesh, relax_subdivision));
   SubdivisionOptions subdivision;
   subdivision.max_edge = kFullSubdivisionEdge * polycube.grid.cube_size;
   const PolycellTables subdivided_tables =
       polycubeTables(polycube, subdivideMesh(mesh, subdivision));
-  size_t subdivided_vertices = 0;
+  size_t relaxed_vertices = 0, subdivided_vertices = 0;
 
   std::vector<double> optimization_ms, synthesis_ms, full_ms;
   const PolycubeCoordinatesOptions full = coordinatesOptionsFor(Optimization::Full);
@@ -55,10 +57,12 @@ void coordinatesAgainstSynthesis(benchmark::State& state, const std::string& nam
     synthesis_ms.push_back(millisecondsSince(start));
     benchmark::DoNotOptimize(tiles.tiles.data());
     start = std::chrono::steady_clock::now();
+    const Mesh relaxed = subdivideMesh(mesh, relax_subdivision);
     const std::vector<glm::vec3> positions =
-        optimizePolycubeCoordinates(mesh, tables, options.coordinates, &stats);
+        optimizePolycubeCoordinates(relaxed, tables, options.coordinates, &stats);
     optimization_ms.push_back(millisecondsSince(start));
     benchmark::DoNotOptimize(positions.data());
+    relaxed_vertices = relaxed.positions.size();
     start = std::chrono::steady_clock::now();
     const Mesh subdivided = subdivideMesh(mesh, subdivision);
     benchmark::DoNotOptimize(
@@ -72,7 +76,7 @@ void coordinatesAgainstSynthesis(benchmark::State& state, const std::string& nam
   state.counters["optimization/synthesis"] = optimization / synthesis;
   state.counters["full_ms"] = median(full_ms);
   state.counters["full/synthesis"] = median(full_ms) / synthesis;
-  state.counters["vertices"] = double(stats.vertices);
+  state.counters["vertices"] = double(relaxed_vertices);
   state.counters["full_vertices"] = double(subdivided_vertices);
   state.counters["sweeps"] = double(stats.iterations);
 }

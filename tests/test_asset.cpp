@@ -25,6 +25,7 @@ const std::vector<uint8_t>& assetBytes() {
     options.polycube.grid.resolution = 12;
     options.polycube.voxelizer = Voxelizer::Cpu;
     options.tiles.tile_size = 32;
+    options.subdivision_edge = 0.0;  // positions per vertex of the mesh itself
     const BuildReport report = runBuildPipeline(mesh, texture, options, nullptr);
     return serializeAsset(makeAsset(mesh, report, options));
   }();
@@ -229,7 +230,9 @@ TEST(Asset, RoundTripsASubdivision) {
   EXPECT_EQ(subdivisionEdgeFor(options), 0.0);
   options.optimization = Optimization::Relax;
   options.subdivision_edge = -1.0;
-  EXPECT_EQ(subdivisionEdgeFor(options), 0.0) << "relax maps the mesh itself by default";
+  EXPECT_EQ(subdivisionEdgeFor(options), kRelaxSubdivisionEdge);
+  options.subdivision_edge = 0.0;
+  EXPECT_EQ(subdivisionEdgeFor(options), 0.0) << "relax on the mesh itself when asked";
 }
 
 TEST(Asset, EveryTruncationIsRefused) {

@@ -115,12 +115,12 @@ void addBuildOptions(CLI::App& command, BuildCommand& options, bool texture_requ
   command
       .add_option("--optimize", options.optimize,
                   "polycube coordinates per mesh vertex: relax (low distortion), full (lower "
-                  "still, on the mesh subdivided: some 10x the time) or none (map the raw "
+                  "still, on the mesh subdivided finer: some 10x the time) or none (map the raw "
                   "positions)")
       ->check(CLI::IsMember({"none", "relax", "full"}));
   command.add_option("--subdivide", options.subdivide,
                      "map the mesh subdivided to edges of at most CUBES cubes (the coordinates, "
-                     "the render and the export use it): auto (0.3 with full, off otherwise), "
+                     "the render and the export use it): auto (0.3 with full, 1 with relax), "
                      "off, or CUBES");
   command.add_option("--threads", options.threads, "worker threads (default: all cores)");
   command.add_option("--dump-tiles", options.dump_tiles, "write every tile as a PNG into DIR");

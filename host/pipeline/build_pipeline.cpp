@@ -25,7 +25,7 @@ PolycellTables polycubeTables(const Polycube& polycube, const Mesh& mesh) {
 double subdivisionEdgeFor(const BuildOptions& options) {
   if (options.optimization == Optimization::None) return 0.0;
   if (options.subdivision_edge >= 0.0) return options.subdivision_edge;
-  return options.optimization == Optimization::Full ? kFullSubdivisionEdge : 0.0;
+  return options.optimization == Optimization::Full ? kFullSubdivisionEdge : kRelaxSubdivisionEdge;
 }
 
 BuildReport runBuildPipeline(const Mesh& mesh, const Image& texture, const BuildOptions& options,

@@ -27,6 +27,12 @@ struct BuildOptions {
 // Optimization::Full maps the mesh subdivided to edges of at most this many cubes: a linear
 // attribute across a triangle can follow the polycube surface only within about a cube.
 inline constexpr double kFullSubdivisionEdge = 0.3;
+// Optimization::Relax maps the mesh subdivided to edges of at most a cube: meshes coarser than
+// the cubes then relax too, within the time goal. Measured with relax over the shared meshes at
+// 32 and 64, against the mesh itself: mean p95 3.76 -> 2.30, mean compressed area 1.30% ->
+// 0.38% (sphere at 32: 2.20 / 5.25 / 1.34% -> 1.38 / 2.22 / 0.00%), 3.2x the time (teapot at
+// 32: 15 -> 27 ms against a tile synthesis of 67 ms); spot's edges are shorter already.
+inline constexpr double kRelaxSubdivisionEdge = 1.0;
 // The subdivision edge (cubes, 0 = none) that `options` build with.
 double subdivisionEdgeFor(const BuildOptions& options);
 
