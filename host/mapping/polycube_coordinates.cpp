@@ -305,8 +305,8 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
       }
       const glm::dvec3 move = gradient / hessians[v];
       if (options.step != 1.0) {
-        // Over-relaxed only where the vertex stays on its facelet's plane side: across a
-        // polycube edge, or to the far side of a thin part, the longer move overshoots and folds
+        // Over-relaxed only where the longer move lands on a facelet facing the same way:
+        // across a polycube edge, or to the far side of a thin part, it overshoots and folds
         // (penguin at 32 unguarded: seam ratio 1.06 -> 1.14, compressed area 2.9% -> 3.7%).
         const PolycellPoint point =
             mapSurfacePoint(tables, image[v] - options.step * move, normals[v]);
@@ -356,7 +356,8 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
         const double moved_since = drift[t] + std::max({moved[tri.x], moved[tri.y], moved[tri.z]});
         const bool remap = refinement == 0 || !(moved_since < kRefinementRemapDrift);
         drift[t] = remap ? 0.0 : moved_since;
-        const glm::dvec3 normal = normals[tri.x] + normals[tri.y] + normals[tri.z];
+        const glm::dvec3 normal =
+            remap ? normals[tri.x] + normals[tri.y] + normals[tri.z] : glm::dvec3(0.0);
         for (int p = 0; p < 3; ++p) {
           PointTarget& target = point_targets[3 * t + p];
           if (remap) {

@@ -26,8 +26,9 @@ Optimization parseOptimization(std::string_view name);
 
 struct PolycubeCoordinatesOptions {
   int iterations = 15;  // local/global iterations (each O(vertices + triangles))
-  // Each vertex moves this multiple of the way to its energy minimizer where that keeps it on
-  // its facelet (else the whole way, once): 1 is a Gauss-Seidel sweep, (1, 2) over-relaxed.
+  // Each vertex moves this multiple of the way to its energy minimizer where it then lands on
+  // a facelet facing the same way (else the way itself): 1 is a Gauss-Seidel sweep, (1, 2)
+  // over-relaxed.
   // Measured over the shared meshes at 32 and 64 against 30 sweeps at 1: relax in 0.63x the
   // time, mean compressed area 1.335% -> 1.295%; full in 0.88x, every goal met on 20 of 28
   // against 19, mean compressed area 0.166% -> 0.152%.
