@@ -262,13 +262,15 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
       (inside ? interiors[blockOf(v)] : interface).push_back(uint32_t(v));
     }
   }
-  // A vertex moved to `target` and back onto the surface through its cell (kept where that
-  // is not a surface cell of its own).
-  auto moveTo = [&](uint32_t v, const glm::dvec3& target) {
+  // A vertex moved to `target` and back onto the surface through its cell; kept (false) where
+  // that is not a surface cell of its own, or, with `same_facing`, a facelet facing elsewhere.
+  auto moveTo = [&](uint32_t v, const glm::dvec3& target, bool same_facing = false) {
     const PolycellPoint point = mapSurfacePoint(tables, target, normals[v]);
-    if (point.kind != PolycellKind::Direct) return;
+    if (point.kind != PolycellKind::Direct || (same_facing && point.facelet_normal != facelet[v]))
+      return false;
     image[v] = toObject(point.surface);
     facelet[v] = point.facelet_normal;
+    return true;
   };
   auto sweepVertices = [&](const auto& update) {
     team.run(kBlocks, [&](size_t begin, size_t end) {
@@ -304,17 +306,10 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
                     f.area * (target[0] * g.x + target[1] * g.y);
       }
       const glm::dvec3 move = gradient / hessians[v];
-      if (options.step != 1.0) {
-        // Over-relaxed only where the longer move lands on a facelet facing the same way:
-        // across a polycube edge, or to the far side of a thin part, it overshoots and folds
-        // (penguin at 32 unguarded: seam ratio 1.06 -> 1.14, compressed area 2.9% -> 3.7%).
-        const PolycellPoint point =
-            mapSurfacePoint(tables, image[v] - options.step * move, normals[v]);
-        if (point.kind == PolycellKind::Direct && point.facelet_normal == facelet[v]) {
-          image[v] = toObject(point.surface);
-          return;
-        }
-      }
+      // Over-relaxed only where the longer move lands on a facelet facing the same way: across
+      // a polycube edge, or to the far side of a thin part, it overshoots and folds (penguin at
+      // 32 unguarded: seam ratio 1.06 -> 1.14, compressed area 2.9% -> 3.7%).
+      if (options.step != 1.0 && moveTo(v, image[v] - options.step * move, true)) return;
       moveTo(v, image[v] - move);
     });
   }
