@@ -192,6 +192,48 @@ TEST_P(PolycubeCoordinates, FullRefinementLowersTheRenderedDistortion) {
   }
 }
 
+// --optimize relax on the mesh it maps (subdivided to kRelaxSubdivisionEdge cubes): its energy
+// takes a triangle across a polycube edge unfolded into one plane, as the cell projection shows
+// it, rather than as its chord. That lowers p95 against the chord and keeps the compressed
+// area within a sample's noise.
+TEST_P(PolycubeCoordinates, UnfoldedEdgesLowerTheRelaxedDistortion) {
+  const auto& [name, resolution] = GetParam();
+  const Scene scene(name, resolution);
+  SubdivisionOptions subdivision;
+  subdivision.max_edge = kRelaxSubdivisionEdge * scene.asset.grid.cube_size;
+  const Mesh mesh = subdivideMesh(scene.mesh, subdivision);
+  const PolycellTables tables = buildPolycellTables(scene.asset, &mesh);
+  const PolycubeCoordinatesOptions relax = coordinatesOptionsFor(Optimization::Relax);
+  EXPECT_TRUE(relax.unfold_edges);
+  EXPECT_FALSE(coordinatesOptionsFor(Optimization::Full).unfold_edges);
+  PolycubeCoordinatesOptions chord = relax;
+  chord.unfold_edges = false;
+  constexpr int kSamples = 200000;
+  const Distortion unfolded =
+      measure(mesh, tables, optimizePolycubeCoordinates(mesh, tables, relax),
+              scene.asset.grid.cube_size, kSamples);
+  const Distortion chorded = measure(mesh, tables, optimizePolycubeCoordinates(mesh, tables, chord),
+                                     scene.asset.grid.cube_size, kSamples);
+  std::printf(
+      "%s %d relax, chord -> unfolded: anisotropy mean %.3f -> %.3f, p95 %.3f -> %.3f; "
+      "compressed %.4f -> %.4f; area scale %.3f..%.3f\n",
+      name.c_str(), resolution, chorded.anisotropy_mean, unfolded.anisotropy_mean,
+      chorded.anisotropy_p95, unfolded.anisotropy_p95, chorded.compressed, unfolded.compressed,
+      unfolded.scale_p05, unfolded.scale_p95);
+  // Measured p95 chord -> unfolded: spot 1.83 -> 1.61, bunny 2.98 -> 2.87, sphere 2.21 -> 1.99,
+  // teapot 2.86 -> 2.78; compressed within 0.02% (bunny 0.11% -> 0.13%).
+  EXPECT_LE(unfolded.anisotropy_p95, 0.98 * chorded.anisotropy_p95);
+  EXPECT_LE(unfolded.compressed, chorded.compressed + 0.0005);
+  if (name == "spot") {
+    // Every goal of the low-distortion mapping, p95 with room.
+    EXPECT_LE(unfolded.anisotropy_mean, 1.3);
+    EXPECT_LE(unfolded.anisotropy_p95, 1.7);
+    EXPECT_LE(unfolded.compressed, 0.001);
+    EXPECT_GE(unfolded.scale_p05, 0.5);
+    EXPECT_LE(unfolded.scale_p95, 2.5);
+  }
+}
+
 // --optimize full maps the mesh subdivided to edges of kFullSubdivisionEdge cubes. It meets
 // every distortion goal of the low-distortion mapping on meshes whose triangles are about a
 // cube or more, where the coordinates of the mesh itself cannot follow the polycube surface

@@ -33,6 +33,7 @@ Optimization parseOptimization(std::string_view name) {
 PolycubeCoordinatesOptions coordinatesOptionsFor(Optimization optimization,
                                                  PolycubeCoordinatesOptions options) {
   options.refinement_sweeps = optimization == Optimization::Full ? kFullRefinementSweeps : 0;
+  options.unfold_edges = optimization != Optimization::Full;
   return options;
 }
 
@@ -106,6 +107,36 @@ glm::dmat2x3 closestSimilarity(const glm::dmat2x3& j, const glm::dvec3& referenc
   return glm::dmat2x3(c, glm::cross(normal, c));
 }
 
+// Unit vectors e_x, e_y, e_z: vector arithmetic on an axis known only at run time (writing a
+// component by index would go through memory).
+constexpr glm::dvec3 kAxisVector[3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+
+// closestSimilarity for a Jacobian whose columns lie in the plane normal to axis `axis`, the
+// image facing `facing` (+-1) along it (a triangle unfolded into a face plane): the same
+// similarity, the normal known.
+glm::dmat2x3 closestSimilarityInPlane(const glm::dmat2x3& j, int axis, double facing, double low,
+                                      double high) {
+  // In-plane axes u, w with e_u x e_w = e_axis, so n x e_u = facing e_w, n x e_w = -facing e_u.
+  const glm::dvec3& e_u = kAxisVector[(axis + 1) % 3];
+  const glm::dvec3& e_w = kAxisVector[(axis + 2) % 3];
+  const double j0u = glm::dot(j[0], e_u), j0w = glm::dot(j[0], e_w);
+  const double j1u = glm::dot(j[1], e_u), j1w = glm::dot(j[1], e_w);
+  double cu = 0.5 * (j0u + facing * j1w), cw = 0.5 * (j0w - facing * j1u);
+  const double scale_squared = cu * cu + cw * cw;
+  if (scale_squared >= low * low && scale_squared <= high * high) {
+    // Within the bounds: as it is.
+  } else if (scale_squared > 1e-24 * (j0u * j0u + j0w * j0w + j1u * j1u + j1w * j1w) + 1e-300) {
+    const double scale = std::sqrt(scale_squared);
+    const double clamped = std::clamp(scale, low, high) / scale;
+    cu *= clamped, cw *= clamped;
+  } else {
+    // As closestSimilarity: any direction at the lowest scale (e_y in the x plane, else e_x).
+    cu = axis == 1 ? 0.0 : low;
+    cw = axis == 1 ? low : 0.0;
+  }
+  return glm::dmat2x3(cu * e_u + cw * e_w, facing * (cu * e_w - cw * e_u));
+}
+
 void validate(const PolycubeCoordinatesOptions& options) {
   if (options.iterations < 0 || options.iterations > 10000)
     throw Error("relaxation iterations must be in [0, 10000], not " +
@@ -152,6 +183,12 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
     }
   });
   const uint64_t unmapped = uint64_t(std::count(mapped.begin(), mapped.end(), uint8_t(0)));
+  // The axis of each vertex's facelet (its face plane's), kept with it; -1: unmapped.
+  std::vector<int8_t> plane_axis(count, -1);
+  for (size_t v = 0; v < count; ++v)
+    if (mapped[v])
+      for (int a = 0; a < 3; ++a)
+        if (facelet[v][a] != 0.0) plane_axis[v] = int8_t(a);
 
   // Triangles in their own frames, and the triangles around each vertex (corner = 3t + c).
   const size_t triangles = mesh.triangles.size();
@@ -222,12 +259,12 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   // Local/global iterations of an as-similar-as-possible energy: the sum over triangles of
   // area * |J - T|^2, J the Jacobian of mesh triangle -> image triangle (3 x 2) and T the
   // similarity closest to it with bounded scale (local step). For images on one face that is
-  // the map the renderer applies; across a polycube edge the image chord stands in for the
-  // unfolded triangle, which the cell projection of a small triangle near the edge is close
-  // to. The global step is one Gauss-Seidel sweep (in the order below), over-relaxed by
-  // `step`: each vertex moves towards the minimizer of its triangles' energy (a 3D point; the
-  // Hessian is a multiple of the identity, so within a flat face its projection is the
-  // constrained minimizer) and back onto the surface through its cell.
+  // the map the renderer applies; across a polycube edge the triangle unfolded into one plane
+  // stands in for it (unfold_edges, below; else the image chord), which the cell projection
+  // of a small triangle near the edge is close to. The global step is one Gauss-Seidel sweep (in
+  // the order below), over-relaxed by `step`: each vertex moves towards the minimizer of its
+  // triangles' energy (a 3D point; the Hessian is a multiple of the identity, so within a flat face
+  // its projection is the constrained minimizer) and back onto the surface through its cell.
   //
   // Vertex v's gradient is sum over its corners (t, c) of area_t (J_t - T_t) g_c, and
   // J_t g_c = sum_i x_i (g_i . g_c): a cotangent Laplacian row of weights area_t (g_i . g_c)
@@ -270,6 +307,7 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
       return false;
     image[v] = toObject(point.surface);
     facelet[v] = point.facelet_normal;
+    plane_axis[v] = int8_t(point.facelet_axis);
     return true;
   };
   auto sweepVertices = [&](const auto& update) {
@@ -280,6 +318,81 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
     for (const uint32_t v : interface) update(v);
   };
 
+  // Across a polycube edge (a triangle's images on two face planes that meet in a line), the
+  // energy takes the triangle unfolded into the plane of the vertex it moves: the images on the
+  // other plane turned about the line into it, beyond the line from that vertex. The cell
+  // projection of the chord follows the unfolded triangle, not the chord, which is shorter
+  // across the edge (by up to 1/sqrt 2): on the chord the relaxation stretches such triangles
+  // (the energy sees them squeezed) and the rendered map shows it. Their target similarity is made
+  // afresh for each vertex move, from the unfolded triangle as it then is: measured on spot and the
+  // sphere at 32, a target per plane from the local step reads p95 1.66 / 2.14 against 1.60 / 1.99.
+  // Measured with relax over the shared meshes at 32 and 64 against the chord: mean p95
+  // 2.30 -> 2.09 (every pair lower), mean compressed area 0.38% -> 0.35%. Under the refinement
+  // (full) no better: off there (with it, mean p95 1.578 -> 1.574, mean compressed area 0.152%
+  // -> 0.147%, every goal met on 19 of 28 pairs against 20).
+  auto planeAxis = [&](uint32_t v) -> int { return plane_axis[v]; };
+  const double same_plane = 1e-9 * cube_size;
+  // x, on a plane of axis `axis_x`, unfolded about the line that plane shares with the plane
+  // `axis_to` = `plane_to` into the latter, on the other side of the line from `side` (the sign,
+  // along axis_x, of where the latter's own facelets lie).
+  auto unfoldPoint = [](const glm::dvec3& x, int axis_x, int axis_to, double plane_to,
+                        double side) {
+    const double height = x[axis_to] - plane_to;
+    return x - height * kAxisVector[axis_to] -
+           std::copysign(std::abs(height), side) * kAxisVector[axis_x];
+  };
+  // u's image unfolded into the plane of v's (axis `axis_v`): about the line the two planes
+  // share, or, from a parallel plane, first into the riser between them (the plane `riser_axis`
+  // = `riser_plane` of a third corner: a stair step); as it is without one.
+  auto unfolded = [&](uint32_t v, int axis_v, uint32_t u, int riser_axis,
+                      double riser_plane) -> glm::dvec3 {
+    glm::dvec3 x = image[u];
+    int axis_u = planeAxis(u);
+    if (axis_u < 0) return x;
+    const double plane_v = image[v][axis_v];
+    if (axis_u == axis_v) {
+      if (riser_axis < 0 || std::abs(x[axis_v] - plane_v) <= same_plane) return x;
+      // The riser's facelets run from u's plane towards v's.
+      x = unfoldPoint(x, axis_v, riser_axis, riser_plane, plane_v - x[axis_v]);
+      axis_u = riser_axis;
+    }
+    const double side = image[v][axis_u] - x[axis_u];  // v's side of the line, within its plane
+    if (side == 0.0) return x;
+    return unfoldPoint(x, axis_u, axis_v, plane_v, side);
+  };
+  // Whether triangle t unfolds into one plane: its images on two planes of different axes, or
+  // on three of which two are parallel, facing the same way, and the third (the riser) is not
+  // (the local step decides;
+  // a sweep that then moves a corner onto another plane unfolds what it can). Three planes of
+  // three axes meet at a polycube corner, where no unfolding is flat.
+  auto unfoldable = [&](const glm::uvec3& tri) {
+    int axes[3];
+    double planes[3], facing[3];
+    int distinct = 0;
+    for (int c = 0; c < 3; ++c) {
+      const int axis = planeAxis(tri[c]);
+      if (axis < 0) return false;
+      bool seen = false;
+      for (int k = 0; k < distinct; ++k)
+        seen = seen || (axes[k] == axis && std::abs(planes[k] - image[tri[c]][axis]) <= same_plane);
+      if (!seen) {
+        axes[distinct] = axis, planes[distinct] = image[tri[c]][axis];
+        facing[distinct] = facelet[tri[c]][axis];
+        ++distinct;
+      }
+    }
+    if (distinct == 2) return axes[0] != axes[1];
+    if (distinct != 3) return false;
+    // A stair step: the parallel planes face the same way. Facing apart they are the two sides
+    // of a slab, whose rim the renderer does not unfold (each side maps through its own cells).
+    for (int k = 0; k < 3; ++k) {
+      const int l = (k + 1) % 3, m = (k + 2) % 3;
+      if (axes[k] == axes[l]) return axes[m] != axes[k] && facing[k] == facing[l];
+    }
+    return false;
+  };
+  std::vector<uint8_t> unfold(options.unfold_edges ? triangles : 0, 0);
+
   int sweeps = 0;
   for (; sweeps < options.iterations; ++sweeps) {
     team.run(triangles, [&](size_t begin, size_t end) {
@@ -287,18 +400,39 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
         const TriangleFrame& f = frames[t];
         if (!(f.area > 0.0)) continue;
         const glm::uvec3 tri = mesh.triangles[t];
+        if (options.unfold_edges && (unfold[t] = unfoldable(tri))) continue;
         const glm::dvec3 reference = facelet[tri.x] + facelet[tri.y] + facelet[tri.z];
         targets[t] = closestSimilarity(jacobian(t), reference, low, high);
       }
     });
     sweepVertices([&](uint32_t v) {
       glm::dvec3 gradient(0.0);
+      const int axis_v = options.unfold_edges ? planeAxis(v) : -1;
       for (uint32_t k = first[v]; k < first[v + 1]; ++k) {
         const uint32_t t = corners[k] / 3;
         const TriangleFrame& f = frames[t];
         if (!(f.area > 0.0)) continue;
         const glm::uvec3 tri = mesh.triangles[t];
         const glm::dvec2 g = f.gradient[corners[k] % 3];
+        if (axis_v >= 0 && unfold[t]) {
+          int riser_axis = -1;
+          double riser_plane = 0.0;
+          for (int c = 0; c < 3; ++c) {
+            const int axis = planeAxis(tri[c]);
+            if (axis >= 0 && axis != axis_v) riser_axis = axis, riser_plane = image[tri[c]][axis];
+          }
+          glm::dmat2x3 j(0.0);
+          for (int c = 0; c < 3; ++c) {
+            const glm::dvec3 x =
+                tri[c] == v ? image[v] : unfolded(v, axis_v, tri[c], riser_axis, riser_plane);
+            j[0] += x * f.gradient[c].x;
+            j[1] += x * f.gradient[c].y;
+          }
+          const glm::dmat2x3 target =
+              closestSimilarityInPlane(j, axis_v, facelet[v][axis_v], low, high);
+          gradient += f.area * ((j[0] - target[0]) * g.x + (j[1] - target[1]) * g.y);
+          continue;
+        }
         const glm::dmat2x3& target = targets[t];
         gradient += f.area * glm::dot(f.gradient[0], g) * image[tri.x] +
                     f.area * glm::dot(f.gradient[1], g) * image[tri.y] +

@@ -33,6 +33,9 @@ struct PolycubeCoordinatesOptions {
   // time, mean compressed area 1.335% -> 1.295%; full in 0.88x, every goal met on 20 of 28
   // against 19, mean compressed area 0.166% -> 0.152%.
   double step = 1.7;
+  // The relaxation's energy takes a triangle across a polycube edge unfolded into one plane,
+  // as its cell projection shows it, rather than its chord (see optimizePolycubeCoordinates).
+  bool unfold_edges = true;
   // Bounds on a triangle's target scale, relative to sqrt(polycube area / mesh area): the
   // map is as similar as possible (low anisotropy) with its area change kept within them.
   double min_scale = 0.8;
@@ -52,7 +55,8 @@ struct PolycubeCoordinatesOptions {
 // 1.28 / 1.84 after the relaxation, 1.26 / 1.65 after 8.
 inline constexpr int kFullRefinementSweeps = 8;
 
-// `options` for an optimization level: refinement_sweeps set for Full, 0 otherwise.
+// `options` for an optimization level: refinement_sweeps set for Full, 0 otherwise; the
+// unfolded edges off for Full (measured no better under the refinement).
 PolycubeCoordinatesOptions coordinatesOptionsFor(Optimization optimization,
                                                  PolycubeCoordinatesOptions options = {});
 
