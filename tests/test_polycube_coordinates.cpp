@@ -73,6 +73,16 @@ Distortion measure(const Mesh& mesh, const PolycellTables& tables,
   return d;
 }
 
+// The distortion goals of the low-distortion mapping (p95 at most `max_p95`: the goal's 1.8,
+// or less to keep room).
+void expectDistortionGoals(const Distortion& d, double max_p95 = 1.8) {
+  EXPECT_LE(d.anisotropy_mean, 1.3);
+  EXPECT_LE(d.anisotropy_p95, max_p95);
+  EXPECT_LE(d.compressed, 0.001);
+  EXPECT_GE(d.scale_p05, 0.5);
+  EXPECT_LE(d.scale_p95, 2.5);
+}
+
 class PolycubeCoordinates : public ::testing::TestWithParam<std::tuple<std::string, int>> {};
 
 // A shared mesh's asset (walnut tiles) at a resolution and its lookup tables.
@@ -183,13 +193,7 @@ TEST_P(PolycubeCoordinates, FullRefinementLowersTheRenderedDistortion) {
       d.compressed);
   EXPECT_LE(d.anisotropy_p95, relaxed.anisotropy_p95 * 1.0001);
   EXPECT_LE(d.compressed, relaxed.compressed * 1.0001 + 1e-4);
-  if (name == "spot") {
-    EXPECT_LE(d.anisotropy_mean, 1.3);
-    EXPECT_LE(d.anisotropy_p95, 1.8);
-    EXPECT_LE(d.compressed, 0.001);
-    EXPECT_GE(d.scale_p05, 0.5);
-    EXPECT_LE(d.scale_p95, 2.5);
-  }
+  if (name == "spot") expectDistortionGoals(d);
 }
 
 // --optimize relax on the mesh it maps (subdivided to kRelaxSubdivisionEdge cubes): its energy
@@ -224,14 +228,7 @@ TEST_P(PolycubeCoordinates, UnfoldedEdgesLowerTheRelaxedDistortion) {
   // teapot 2.86 -> 2.78; compressed within 0.02% (bunny 0.11% -> 0.13%).
   EXPECT_LE(unfolded.anisotropy_p95, 0.98 * chorded.anisotropy_p95);
   EXPECT_LE(unfolded.compressed, chorded.compressed + 0.0005);
-  if (name == "spot") {
-    // Every goal of the low-distortion mapping, p95 with room.
-    EXPECT_LE(unfolded.anisotropy_mean, 1.3);
-    EXPECT_LE(unfolded.anisotropy_p95, 1.7);
-    EXPECT_LE(unfolded.compressed, 0.001);
-    EXPECT_GE(unfolded.scale_p05, 0.5);
-    EXPECT_LE(unfolded.scale_p95, 2.5);
-  }
+  if (name == "spot") expectDistortionGoals(unfolded, 1.7);  // p95 with room
 }
 
 // --optimize full maps the mesh subdivided to edges of kFullSubdivisionEdge cubes. It meets
@@ -262,11 +259,7 @@ TEST_P(SubdividedCoordinates, FullMeetsEveryDistortionGoal) {
       name.c_str(), mesh.positions.size(), stats.milliseconds, raw.anisotropy_mean,
       d.anisotropy_mean, raw.anisotropy_p95, d.anisotropy_p95, d.scale_p05, d.scale_p95,
       raw.compressed, d.compressed);
-  EXPECT_LE(d.anisotropy_mean, 1.3);
-  EXPECT_LE(d.anisotropy_p95, 1.8);
-  EXPECT_LE(d.compressed, 0.001);
-  EXPECT_GE(d.scale_p05, 0.5);
-  EXPECT_LE(d.scale_p95, 2.5);
+  expectDistortionGoals(d);
 }
 
 INSTANTIATE_TEST_SUITE_P(SharedMeshes, SubdividedCoordinates,

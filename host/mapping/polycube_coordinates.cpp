@@ -327,7 +327,9 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   // afresh for each vertex move, from the unfolded triangle as it then is: measured on spot and the
   // sphere at 32, a target per plane from the local step reads p95 1.66 / 2.14 against 1.60 / 1.99.
   // Measured with relax over the shared meshes at 32 and 64 against the chord: mean p95
-  // 2.30 -> 2.09 (every pair lower), mean compressed area 0.38% -> 0.35%. Under the refinement
+  // 2.30 -> 2.10 (lower on every pair but the cubes), mean compressed area 0.38% -> 0.35%,
+  // median of the means 1.48 -> 1.47, yet single collapsed triangles raise the means of some
+  // coarse thin meshes at 32 (cow, plane_holes). Under the refinement
   // (full) no better: off there (with it, mean p95 1.578 -> 1.574, mean compressed area 0.152%
   // -> 0.147%, every goal met on 19 of 28 pairs against 20).
   auto planeAxis = [&](uint32_t v) -> int { return plane_axis[v]; };
@@ -362,9 +364,8 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   };
   // Whether triangle t unfolds into one plane: its images on two planes of different axes, or
   // on three of which two are parallel, facing the same way, and the third (the riser) is not
-  // (the local step decides;
-  // a sweep that then moves a corner onto another plane unfolds what it can). Three planes of
-  // three axes meet at a polycube corner, where no unfolding is flat.
+  // (the local step decides; a sweep that then moves a corner onto another plane unfolds what
+  // it can). Three planes of three axes meet at a polycube corner, where no unfolding is flat.
   auto unfoldable = [&](const glm::uvec3& tri) {
     int axes[3];
     double planes[3], facing[3];
@@ -384,7 +385,9 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
     if (distinct == 2) return axes[0] != axes[1];
     if (distinct != 3) return false;
     // A stair step: the parallel planes face the same way. Facing apart they are the two sides
-    // of a slab, whose rim the renderer does not unfold (each side maps through its own cells).
+    // of a slab, which the renderer maps side by side (through the cells across where thin):
+    // unfolded over its rim, the cow at 32 read a seam ratio of 1.109 against 1.049
+    // (Evaluate.ThinPartBlendKeepsTheCowWithinTheSeamGoal).
     for (int k = 0; k < 3; ++k) {
       const int l = (k + 1) % 3, m = (k + 2) % 3;
       if (axes[k] == axes[l]) return axes[m] != axes[k] && facing[k] == facing[l];
