@@ -231,6 +231,43 @@ TEST_P(PolycubeCoordinates, UnfoldedEdgesLowerTheRelaxedDistortion) {
   if (name == "spot") expectDistortionGoals(unfolded, 1.7);  // p95 with room
 }
 
+// Where a vertex's mean edge is between fine_edge and coarse_edge cubes, its position blends
+// its image with its raw position. A triangle whose corners blend by different weights between
+// an image flipped against the mesh and the raw triangle would pass through zero area: its
+// blended corners take their images instead. On the cow at 32 (relax, the mesh subdivided to
+// a cube) no such triangle is left collapsed, and the mean anisotropy is not carried by a
+// collapsed one (measured: 4.89 before the guard, 2.64 after, in polytile eval).
+TEST(PolycubeCoordinates, BlendedCornersCollapseNoTriangle) {
+  const Scene scene("cow", 32);
+  SubdivisionOptions subdivision;
+  subdivision.max_edge = kRelaxSubdivisionEdge * scene.asset.grid.cube_size;
+  const Mesh mesh = subdivideMesh(scene.mesh, subdivision);
+  const PolycellTables tables = buildPolycellTables(scene.asset, &mesh);
+  const PolycubeCoordinatesOptions relax = coordinatesOptionsFor(Optimization::Relax);
+  const std::vector<glm::vec3> blended = optimizePolycubeCoordinates(mesh, tables, relax);
+  PolycubeCoordinatesOptions unblended = relax;
+  unblended.fine_edge = 1e9;
+  unblended.coarse_edge = 2e9;
+  const std::vector<glm::vec3> images = optimizePolycubeCoordinates(mesh, tables, unblended);
+  size_t mixed = 0, collapsed = 0;
+  for (const glm::uvec3& t : mesh.triangles) {
+    bool moved[3];
+    for (int c = 0; c < 3; ++c) moved[c] = blended[t[c]] != images[t[c]];
+    if (moved[0] == moved[1] && moved[1] == moved[2]) continue;  // one weight (or all images)
+    ++mixed;
+    const glm::dvec3 i0(images[t.x]), i1(images[t.y]), i2(images[t.z]);
+    const glm::dvec3 b0(blended[t.x]), b1(blended[t.y]), b2(blended[t.z]);
+    const glm::dvec3 image_normal = glm::cross(i1 - i0, i2 - i0);
+    if (glm::dot(glm::cross(b1 - b0, b2 - b0), image_normal) <
+        0.25 * glm::dot(image_normal, image_normal))
+      ++collapsed;
+  }
+  std::printf("cow 32 relax: %zu triangles with corners blended apart, %zu collapsed\n", mixed,
+              collapsed);
+  EXPECT_GT(mixed, 100u) << "the blend no longer reaches the cow's subdivided mesh";
+  EXPECT_EQ(collapsed, 0u);
+}
+
 // --optimize full maps the mesh subdivided to edges of kFullSubdivisionEdge cubes. It meets
 // every distortion goal of the low-distortion mapping on meshes whose triangles are about a
 // cube or more, where the coordinates of the mesh itself cannot follow the polycube surface

@@ -559,14 +559,38 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
       edge_sum[b] += l, edge_n[b] += 1;
     }
   }
-  std::vector<glm::vec3> positions(count);
+  std::vector<double> weight(count);
   for (size_t v = 0; v < count; ++v) {
     const double length = edge_n[v] > 0 ? edge_sum[v] / edge_n[v] / cube_size : 0.0;
-    const double w = std::clamp(
+    weight[v] = std::clamp(
         (options.coarse_edge - length) / (options.coarse_edge - options.fine_edge), 0.0, 1.0);
-    const glm::dvec3 raw(mesh.positions[v]);
-    positions[v] = glm::vec3(raw + w * (image[v] - raw));
   }
+  auto blended = [&](uint32_t v) {
+    const glm::dvec3 raw(mesh.positions[v]);
+    return raw + weight[v] * (image[v] - raw);
+  };
+  // Corners blended by different weights can collapse their triangle (between an image flipped
+  // against the mesh and the raw triangle lies a zero area): such a triangle's blended corners
+  // take their images after all. Two passes (a corner taken back can collapse its other
+  // triangles). Measured with relax over the shared meshes at 32 and 64 (medians of 3 seeds):
+  // the mean of the anisotropy means 1.79 -> 1.65 (cow at 32 6.53 -> 2.74, wingnut at 32
+  // 1.99 -> 1.51), mean p95 and compressed area the same to 0.002.
+  for (int pass = 0; pass < 2; ++pass) {
+    std::vector<uint8_t> take_image(count, 0);
+    for (const glm::uvec3& t : mesh.triangles) {
+      if (weight[t.x] == weight[t.y] && weight[t.y] == weight[t.z]) continue;
+      const glm::dvec3 image_normal = glm::cross(image[t.y] - image[t.x], image[t.z] - image[t.x]);
+      const glm::dvec3 b0 = blended(t.x), b1 = blended(t.y), b2 = blended(t.z);
+      // The blended triangle's area along the image's normal, below a quarter of the image's.
+      if (glm::dot(glm::cross(b1 - b0, b2 - b0), image_normal) <
+          0.25 * glm::dot(image_normal, image_normal))
+        for (int c = 0; c < 3; ++c) take_image[t[c]] = 1;
+    }
+    for (size_t v = 0; v < count; ++v)
+      if (take_image[v]) weight[v] = 1.0;
+  }
+  std::vector<glm::vec3> positions(count);
+  for (size_t v = 0; v < count; ++v) positions[v] = glm::vec3(blended(uint32_t(v)));
   if (stats) {
     stats->vertices = count;
     stats->unmapped_vertices = unmapped;

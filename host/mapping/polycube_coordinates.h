@@ -74,8 +74,9 @@ struct PolycubeCoordinatesStats {
 // triangle, each vertex moved to its minimizer and projected back through its cell (boundary
 // vertices stay), then `refinement_sweeps` sweeps of the energy of the map the renderer
 // applies (mesh -> interpolated attribute -> cell projection), then blended towards the raw
-// position where the mesh is coarse against the cubes. Deterministic, and the same on any
-// number of threads. Memory O(vertices + triangles).
+// position where the mesh is coarse against the cubes (but for the corners of a triangle the
+// blend would collapse). Deterministic, and the same on any number of threads. Memory
+// O(vertices + triangles).
 // Throws polytile::Error for options out of range.
 std::vector<glm::vec3> optimizePolycubeCoordinates(const Mesh& mesh, const PolycellTables& tables,
                                                    const PolycubeCoordinatesOptions& options = {},
