@@ -97,6 +97,19 @@ struct Scene {
   }
 };
 
+// A scene's mesh subdivided to edges of at most `edge` cubes (as a build maps it) and the
+// lookup tables with its fallback records.
+struct Subdivided {
+  Mesh mesh;
+  PolycellTables tables;
+  Subdivided(const Scene& scene, double edge) {
+    SubdivisionOptions subdivision;
+    subdivision.max_edge = edge * scene.asset.grid.cube_size;
+    mesh = subdivideMesh(scene.mesh, subdivision);
+    tables = buildPolycellTables(scene.asset, &mesh);
+  }
+};
+
 TEST_P(PolycubeCoordinates, OnTheSurfaceAndLessDistorted) {
   const auto& [name, resolution] = GetParam();
   const Scene scene(name, resolution);
@@ -161,10 +174,9 @@ TEST_P(PolycubeCoordinates, FullRefinementLowersTheRenderedDistortion) {
   const Scene scene(name, resolution);
   const PolytileAsset& asset = scene.asset;
   // The mesh full maps: subdivided to kFullSubdivisionEdge cubes.
-  SubdivisionOptions subdivision;
-  subdivision.max_edge = kFullSubdivisionEdge * asset.grid.cube_size;
-  const Mesh mesh = subdivideMesh(scene.mesh, subdivision);
-  const PolycellTables tables = buildPolycellTables(asset, &mesh);
+  const Subdivided subdivided(scene, kFullSubdivisionEdge);
+  const Mesh& mesh = subdivided.mesh;
+  const PolycellTables& tables = subdivided.tables;
   const PolycubeCoordinatesOptions full = coordinatesOptionsFor(Optimization::Full);
   EXPECT_EQ(full.refinement_sweeps, kFullRefinementSweeps);
   EXPECT_EQ(coordinatesOptionsFor(Optimization::Relax, full).refinement_sweeps, 0);
@@ -203,10 +215,9 @@ TEST_P(PolycubeCoordinates, FullRefinementLowersTheRenderedDistortion) {
 TEST_P(PolycubeCoordinates, UnfoldedEdgesLowerTheRelaxedDistortion) {
   const auto& [name, resolution] = GetParam();
   const Scene scene(name, resolution);
-  SubdivisionOptions subdivision;
-  subdivision.max_edge = kRelaxSubdivisionEdge * scene.asset.grid.cube_size;
-  const Mesh mesh = subdivideMesh(scene.mesh, subdivision);
-  const PolycellTables tables = buildPolycellTables(scene.asset, &mesh);
+  const Subdivided subdivided(scene, kRelaxSubdivisionEdge);
+  const Mesh& mesh = subdivided.mesh;
+  const PolycellTables& tables = subdivided.tables;
   const PolycubeCoordinatesOptions relax = coordinatesOptionsFor(Optimization::Relax);
   EXPECT_TRUE(relax.unfold_edges);
   EXPECT_FALSE(coordinatesOptionsFor(Optimization::Full).unfold_edges);
@@ -239,10 +250,9 @@ TEST_P(PolycubeCoordinates, UnfoldedEdgesLowerTheRelaxedDistortion) {
 // collapsed one (measured: 4.89 before the guard, 2.64 after, in polytile eval).
 TEST(PolycubeCoordinates, BlendedCornersCollapseNoTriangle) {
   const Scene scene("cow", 32);
-  SubdivisionOptions subdivision;
-  subdivision.max_edge = kRelaxSubdivisionEdge * scene.asset.grid.cube_size;
-  const Mesh mesh = subdivideMesh(scene.mesh, subdivision);
-  const PolycellTables tables = buildPolycellTables(scene.asset, &mesh);
+  const Subdivided subdivided(scene, kRelaxSubdivisionEdge);
+  const Mesh& mesh = subdivided.mesh;
+  const PolycellTables& tables = subdivided.tables;
   const PolycubeCoordinatesOptions relax = coordinatesOptionsFor(Optimization::Relax);
   const std::vector<glm::vec3> blended = optimizePolycubeCoordinates(mesh, tables, relax);
   PolycubeCoordinatesOptions unblended = relax;
@@ -280,10 +290,9 @@ class SubdividedCoordinates : public ::testing::TestWithParam<std::string> {};
 TEST_P(SubdividedCoordinates, FullMeetsEveryDistortionGoal) {
   const std::string& name = GetParam();
   const Scene scene(name, 32);
-  SubdivisionOptions subdivision;
-  subdivision.max_edge = kFullSubdivisionEdge * scene.asset.grid.cube_size;
-  const Mesh mesh = subdivideMesh(scene.mesh, subdivision);
-  const PolycellTables tables = buildPolycellTables(scene.asset, &mesh);
+  const Subdivided subdivided(scene, kFullSubdivisionEdge);
+  const Mesh& mesh = subdivided.mesh;
+  const PolycellTables& tables = subdivided.tables;
   PolycubeCoordinatesStats stats;
   const std::vector<glm::vec3> positions =
       optimizePolycubeCoordinates(mesh, tables, coordinatesOptionsFor(Optimization::Full), &stats);

@@ -173,6 +173,7 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   WorkerTeam team(options.threads);
   std::vector<glm::dvec3> image(count), facelet(count);
   std::vector<uint8_t> mapped(count, 0);
+  std::vector<int8_t> plane_axis(count, -1);  // the facelet's axis (its face plane's); -1: none
   team.run(count, [&](size_t begin, size_t end) {
     for (size_t v = begin; v < end; ++v) {
       const glm::dvec3 position(mesh.positions[v]);
@@ -180,15 +181,10 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
       mapped[v] = point.mapped();
       image[v] = point.mapped() ? toObject(point.surface) : position;
       facelet[v] = point.mapped() ? point.facelet_normal : normals[v];
+      plane_axis[v] = point.mapped() ? int8_t(point.facelet_axis) : int8_t(-1);
     }
   });
   const uint64_t unmapped = uint64_t(std::count(mapped.begin(), mapped.end(), uint8_t(0)));
-  // The axis of each vertex's facelet (its face plane's), kept with it; -1: unmapped.
-  std::vector<int8_t> plane_axis(count, -1);
-  for (size_t v = 0; v < count; ++v)
-    if (mapped[v])
-      for (int a = 0; a < 3; ++a)
-        if (facelet[v][a] != 0.0) plane_axis[v] = int8_t(a);
 
   // Triangles in their own frames, and the triangles around each vertex (corner = 3t + c).
   const size_t triangles = mesh.triangles.size();
@@ -211,15 +207,19 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
     for (size_t t = 0; t < triangles; ++t)
       for (int c = 0; c < 3; ++c) corners[fill[mesh.triangles[t][c]]++] = uint32_t(3 * t + c);
   }
-  auto jacobian = [&](size_t t) {
-    const glm::uvec3 tri = mesh.triangles[t];
+  // J of triangle t with corner c at position(c) (its image, or an unfolded one).
+  auto jacobianOf = [&](size_t t, const auto& position) {
     const TriangleFrame& f = frames[t];
     glm::dmat2x3 j(0.0);
     for (int c = 0; c < 3; ++c) {
-      j[0] += image[tri[c]] * f.gradient[c].x;
-      j[1] += image[tri[c]] * f.gradient[c].y;
+      const glm::dvec3 x = position(c);
+      j[0] += x * f.gradient[c].x;
+      j[1] += x * f.gradient[c].y;
     }
     return j;
+  };
+  auto jacobian = [&](size_t t) {
+    return jacobianOf(t, [&](int c) { return image[mesh.triangles[t][c]]; });
   };
 
   // Boundary vertices (on an edge without exactly two triangle sides) stay at their
@@ -329,10 +329,9 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   // Measured with relax over the shared meshes at 32 and 64 against the chord: mean p95
   // 2.30 -> 2.10 (lower on every pair but the cubes), mean compressed area 0.38% -> 0.35%,
   // median of the means 1.48 -> 1.47, yet single collapsed triangles raise the means of some
-  // coarse thin meshes at 32 (cow, plane_holes). Under the refinement
-  // (full) no better: off there (with it, mean p95 1.578 -> 1.574, mean compressed area 0.152%
-  // -> 0.147%, every goal met on 19 of 28 pairs against 20).
-  auto planeAxis = [&](uint32_t v) -> int { return plane_axis[v]; };
+  // coarse thin meshes at 32 (plane_holes). Under the refinement (full) no better: off there
+  // (with it, mean p95 1.578 -> 1.574, mean compressed area 0.152% -> 0.147%, every goal met on
+  // 19 of 28 pairs against 20).
   const double same_plane = 1e-9 * cube_size;
   // x, on a plane of axis `axis_x`, unfolded about the line that plane shares with the plane
   // `axis_to` = `plane_to` into the latter, on the other side of the line from `side` (the sign,
@@ -349,7 +348,7 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   auto unfolded = [&](uint32_t v, int axis_v, uint32_t u, int riser_axis,
                       double riser_plane) -> glm::dvec3 {
     glm::dvec3 x = image[u];
-    int axis_u = planeAxis(u);
+    int axis_u = plane_axis[u];
     if (axis_u < 0) return x;
     const double plane_v = image[v][axis_v];
     if (axis_u == axis_v) {
@@ -371,7 +370,7 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
     double planes[3], facing[3];
     int distinct = 0;
     for (int c = 0; c < 3; ++c) {
-      const int axis = planeAxis(tri[c]);
+      const int axis = plane_axis[tri[c]];
       if (axis < 0) return false;
       bool seen = false;
       for (int k = 0; k < distinct; ++k)
@@ -410,7 +409,7 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
     });
     sweepVertices([&](uint32_t v) {
       glm::dvec3 gradient(0.0);
-      const int axis_v = options.unfold_edges ? planeAxis(v) : -1;
+      const int axis_v = options.unfold_edges ? plane_axis[v] : -1;
       for (uint32_t k = first[v]; k < first[v + 1]; ++k) {
         const uint32_t t = corners[k] / 3;
         const TriangleFrame& f = frames[t];
@@ -421,16 +420,12 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
           int riser_axis = -1;
           double riser_plane = 0.0;
           for (int c = 0; c < 3; ++c) {
-            const int axis = planeAxis(tri[c]);
+            const int axis = plane_axis[tri[c]];
             if (axis >= 0 && axis != axis_v) riser_axis = axis, riser_plane = image[tri[c]][axis];
           }
-          glm::dmat2x3 j(0.0);
-          for (int c = 0; c < 3; ++c) {
-            const glm::dvec3 x =
-                tri[c] == v ? image[v] : unfolded(v, axis_v, tri[c], riser_axis, riser_plane);
-            j[0] += x * f.gradient[c].x;
-            j[1] += x * f.gradient[c].y;
-          }
+          const glm::dmat2x3 j = jacobianOf(t, [&](int c) {
+            return tri[c] == v ? image[v] : unfolded(v, axis_v, tri[c], riser_axis, riser_plane);
+          });
           const glm::dmat2x3 target =
               closestSimilarityInPlane(j, axis_v, facelet[v][axis_v], low, high);
           gradient += f.area * ((j[0] - target[0]) * g.x + (j[1] - target[1]) * g.y);
