@@ -278,6 +278,33 @@ TEST(PolycubeCoordinates, BlendedCornersCollapseNoTriangle) {
   EXPECT_EQ(collapsed, 0u);
 }
 
+// A mesh in patches that share positions but not vertices (the teapot's Bezier patches) maps as
+// the welded mesh does: its seams are no boundary whose vertices stay put. The sphere cut in two
+// at x = 0, the vertices of one half's triangles copied, gets the welded sphere's coordinates
+// exactly, the copies those of their originals.
+TEST(PolycubeCoordinates, PatchSeamsMapAsTheWeldedMesh) {
+  const Scene scene("sphere", 16);
+  const Mesh& mesh = scene.mesh;
+  Mesh patches = mesh;
+  const uint32_t count = uint32_t(mesh.positions.size());
+  patches.positions.insert(patches.positions.end(), mesh.positions.begin(), mesh.positions.end());
+  size_t cut = 0;
+  for (glm::uvec3& t : patches.triangles) {
+    const glm::vec3 centroid = mesh.positions[t.x] + mesh.positions[t.y] + mesh.positions[t.z];
+    if (centroid.x > 0.0f) t += glm::uvec3(count), ++cut;
+  }
+  ASSERT_GT(cut, 0u);
+  ASSERT_LT(cut, mesh.triangles.size());
+  const PolycubeCoordinatesOptions full = coordinatesOptionsFor(Optimization::Full);
+  const std::vector<glm::vec3> welded = optimizePolycubeCoordinates(mesh, scene.tables, full);
+  const std::vector<glm::vec3> cut_apart = optimizePolycubeCoordinates(patches, scene.tables, full);
+  ASSERT_EQ(cut_apart.size(), 2 * welded.size());
+  for (uint32_t v = 0; v < count; ++v) {
+    EXPECT_EQ(cut_apart[v], welded[v]) << "vertex " << v;
+    EXPECT_EQ(cut_apart[count + v], welded[v]) << "copy of vertex " << v;
+  }
+}
+
 // --optimize full maps the mesh subdivided to edges of kFullSubdivisionEdge cubes. It meets
 // every distortion goal of the low-distortion mapping on meshes whose triangles are about a
 // cube or more, where the coordinates of the mesh itself cannot follow the polycube surface
