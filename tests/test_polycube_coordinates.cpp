@@ -305,6 +305,23 @@ TEST(PolycubeCoordinates, PatchSeamsMapAsTheWeldedMesh) {
   }
 }
 
+// Boundary vertices move like the others (a free boundary): on the teapot (its lid's rim, the
+// spout's mouth) a boundary kept at its projections leaves thin triangles along it collapsed
+// where the rim is a wall over a face (measured here at 32 with full: anisotropy mean / p95 /
+// compressed area 1.99 / 1.83 / 0.72% kept, 1.35 / 1.57 / 0.10% free).
+TEST(PolycubeCoordinates, FreeBoundariesKeepTheTeapotsRimsUncollapsed) {
+  const Scene scene("teapot", 32);
+  const Subdivided subdivided(scene, kFullSubdivisionEdge);
+  const std::vector<glm::vec3> positions = optimizePolycubeCoordinates(
+      subdivided.mesh, subdivided.tables, coordinatesOptionsFor(Optimization::Full));
+  const Distortion d =
+      measure(subdivided.mesh, subdivided.tables, positions, scene.asset.grid.cube_size);
+  std::printf("teapot 32 full: anisotropy mean %.3f, p95 %.3f, compressed %.4f\n",
+              d.anisotropy_mean, d.anisotropy_p95, d.compressed);
+  EXPECT_LE(d.anisotropy_p95, 1.7);
+  EXPECT_LE(d.compressed, 0.002);
+}
+
 // --optimize full maps the mesh subdivided to edges of kFullSubdivisionEdge cubes. It meets
 // every distortion goal of the low-distortion mapping on meshes whose triangles are about a
 // cube or more, where the coordinates of the mesh itself cannot follow the polycube surface

@@ -223,33 +223,6 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
     return jacobianOf(t, [&](int c) { return image[mesh.triangles[t][c]]; });
   };
 
-  // Boundary vertices (on an edge without exactly two triangle sides) stay at their
-  // projection: free ones would slide inwards. Every side on vertex v belongs to a triangle
-  // around v, so v counts its edges' sides among its own triangles (each once).
-  std::vector<uint8_t> fixed(count, 0);
-  team.run(count, [&](size_t begin, size_t end) {
-    std::vector<uint32_t> ends;  // the far vertex of each side on v (v itself for a side v-v)
-    for (size_t v = begin; v < end; ++v) {
-      ends.clear();
-      for (uint32_t k = first[v]; k < first[v + 1]; ++k) {
-        const uint32_t t = corners[k] / 3;
-        if (k > first[v] && corners[k - 1] / 3 == t) continue;  // v twice in t: once
-        const glm::uvec3 tri = mesh.triangles[t];
-        for (int c = 0; c < 3; ++c) {
-          const uint32_t a = tri[c], b = tri[(c + 1) % 3];
-          if (a == v || b == v) ends.push_back(a == v ? b : a);
-        }
-      }
-      std::sort(ends.begin(), ends.end());
-      for (size_t i = 0; i < ends.size() && !fixed[v];) {
-        size_t j = i;
-        while (j < ends.size() && ends[j] == ends[i]) ++j;
-        fixed[v] = j - i != 2;
-        i = j;
-      }
-    }
-  });
-
   // The polycube's area against the mesh's sets the scale of an ideal map; each triangle's
   // target similarity keeps its scale within [min_scale, max_scale] of it.
   const double polycube_area = double(tables.uniforms.bricks.w) * cube_size * cube_size;
@@ -285,14 +258,18 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   // order, see optimizePolycubeCoordinates) fall into kBlocks index ranges, compact patches of
   // the surface; a vertex whose neighbours all lie in its own block (interior) reads and is
   // read by its block only, so the blocks' interiors sweep concurrently; the vertices next to
-  // another block (interface) then sweep on one thread.
+  // another block (interface) then sweep on one thread. Boundary vertices move like the others
+  // (a free boundary; the bounded target scale keeps it from shrinking): measured with full on
+  // the meshes with boundaries, against keeping them at their projections (medians of seeds 1-3),
+  // teapot at 32 anisotropy mean / p95 / compressed area 1.96 / 1.81 / 0.66% -> 1.31 / 1.57 /
+  // 0.10%, at 64 1.52 / 1.66 / 0.28% -> 1.37 / 1.62 / 0.19%, plane_holes at 64 p95 1.85 -> 1.73.
   constexpr size_t kBlocks = 8;
   std::vector<std::vector<uint32_t>> interiors(kBlocks);
   std::vector<uint32_t> interface;
   {
     auto blockOf = [&](size_t v) { return v * kBlocks / count; };
     for (size_t v = 0; v < count; ++v) {
-      if (!mapped[v] || fixed[v] || !(hessians[v] > 0.0)) continue;
+      if (!mapped[v] || !(hessians[v] > 0.0)) continue;
       bool inside = true;
       for (uint32_t k = first[v]; k < first[v + 1] && inside; ++k)
         for (int i = 0; i < 3; ++i)

@@ -71,13 +71,12 @@ struct PolycubeCoordinatesStats {
 // Per-vertex object-space positions on the polycube surface of `tables` for `mesh` (the mesh
 // the tables were built for): each vertex's cell projection on the side its normal faces, then
 // local/global iterations of an as-similar-as-possible energy of mesh triangle -> image
-// triangle, each vertex moved to its minimizer and projected back through its cell (boundary
-// vertices stay), then `refinement_sweeps` sweeps of the energy of the map the renderer
-// applies (mesh -> interpolated attribute -> cell projection), then blended towards the raw
-// position where the mesh is coarse against the cubes (but for the corners of a triangle the
-// blend would collapse). Vertices at one position (patches the mesh does not weld) move as one.
-// Deterministic, and the same on any number of threads. Memory O(vertices + triangles).
-// Throws polytile::Error for options out of range.
+// triangle, each vertex moved to its minimizer and projected back through its cell, then
+// `refinement_sweeps` sweeps of the energy of the map the renderer applies (mesh -> interpolated
+// attribute -> cell projection), then blended towards the raw position where the mesh is coarse
+// against the cubes (but for the corners of a triangle the blend would collapse). Vertices at one
+// position (patches the mesh does not weld) move as one. Deterministic, and the same on any number
+// of threads. Memory O(vertices + triangles). Throws polytile::Error for options out of range.
 std::vector<glm::vec3> optimizePolycubeCoordinates(const Mesh& mesh, const PolycellTables& tables,
                                                    const PolycubeCoordinatesOptions& options = {},
                                                    PolycubeCoordinatesStats* stats = nullptr);
