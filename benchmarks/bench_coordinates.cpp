@@ -11,7 +11,6 @@
 
 #include <benchmark/benchmark.h>
 
-#include "core/mesh_subdivision.h"
 #include "io/image_io.h"
 #include "io/mesh_io.h"
 #include "mapping/polycube_coordinates.h"
@@ -38,37 +37,31 @@ void coordinatesAgainstSynthesis(benchmark::State& state, const std::string& nam
   BuildOptions options;
   options.polycube.grid.resolution = resolution;
   options.polycube.voxelizer = Voxelizer::Cpu;
-  const Polycube polycube = runPolycubePipeline(mesh, options.polycube, nullptr).polycube;
-  SubdivisionOptions relax_subdivision;
-  relax_subdivision.max_edge = kRelaxSubdivisionEdge * polycube.grid.cube_size;
-  const PolycellTables tables = polycubeTables(polycube, subdivideMesh(mesh, relax_subdivision));
-  SubdivisionOptions subdivision;
-  subdivision.max_edge = kFullSubdivisionEdge * polycube.grid.cube_size;
-  const PolycellTables subdivided_tables =
-      polycubeTables(polycube, subdivideMesh(mesh, subdivision));
+  BuildReport report;
+  report.polycube = runPolycubePipeline(mesh, options.polycube, nullptr);
+  BuildOptions relax = options, full = options;
+  relax.optimization = Optimization::Relax;
+  full.optimization = Optimization::Full;
+  // The optimization's time as a build reports it: the subdivision and the coordinates.
+  auto optimize = [&](const BuildOptions& level) {
+    runCoordinateStage(mesh, level, report);
+    return report.subdivision_ms + report.coordinates.milliseconds;
+  };
   size_t relaxed_vertices = 0, subdivided_vertices = 0;
-
+  double relax_edge = 0.0;
+  int sweeps = 0;
   std::vector<double> optimization_ms, synthesis_ms, full_ms;
-  const PolycubeCoordinatesOptions full = coordinatesOptionsFor(Optimization::Full);
-  PolycubeCoordinatesStats stats;
   for (auto _ : state) {
-    auto start = std::chrono::steady_clock::now();
-    const TileSet tiles = buildTileSet(polycube.surface, texture, options.tiles);
+    const auto start = std::chrono::steady_clock::now();
+    const TileSet tiles = buildTileSet(report.polycube.polycube.surface, texture, options.tiles);
     synthesis_ms.push_back(millisecondsSince(start));
     benchmark::DoNotOptimize(tiles.tiles.data());
-    start = std::chrono::steady_clock::now();
-    const Mesh relaxed = subdivideMesh(mesh, relax_subdivision);
-    const std::vector<glm::vec3> positions =
-        optimizePolycubeCoordinates(relaxed, tables, options.coordinates, &stats);
-    optimization_ms.push_back(millisecondsSince(start));
-    benchmark::DoNotOptimize(positions.data());
-    relaxed_vertices = relaxed.positions.size();
-    start = std::chrono::steady_clock::now();
-    const Mesh subdivided = subdivideMesh(mesh, subdivision);
-    benchmark::DoNotOptimize(
-        optimizePolycubeCoordinates(subdivided, subdivided_tables, full).data());
-    full_ms.push_back(millisecondsSince(start));
-    subdivided_vertices = subdivided.positions.size();
+    optimization_ms.push_back(optimize(relax));
+    relaxed_vertices = report.mapped_mesh.positions.size();
+    relax_edge = report.subdivision_edge;
+    sweeps = report.coordinates.iterations + report.coordinates.refinement_sweeps;
+    full_ms.push_back(optimize(full));
+    subdivided_vertices = report.mapped_mesh.positions.size();
   }
   const double optimization = median(optimization_ms), synthesis = median(synthesis_ms);
   state.counters["optimization_ms"] = optimization;
@@ -77,8 +70,9 @@ void coordinatesAgainstSynthesis(benchmark::State& state, const std::string& nam
   state.counters["full_ms"] = median(full_ms);
   state.counters["full/synthesis"] = median(full_ms) / synthesis;
   state.counters["vertices"] = double(relaxed_vertices);
+  state.counters["relax_edge"] = relax_edge;
   state.counters["full_vertices"] = double(subdivided_vertices);
-  state.counters["sweeps"] = double(stats.iterations);
+  state.counters["sweeps"] = double(sweeps);
 }
 
 }  // namespace

@@ -179,7 +179,9 @@ TEST_P(PolycubeCoordinates, FullRefinementLowersTheRenderedDistortion) {
   const PolycellTables& tables = subdivided.tables;
   const PolycubeCoordinatesOptions full = coordinatesOptionsFor(Optimization::Full);
   EXPECT_EQ(full.refinement_sweeps, kFullRefinementSweeps);
-  EXPECT_EQ(coordinatesOptionsFor(Optimization::Relax, full).refinement_sweeps, 0);
+  EXPECT_EQ(coordinatesOptionsFor(Optimization::Relax, full).refinement_sweeps,
+            kRelaxRefinementSweeps);
+  EXPECT_EQ(coordinatesOptionsFor(Optimization::Relax, full).iterations, kRelaxIterations);
   PolycubeCoordinatesStats stats;
   const std::vector<glm::vec3> refined = optimizePolycubeCoordinates(mesh, tables, full, &stats);
   EXPECT_EQ(stats.refinement_sweeps, kFullRefinementSweeps);
@@ -221,11 +223,15 @@ TEST_P(PolycubeCoordinates, UnfoldedEdgesLowerTheRelaxedDistortion) {
   const PolycubeCoordinatesOptions relax = coordinatesOptionsFor(Optimization::Relax);
   EXPECT_TRUE(relax.unfold_edges);
   EXPECT_FALSE(coordinatesOptionsFor(Optimization::Full).unfold_edges);
-  PolycubeCoordinatesOptions chord = relax;
+  // The relaxation alone, whose energy this is (relax's refinement sweeps then take some of the
+  // same gain on the rendered map: bunny's p95 2.83 -> 2.79 with them).
+  PolycubeCoordinatesOptions relaxation = relax;
+  relaxation.refinement_sweeps = 0;
+  PolycubeCoordinatesOptions chord = relaxation;
   chord.unfold_edges = false;
   constexpr int kSamples = 200000;
   const Distortion unfolded =
-      measure(mesh, tables, optimizePolycubeCoordinates(mesh, tables, relax),
+      measure(mesh, tables, optimizePolycubeCoordinates(mesh, tables, relaxation),
               scene.asset.grid.cube_size, kSamples);
   const Distortion chorded = measure(mesh, tables, optimizePolycubeCoordinates(mesh, tables, chord),
                                      scene.asset.grid.cube_size, kSamples);
@@ -239,7 +245,10 @@ TEST_P(PolycubeCoordinates, UnfoldedEdgesLowerTheRelaxedDistortion) {
   // teapot 2.86 -> 2.78; compressed within 0.02% (bunny 0.11% -> 0.13%).
   EXPECT_LE(unfolded.anisotropy_p95, 0.98 * chorded.anisotropy_p95);
   EXPECT_LE(unfolded.compressed, chorded.compressed + 0.0005);
-  if (name == "spot") expectDistortionGoals(unfolded, 1.7);  // p95 with room
+  if (name == "spot")  // relax as a build runs it, p95 with room
+    expectDistortionGoals(measure(mesh, tables, optimizePolycubeCoordinates(mesh, tables, relax),
+                                  scene.asset.grid.cube_size, kSamples),
+                          1.7);
 }
 
 // Where a vertex's mean edge is between fine_edge and coarse_edge cubes, its position blends

@@ -33,7 +33,10 @@ Optimization parseOptimization(std::string_view name) {
 
 PolycubeCoordinatesOptions coordinatesOptionsFor(Optimization optimization,
                                                  PolycubeCoordinatesOptions options) {
-  options.refinement_sweeps = optimization == Optimization::Full ? kFullRefinementSweeps : 0;
+  if (optimization == Optimization::Relax) options.iterations = kRelaxIterations;
+  options.refinement_sweeps = optimization == Optimization::Full    ? kFullRefinementSweeps
+                              : optimization == Optimization::Relax ? kRelaxRefinementSweeps
+                                                                    : 0;
   options.unfold_edges = optimization != Optimization::Full;
   return options;
 }

@@ -16,9 +16,9 @@ namespace polytile {
 
 enum class Optimization {
   None,   // raw positions (the thesis's mapping)
-  Relax,  // cell projection of every vertex, then a bounded number of relaxation sweeps
-  Full,   // on the mesh subdivided: Relax, then sweeps on the map the renderer applies (lower
-          // distortion, some 10x the time)
+  Relax,  // cell projection of every vertex, then a bounded number of relaxation sweeps and
+          // two on the map the renderer applies
+  Full,   // on the mesh subdivided finer: more of both (lower distortion, some 10x the time)
 };
 std::string_view optimizationName(Optimization optimization);  // "none", "relax", "full"
 // Throws polytile::Error listing the names for anything else.
@@ -54,9 +54,20 @@ struct PolycubeCoordinatesOptions {
 // Optimization::Full's refinement sweeps: measured on spot at 32, anisotropy mean / p95
 // 1.28 / 1.84 after the relaxation, 1.26 / 1.65 after 8.
 inline constexpr int kFullRefinementSweeps = 8;
+// Optimization::Relax's iterations and refinement sweeps. Measured with relax over the shared
+// meshes at 32 and 64 (medians of seeds 1-3), 15 + 0 -> 10 + 2: mean p95 2.071 -> 2.013, mean
+// compressed area 0.328% -> 0.242%, median of the anisotropy means 1.468 -> 1.409, every goal
+// met on 7 pairs both; spot at 32 in 1.12x the time. On the mesh subdivided to edges of half a
+// cube instead (--subdivide 0.5), 8 + 2 meets every goal on 19 pairs, but takes 1.4x the tile
+// synthesis on the teapot at 32 and 2.2x on spot at 64; within a vertex budget (edges of 0.75
+// cubes on the penguin at 32) the penguin's flippers read a seam ratio of 1.11 with water, over
+// the goal.
+inline constexpr int kRelaxIterations = 10;
+inline constexpr int kRelaxRefinementSweeps = 2;
 
-// `options` for an optimization level: refinement_sweeps set for Full, 0 otherwise; the
-// unfolded edges off for Full (measured no better under the refinement).
+// `options` for an optimization level: Relax's iterations and refinement sweeps, Full's
+// refinement sweeps (its iterations as given), none for None; the unfolded edges off for Full
+// (measured no better under the refinement).
 PolycubeCoordinatesOptions coordinatesOptionsFor(Optimization optimization,
                                                  PolycubeCoordinatesOptions options = {});
 
