@@ -48,7 +48,6 @@ void coordinatesAgainstSynthesis(benchmark::State& state, const std::string& nam
     return report.subdivision_ms + report.coordinates.milliseconds;
   };
   size_t relaxed_vertices = 0, subdivided_vertices = 0;
-  double relax_edge = 0.0;
   int sweeps = 0;
   std::vector<double> optimization_ms, synthesis_ms, full_ms;
   for (auto _ : state) {
@@ -58,7 +57,6 @@ void coordinatesAgainstSynthesis(benchmark::State& state, const std::string& nam
     benchmark::DoNotOptimize(tiles.tiles.data());
     optimization_ms.push_back(optimize(relax));
     relaxed_vertices = report.mapped_mesh.positions.size();
-    relax_edge = report.subdivision_edge;
     sweeps = report.coordinates.iterations + report.coordinates.refinement_sweeps;
     full_ms.push_back(optimize(full));
     subdivided_vertices = report.mapped_mesh.positions.size();
@@ -70,9 +68,8 @@ void coordinatesAgainstSynthesis(benchmark::State& state, const std::string& nam
   state.counters["full_ms"] = median(full_ms);
   state.counters["full/synthesis"] = median(full_ms) / synthesis;
   state.counters["vertices"] = double(relaxed_vertices);
-  state.counters["relax_edge"] = relax_edge;
   state.counters["full_vertices"] = double(subdivided_vertices);
-  state.counters["sweeps"] = double(sweeps);
+  state.counters["sweeps"] = double(sweeps);  // relax's relaxation and refinement sweeps
 }
 
 }  // namespace

@@ -640,7 +640,8 @@ std::vector<glm::vec3> optimizePolycubeCoordinates(const Mesh& mesh, const Polyc
   // vertex. The result does not depend on the thread count, only on this order.
   // Vertices at one position (a seam between patches that the mesh does not weld) are one
   // vertex here: else the seam is a boundary whose vertices stay at their projections.
-  // Measured on the teapot (Bezier patches, 403 shared positions), medians of seeds 1-3:
+  // Measured on the teapot (Bezier patches, 403 shared positions; its boundary then held at
+  // its projections), medians of seeds 1-3:
   // full at 64, anisotropy mean / p95 / compressed area 1.62 / 1.83 / 0.33% -> 1.52 / 1.66 /
   // 0.28%, at 32 p95 2.16 -> 1.81; relax at 32 2.28 / 2.75 / 1.00% -> 1.71 / 2.56 / 0.89%.
   const std::vector<uint32_t> welded = weldedVertices(mesh);
