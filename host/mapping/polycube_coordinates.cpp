@@ -583,8 +583,9 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   return positions;
 }
 
-// Per vertex, the lowest-index vertex at the same position (itself if none is lower).
-std::vector<uint32_t> weldedVertices(const Mesh& mesh) {
+// `mesh` with one vertex per distinct position, in the order of their first vertices, and in
+// `index` each input vertex's vertex there.
+Mesh weldedMesh(const Mesh& mesh, std::vector<uint32_t>& index) {
   std::vector<uint32_t> by_position(mesh.positions.size());
   for (size_t v = 0; v < by_position.size(); ++v) by_position[v] = uint32_t(v);
   auto key = [&](uint32_t v) {
@@ -593,12 +594,25 @@ std::vector<uint32_t> weldedVertices(const Mesh& mesh) {
   };
   std::sort(by_position.begin(), by_position.end(),
             [&](uint32_t a, uint32_t b) { return key(a) < key(b); });
-  std::vector<uint32_t> welded(mesh.positions.size());
+  // The lowest-index vertex at each vertex's position (itself if none is lower).
+  std::vector<uint32_t> first(mesh.positions.size());
   for (size_t i = 0; i < by_position.size(); ++i) {
     const uint32_t v = by_position[i];
     const bool same = i > 0 && mesh.positions[by_position[i - 1]] == mesh.positions[v];
-    welded[v] = same ? welded[by_position[i - 1]] : v;
+    first[v] = same ? first[by_position[i - 1]] : v;
   }
+  Mesh welded;
+  index.assign(mesh.positions.size(), 0);
+  for (size_t v = 0; v < mesh.positions.size(); ++v) {
+    if (first[v] == v) {
+      index[v] = uint32_t(welded.positions.size());
+      welded.positions.push_back(mesh.positions[v]);
+    }
+    index[v] = index[first[v]];
+  }
+  welded.triangles.reserve(mesh.triangles.size());
+  for (const glm::uvec3& t : mesh.triangles)
+    welded.triangles.emplace_back(index[t.x], index[t.y], index[t.z]);
   return welded;
 }
 
@@ -644,19 +658,8 @@ std::vector<glm::vec3> optimizePolycubeCoordinates(const Mesh& mesh, const Polyc
   // its projections), medians of seeds 1-3:
   // full at 64, anisotropy mean / p95 / compressed area 1.62 / 1.83 / 0.33% -> 1.52 / 1.66 /
   // 0.28%, at 32 p95 2.16 -> 1.81; relax at 32 2.28 / 2.75 / 1.00% -> 1.71 / 2.56 / 0.89%.
-  const std::vector<uint32_t> welded = weldedVertices(mesh);
-  Mesh unique;
-  std::vector<uint32_t> unique_index(mesh.positions.size());
-  for (size_t v = 0; v < mesh.positions.size(); ++v) {
-    if (welded[v] == v) {
-      unique_index[v] = uint32_t(unique.positions.size());
-      unique.positions.push_back(mesh.positions[v]);
-    }
-    unique_index[v] = unique_index[welded[v]];
-  }
-  unique.triangles.reserve(mesh.triangles.size());
-  for (const glm::uvec3& t : mesh.triangles)
-    unique.triangles.emplace_back(unique_index[t.x], unique_index[t.y], unique_index[t.z]);
+  std::vector<uint32_t> unique_index;
+  const Mesh unique = weldedMesh(mesh, unique_index);
   const std::vector<uint32_t> order = mortonOrder(unique);
   std::vector<uint32_t> renumber(order.size());
   for (size_t i = 0; i < order.size(); ++i) renumber[order[i]] = uint32_t(i);
