@@ -66,7 +66,8 @@ vec3 polytileAxis(int axis, float sign_value) {
 }
 
 // The mapping of grid point g (cube edge 1) through the record of lattice vertex v; with
-// `outside`, g may lie outside v's cell and is clamped into it (the nearest-cell rule).
+// `outside` (the cell across a thin part), g may lie beyond a face of v's cell and is mirrored
+// through it into the cell.
 PolytileMapping polytileMapThroughCell(vec3 g, ivec3 v, bool outside, vec3 dpdx, vec3 dpdy) {
   PolytileMapping m;
   m.kind = kPolytileUnmapped;
@@ -120,8 +121,15 @@ PolytileMapping polytileMapThroughCell(vec3 g, ivec3 v, bool outside, vec3 dpdx,
     const float side = ((head >> kPolytileMergeSideBit) & 1u) != 0u ? 1.0 : -1.0;
     q[axis] = (q[axis] + 0.5 * side) * 0.5;
     dq_dg[axis] = 0.5;
-  } else if (kind == kPolytileKindNearest || outside) {
+  } else if (kind == kPolytileKindNearest) {
     dq_dg = vec3(lessThanEqual(abs(q), vec3(0.5)));
+  } else if (outside) {
+    // The cell across a thin part: g mirrored through the cell face it lies beyond (clamped onto
+    // that face, a face of another axis there would map it rank 1).
+    const bvec3 beyond = greaterThan(abs(q), vec3(0.5));
+    const vec3 mirrored = sign(q) * (1.0 - abs(q));
+    q = mix(q, mirrored, beyond);
+    dq_dg = mix(vec3(1.0), mix(vec3(0.0), vec3(-1.0), lessThanEqual(abs(q), vec3(0.5))), beyond);
   }
   q = clamp(q, vec3(-0.5), vec3(0.5));
 

@@ -313,6 +313,27 @@ TEST(Evaluate, ThinPartBlendKeepsTheCowWithinTheSeamGoal) {
   EXPECT_LT(*e.thin_part_blend_area_fraction, 0.05);
 }
 
+// Where the face found faces away from the normal, the cell across maps the point mirrored into
+// it through their shared cell face. Clamped onto that face instead, the point could not move
+// along the face's axis, and where the face across lies in another axis (the rim of a part
+// thinner than a cube) its tile coordinates then change along one direction only: a singular
+// mapping (the cow at 32, clamped: 0.17% of the area with the optimized positions, 0.38% with
+// the raw ones).
+TEST(Evaluate, ThinPartsMapThroughTheCellAcrossWithoutSingularities) {
+  const Built b = build(test::loadSharedMesh("cow"), "gimp-crinklepaper.png", 32, 64, 8);
+  EvaluationOptions options;
+  options.samples = 200000;
+  const Evaluation e = evaluate(b.mesh, b.asset, &b.texture, options);
+  ASSERT_TRUE(e.optimized && e.raw && e.distortion && e.raw->distortion &&
+              e.thin_part_blend_area_fraction);
+  std::printf("cow 32: singular area %.5f optimized, %.5f raw; blended area %.4f\n",
+              e.distortion->singular_area_fraction, e.raw->distortion->singular_area_fraction,
+              *e.thin_part_blend_area_fraction);
+  EXPECT_GT(*e.thin_part_blend_area_fraction, 0.0) << "no thin part seen";
+  EXPECT_EQ(e.distortion->singular_area_fraction, 0.0);
+  EXPECT_EQ(e.raw->distortion->singular_area_fraction, 0.0);
+}
+
 // At 32 the penguin's flippers are slabs one cube thick: the cell across is the slab's other
 // side, and where the rim crosses the cell face between the two cells in the middle of the
 // slab the mapping jumps from one side to the other unless the colour fades across that face

@@ -165,8 +165,8 @@ TEST_P(PolycubeCoordinates, OnTheSurfaceAndLessDistorted) {
 
 // --optimize full on the mesh it maps (subdivided): the relaxation, then sweeps on the map the
 // renderer applies. They lower p95 below the relaxation's alone and the compressed area is no
-// larger (measured at 32, p95 / compressed: spot 1.64 -> 1.47 / 0.03% -> 0.03%, bunny 1.70 ->
-// 1.53 / 0.03% -> 0.03%, sphere 1.70 -> 1.48 / 0%, teapot 2.27 -> 2.16 / 1.39% -> 0.70%); on
+// larger (measured at 32, p95 / compressed: spot 1.64 -> 1.47 / 0.02% -> 0.01%, bunny 1.70 ->
+// 1.53 / 0.01% -> 0.01%, sphere 1.70 -> 1.48 / 0%, teapot 1.71 -> 1.55 / 0.07% -> 0.04%); on
 // spot every distortion goal is met (mean 1.24, p95 1.47, area scale 0.90..2.28). The same on
 // any thread count.
 TEST_P(PolycubeCoordinates, FullRefinementLowersTheRenderedDistortion) {

@@ -347,9 +347,9 @@ const uint32_t* recordOf(const PolycellTables& tables, const glm::ivec3& v) {
 }
 
 // The mapping of grid point g through the record of lattice vertex v (normally round(g)). With
-// `outside`, g may lie outside v's cell: the coordinates are clamped into it, as for the
-// nearest-cell fallback. Without `full`, only the surface point and its facelet (no face, tile
-// or Jacobian).
+// `outside` (the cell across a thin part), g may lie beyond a face of v's cell: it is mirrored
+// through that face into the cell. Without `full`, only the surface point and its facelet (no face,
+// tile or Jacobian).
 PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, const glm::ivec3& v,
                              bool outside, bool full) {
   const gpu::PolytileUniforms& u = tables.uniforms;
@@ -376,9 +376,18 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
     const double side = ((record[0] >> gpu::kPolytileMergeSideBit) & 1u) ? 1.0 : -1.0;
     q[axis] = (q[axis] + 0.5 * side) * 0.5;
     dq_dg[axis][axis] = 0.5;
-  } else if (kind == gpu::kPolytileKindNearest || outside) {
+  } else if (kind == gpu::kPolytileKindNearest) {
     for (int axis = 0; axis < 3; ++axis)
       if (std::fabs(q[axis]) > 0.5) dq_dg[axis][axis] = 0.0;
+  } else if (outside) {
+    // The cell across a thin part: g mirrored through the cell face it lies beyond, so that a
+    // face of another axis there still sees it move (clamped onto the cell face, the mapping
+    // would be rank 1 there); on the face both are g itself.
+    for (int axis = 0; axis < 3; ++axis)
+      if (std::fabs(q[axis]) > 0.5) {
+        q[axis] = (q[axis] > 0.0 ? 1.0 : -1.0) * (1.0 - std::fabs(q[axis]));
+        dq_dg[axis][axis] = std::fabs(q[axis]) <= 0.5 ? -1.0 : 0.0;
+      }
   }
   q = glm::clamp(q, glm::dvec3(-0.5), glm::dvec3(0.5));
 
