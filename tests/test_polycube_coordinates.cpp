@@ -163,12 +163,14 @@ TEST_P(PolycubeCoordinates, OnTheSurfaceAndLessDistorted) {
   }
 }
 
-// --optimize full on the mesh it maps (subdivided): the relaxation, then sweeps on the map the
-// renderer applies. They lower p95 below the relaxation's alone and the compressed area is no
-// larger (measured at 32, p95 / compressed: spot 1.64 -> 1.47 / 0.02% -> 0.01%, bunny 1.70 ->
-// 1.53 / 0.01% -> 0.01%, sphere 1.70 -> 1.48 / 0%, teapot 1.71 -> 1.55 / 0.07% -> 0.04%); on
-// spot every distortion goal is met (mean 1.24, p95 1.47, area scale 0.90..2.28). The same on
-// any thread count.
+// --optimize full on the mesh it maps (subdivided): the relaxation (its triangles across polycube
+// edges unfolded), then sweeps on the map the renderer applies. Against the relaxation alone
+// they lower the compressed area and the mean where single points are badly off, at a p95
+// within a few percent (measured at 32, mean / p95 / compressed: spot 1.216 -> 1.206 / 1.449 ->
+// 1.482 / 0.02% -> 0.02%, bunny 1.227 -> 1.227 / 1.513 -> 1.543 / 0.03% -> 0.01%, sphere 1.223
+// -> 1.230 / 1.470 -> 1.486 / 0.01% -> 0%, teapot 1.467 -> 1.351 / 1.559 -> 1.560 / 0.10% ->
+// 0.05%; over the shared meshes at 32 and 64, every goal met on 20 pairs against 17); on spot
+// every distortion goal is met. The same on any thread count.
 TEST_P(PolycubeCoordinates, FullRefinementLowersTheRenderedDistortion) {
   const auto& [name, resolution] = GetParam();
   const Scene scene(name, resolution);
@@ -205,8 +207,12 @@ TEST_P(PolycubeCoordinates, FullRefinementLowersTheRenderedDistortion) {
       name.c_str(), resolution, stats.milliseconds, relaxed.anisotropy_mean, d.anisotropy_mean,
       relaxed.anisotropy_p95, d.anisotropy_p95, d.scale_p05, d.scale_p95, relaxed.compressed,
       d.compressed);
-  EXPECT_LE(d.anisotropy_p95, relaxed.anisotropy_p95 * 1.0001);
   EXPECT_LE(d.compressed, relaxed.compressed * 1.0001 + 1e-4);
+  EXPECT_LE(d.anisotropy_mean, relaxed.anisotropy_mean * 1.01);
+  EXPECT_LE(d.anisotropy_p95, relaxed.anisotropy_p95 * 1.03);
+  if (name == "teapot") {
+    EXPECT_LT(d.anisotropy_mean, relaxed.anisotropy_mean * 0.95);
+  }
   if (name == "spot") expectDistortionGoals(d);
 }
 
@@ -222,7 +228,7 @@ TEST_P(PolycubeCoordinates, UnfoldedEdgesLowerTheRelaxedDistortion) {
   const PolycellTables& tables = subdivided.tables;
   const PolycubeCoordinatesOptions relax = coordinatesOptionsFor(Optimization::Relax);
   EXPECT_TRUE(relax.unfold_edges);
-  EXPECT_FALSE(coordinatesOptionsFor(Optimization::Full).unfold_edges);
+  EXPECT_TRUE(coordinatesOptionsFor(Optimization::Full).unfold_edges);
   // The relaxation alone, whose energy this is (relax's refinement sweeps then take some of the
   // same gain on the rendered map: bunny's p95 2.83 -> 2.79 with them).
   PolycubeCoordinatesOptions relaxation = relax;

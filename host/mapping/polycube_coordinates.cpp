@@ -37,7 +37,6 @@ PolycubeCoordinatesOptions coordinatesOptionsFor(Optimization optimization,
   options.refinement_sweeps = optimization == Optimization::Full    ? kFullRefinementSweeps
                               : optimization == Optimization::Relax ? kRelaxRefinementSweeps
                                                                     : 0;
-  options.unfold_edges = optimization != Optimization::Full;
   return options;
 }
 
@@ -310,9 +309,10 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   // Measured with relax over the shared meshes at 32 and 64 against the chord: mean p95
   // 2.30 -> 2.10 (lower on every pair but the cubes), mean compressed area 0.38% -> 0.35%,
   // median of the means 1.48 -> 1.47, yet single collapsed triangles raise the means of some
-  // coarse thin meshes at 32 (plane_holes). Under the refinement (full) no better: off there
-  // (with it, mean p95 1.578 -> 1.574, mean compressed area 0.152% -> 0.147%, every goal met on
-  // 19 of 28 pairs against 20).
+  // coarse thin meshes at 32 (plane_holes). Under full's refinement too: measured over the same
+  // pairs against the chord, mean p95 1.545 -> 1.535, mean compressed area 0.088% -> 0.079%,
+  // every goal met on 20 pairs against 19; the penguin at 32 p95 2.33 -> 1.98 and, with water,
+  // the seam ratio 1.106 -> 1.079 (10^6 samples; the goal is 1.10).
   const double same_plane = 1e-9 * cube_size;
   // x, on a plane of axis `axis_x`, unfolded about the line that plane shares with the plane
   // `axis_to` = `plane_to` into the latter, on the other side of the line from `side` (the sign,

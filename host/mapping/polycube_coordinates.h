@@ -66,8 +66,7 @@ inline constexpr int kRelaxIterations = 10;
 inline constexpr int kRelaxRefinementSweeps = 2;
 
 // `options` for an optimization level: Relax's iterations and refinement sweeps, Full's
-// refinement sweeps (its iterations as given), none for None; the unfolded edges off for Full
-// (measured no better under the refinement).
+// refinement sweeps (its iterations as given), none for None.
 PolycubeCoordinatesOptions coordinatesOptionsFor(Optimization optimization,
                                                  PolycubeCoordinatesOptions options = {});
 
