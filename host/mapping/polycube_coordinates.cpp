@@ -491,8 +491,8 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
           // Weighted by how far R is from a similarity: (s1 + s2)^2 / (4 s1 s2) for an unfolded
           // R with singular values s1, s2, capped. The few points a squeeze over a polycube
           // edge leaves badly stretched then count more than the many nearly right ones. So,
-          // too, do points compressed below the lower scale bound, by the ratio of its area to
-          // theirs: measured with full over the shared meshes at 32 and 64, mean compressed
+          // too, do points compressed below the lower scale bound, by the ratio of the bound's
+          // area to theirs: measured with full over the shared meshes at 32 and 64, mean compressed
           // area 0.093% -> 0.088% (bunny at 32, 10^6 samples: 0.023% -> 0.016%; the relaxation
           // alone 0.013%), p95 the same to 0.002.
           const double det = std::max(
