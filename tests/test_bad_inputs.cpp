@@ -351,20 +351,35 @@ TEST(Interrupt, SigtermMidwayKeepsThePreviousOutput) {
   expectInterrupted(finish(child, 60s), SIGTERM, dir);
 }
 
-// The signal lands while the asset is being written: its temporary must go too.
+// The signal lands while the asset is being written: its temporary must go too. The write
+// lasts a few milliseconds, and on a loaded machine (the sanitizer suite, two tests at once)
+// the poll below can miss it; a build that ends before its temporary is seen is run again, up
+// to kWriteAttempts times.
 TEST(Interrupt, SigintDuringTheWriteRemovesTheTemporary) {
+  constexpr int kWriteAttempts = 5;
   const fs::path dir = test::scratchDir("interrupt_writing");
-  std::ofstream(dir / "spot.ptl", std::ios::binary) << kPrevious;
-  const Child child = startCli(spotBuild(dir, "32", "quilt"), dir);
-  ASSERT_GT(child.pid, 0);
-  const fs::path temporary = dir / ("spot.ptl.tmp-" + std::to_string(child.pid));
-  int status = 0;
-  bool exited = false;
-  while (!fs::exists(temporary) && !(exited = hasExited(child, &status)))
-    std::this_thread::sleep_for(100us);
-  ASSERT_FALSE(exited) << "the build ended before its temporary was seen";
-  ::kill(child.pid, SIGINT);
-  expectInterrupted(finish(child, 60s), SIGINT, dir, /*may_have_finished=*/true);
+  for (int attempt = 1; attempt <= kWriteAttempts; ++attempt) {
+    std::ofstream(dir / "spot.ptl", std::ios::binary | std::ios::trunc) << kPrevious;
+    fs::remove(dir / "spot.json");
+    const Child child = startCli(spotBuild(dir, "32", "quilt"), dir);
+    ASSERT_GT(child.pid, 0);
+    const fs::path temporary = dir / ("spot.ptl.tmp-" + std::to_string(child.pid));
+    int status = 0;
+    bool exited = false;
+    while (!fs::exists(temporary) && !(exited = hasExited(child, &status)))
+      std::this_thread::sleep_for(100us);
+    if (exited) {
+      // Missed: it must still have ended cleanly, with a complete asset and no temporary.
+      ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << readText(child.err_file);
+      EXPECT_EQ(temporaries(dir), std::vector<std::string>{});
+      EXPECT_NO_THROW(loadAsset(dir / "spot.ptl"));
+      continue;
+    }
+    ::kill(child.pid, SIGINT);
+    expectInterrupted(finish(child, 60s), SIGINT, dir, /*may_have_finished=*/true);
+    return;
+  }
+  FAIL() << "in " << kWriteAttempts << " builds none was seen writing its temporary";
 }
 
 // The same inside one process, deterministically: the signal arrives from inside the write.
