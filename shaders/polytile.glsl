@@ -66,8 +66,8 @@ vec3 polytileAxis(int axis, float sign_value) {
 }
 
 // The mapping of grid point g (cube edge 1) through the record of lattice vertex v; with
-// `outside` (the cell across a thin part), g may lie beyond a face of v's cell and is mirrored
-// through it into the cell.
+// `outside` (the cell across a thin part), g may lie in a neighbouring cell and is mirrored
+// through their shared face into v's.
 PolytileMapping polytileMapThroughCell(vec3 g, ivec3 v, bool outside, vec3 dpdx, vec3 dpdy) {
   PolytileMapping m;
   m.kind = kPolytileUnmapped;
@@ -124,12 +124,11 @@ PolytileMapping polytileMapThroughCell(vec3 g, ivec3 v, bool outside, vec3 dpdx,
   } else if (kind == kPolytileKindNearest) {
     dq_dg = vec3(lessThanEqual(abs(q), vec3(0.5)));
   } else if (outside) {
-    // The cell across a thin part: g mirrored through the cell face it lies beyond (clamped onto
-    // that face, a face of another axis there would map it rank 1).
+    // The cell across a thin part: g, in the neighbouring cell, mirrored through the cell face
+    // between them (clamped onto that face, a face of another axis here would map it rank 1).
     const bvec3 beyond = greaterThan(abs(q), vec3(0.5));
-    const vec3 mirrored = sign(q) * (1.0 - abs(q));
-    q = mix(q, mirrored, beyond);
-    dq_dg = mix(vec3(1.0), mix(vec3(0.0), vec3(-1.0), lessThanEqual(abs(q), vec3(0.5))), beyond);
+    q = mix(q, sign(q) * (1.0 - abs(q)), beyond);
+    dq_dg = mix(vec3(1.0), vec3(-1.0), beyond);
   }
   q = clamp(q, vec3(-0.5), vec3(0.5));
 

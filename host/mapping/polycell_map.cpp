@@ -347,9 +347,9 @@ const uint32_t* recordOf(const PolycellTables& tables, const glm::ivec3& v) {
 }
 
 // The mapping of grid point g through the record of lattice vertex v (normally round(g)). With
-// `outside` (the cell across a thin part), g may lie beyond a face of v's cell: it is mirrored
-// through that face into the cell. Without `full`, only the surface point and its facelet (no face,
-// tile or Jacobian).
+// `outside` (the cell across a thin part), g may lie in a neighbouring cell: it is mirrored
+// through their shared face into v's. Without `full`, only the surface point and its facelet (no
+// face, tile or Jacobian).
 PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, const glm::ivec3& v,
                              bool outside, bool full) {
   const gpu::PolytileUniforms& u = tables.uniforms;
@@ -382,11 +382,12 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
   } else if (outside) {
     // The cell across a thin part: g mirrored through the cell face it lies beyond, so that a
     // face of another axis there still sees it move (clamped onto the cell face, the mapping
-    // would be rank 1 there); on the face both are g itself.
+    // would be rank 1 there); on the face both are g itself. g lies in the neighbouring cell,
+    // so its mirror image lies in this one.
     for (int axis = 0; axis < 3; ++axis)
       if (std::fabs(q[axis]) > 0.5) {
         q[axis] = (q[axis] > 0.0 ? 1.0 : -1.0) * (1.0 - std::fabs(q[axis]));
-        dq_dg[axis][axis] = std::fabs(q[axis]) <= 0.5 ? -1.0 : 0.0;
+        dq_dg[axis][axis] = -1.0;
       }
   }
   q = glm::clamp(q, glm::dvec3(-0.5), glm::dvec3(0.5));

@@ -51,8 +51,10 @@ struct PolycubeCoordinatesOptions {
   int threads = 0;  // worker threads; 0 = std::thread::hardware_concurrency (same result for any)
 };
 
-// Optimization::Full's refinement sweeps: measured on spot at 32, anisotropy mean / p95
-// 1.28 / 1.84 after the relaxation, 1.26 / 1.65 after 8.
+// Optimization::Full's refinement sweeps. Measured after the unfolded relaxation against it
+// alone: spot at 32 anisotropy mean / p95 1.216 / 1.449 -> 1.206 / 1.482, the teapot at 32
+// 1.467 / 1.559 -> 1.351 / 1.560; over the shared meshes at 32 and 64 every goal met on 20
+// pairs against 17, mean compressed area 0.151% -> 0.079%.
 inline constexpr int kFullRefinementSweeps = 8;
 // Optimization::Relax's iterations and refinement sweeps. Measured with relax over the shared
 // meshes at 32 and 64 (medians of seeds 1-3), 15 + 0 -> 10 + 2: mean p95 2.071 -> 2.013, mean
