@@ -20,6 +20,7 @@ namespace {
 struct Distortion {
   double anisotropy_mean = 0, anisotropy_p95 = 0, anisotropy_p99 = 0;
   double scale_p05 = 0, scale_p95 = 0, compressed = 0;
+  double collapsing = 0;  // the fraction of samples with an anisotropy over 20 (or singular)
 };
 
 // Surface -> face coordinates through the attribute `positions` (raw when empty), per sample:
@@ -70,6 +71,9 @@ Distortion measure(const Mesh& mesh, const PolycellTables& tables,
   d.scale_p05 = percentile(scale, 0.05);
   d.scale_p95 = percentile(scale, 0.95);
   d.compressed = double(std::count_if(scale.begin(), scale.end(), [](double x) { return x < 0.25; })) / double(scale.size());
+  d.collapsing =
+      double(std::count_if(anisotropy.begin(), anisotropy.end(), [](double x) { return x > 20; })) /
+      double(anisotropy.size());
   return d;
 }
 
@@ -170,7 +174,8 @@ TEST_P(PolycubeCoordinates, OnTheSurfaceAndLessDistorted) {
 // 1.482 / 0.02% -> 0.02%, bunny 1.227 -> 1.227 / 1.513 -> 1.543 / 0.03% -> 0.01%, sphere 1.223
 // -> 1.230 / 1.470 -> 1.486 / 0.01% -> 0%, teapot 1.467 -> 1.351 / 1.559 -> 1.560 / 0.10% ->
 // 0.05%; over the shared meshes at 32 and 64, every goal met on 20 pairs against 17); on spot
-// every distortion goal is met. The same on any thread count.
+// every distortion goal is met. The same on any thread count. The repair of near collapses
+// that follows the sweeps is left out here.
 TEST_P(PolycubeCoordinates, FullRefinementLowersTheRenderedDistortion) {
   const auto& [name, resolution] = GetParam();
   const Scene scene(name, resolution);
@@ -179,8 +184,9 @@ TEST_P(PolycubeCoordinates, FullRefinementLowersTheRenderedDistortion) {
   const Subdivided subdivided(scene, kFullSubdivisionEdge);
   const Mesh& mesh = subdivided.mesh;
   const PolycellTables& tables = subdivided.tables;
-  const PolycubeCoordinatesOptions full = coordinatesOptionsFor(Optimization::Full);
+  PolycubeCoordinatesOptions full = coordinatesOptionsFor(Optimization::Full);
   EXPECT_EQ(full.refinement_sweeps, kFullRefinementSweeps);
+  full.repair_passes = 0;  // the repair after the sweeps: FullRepairsNearCollapses
   EXPECT_EQ(coordinatesOptionsFor(Optimization::Relax, full).refinement_sweeps,
             kRelaxRefinementSweeps);
   EXPECT_EQ(coordinatesOptionsFor(Optimization::Relax, full).iterations, kRelaxIterations);
@@ -214,6 +220,47 @@ TEST_P(PolycubeCoordinates, FullRefinementLowersTheRenderedDistortion) {
     EXPECT_LT(d.anisotropy_mean, relaxed.anisotropy_mean * 0.95);
   }
   if (name == "spot") expectDistortionGoals(d);
+}
+
+// --optimize full ends with passes of the repair of near collapses: where a triangle's rendered
+// map nearly collapses to a line at some point inside it (the projection there runs along the
+// image triangle's plane) or squeezes its area under the compressed bound, its corners try a
+// few positions and take the one whose triangles' rendered cost is lowest. The refinement holds
+// each point's projection Jacobian and cannot see that. On the cow at 64 (thin legs and ears)
+// such points carried a fifth of the mean anisotropy; repaired, every distortion goal is met.
+// The same on any thread count.
+TEST(PolycubeCoordinates, FullRepairsNearCollapses) {
+  const Scene scene("cow", 64);
+  const Subdivided subdivided(scene, kFullSubdivisionEdge);
+  const Mesh& mesh = subdivided.mesh;
+  const PolycellTables& tables = subdivided.tables;
+  const PolycubeCoordinatesOptions full = coordinatesOptionsFor(Optimization::Full);
+  EXPECT_EQ(full.repair_passes, kFullRepairPasses);
+  EXPECT_EQ(coordinatesOptionsFor(Optimization::Relax).repair_passes, 0);
+  PolycubeCoordinatesStats stats;
+  const std::vector<glm::vec3> repaired = optimizePolycubeCoordinates(mesh, tables, full, &stats);
+  EXPECT_GT(stats.repaired_vertices, 100u);
+  PolycubeCoordinatesOptions one_thread = full;
+  one_thread.threads = 1;
+  EXPECT_EQ(repaired, optimizePolycubeCoordinates(mesh, tables, one_thread)) << "thread count";
+  PolycubeCoordinatesOptions unrepaired = full;
+  unrepaired.repair_passes = 0;
+  constexpr int kSamples = 200000;
+  const Distortion before =
+      measure(mesh, tables, optimizePolycubeCoordinates(mesh, tables, unrepaired),
+              scene.asset.grid.cube_size, kSamples);
+  const Distortion d = measure(mesh, tables, repaired, scene.asset.grid.cube_size, kSamples);
+  std::printf(
+      "cow 64 full, unrepaired -> repaired (%llu vertices moved): anisotropy mean %.3f -> %.3f, "
+      "p95 %.3f -> %.3f; compressed %.4f -> %.4f; over 20 %.5f -> %.5f\n",
+      static_cast<unsigned long long>(stats.repaired_vertices), before.anisotropy_mean,
+      d.anisotropy_mean, before.anisotropy_p95, d.anisotropy_p95, before.compressed, d.compressed,
+      before.collapsing, d.collapsing);
+  EXPECT_LE(d.collapsing, 0.5 * before.collapsing);
+  EXPECT_LE(d.compressed, 0.5 * before.compressed);
+  EXPECT_LT(d.anisotropy_mean, before.anisotropy_mean - 0.05);
+  EXPECT_LE(d.anisotropy_p95, before.anisotropy_p95 * 1.005);
+  expectDistortionGoals(d);
 }
 
 // --optimize relax on the mesh it maps (subdivided to kRelaxSubdivisionEdge cubes): its energy
@@ -323,7 +370,8 @@ TEST(PolycubeCoordinates, PatchSeamsMapAsTheWeldedMesh) {
 // Boundary vertices move like the others (a free boundary): on the teapot (its lid's rim, the
 // spout's mouth) a boundary kept at its projections leaves thin triangles along it collapsed
 // where the rim is a wall over a face (measured here at 32 with full: anisotropy mean / p95 /
-// compressed area 1.99 / 1.83 / 0.72% kept, 1.35 / 1.57 / 0.10% free).
+// compressed area 1.99 / 1.83 / 0.72% kept, 1.35 / 1.57 / 0.10% free; 1.25 / 1.56 / 0.01% free
+// with the repair of near collapses).
 TEST(PolycubeCoordinates, FreeBoundariesKeepTheTeapotsRimsUncollapsed) {
   const Scene scene("teapot", 32);
   const Subdivided subdivided(scene, kFullSubdivisionEdge);
@@ -341,9 +389,9 @@ TEST(PolycubeCoordinates, FreeBoundariesKeepTheTeapotsRimsUncollapsed) {
 // every distortion goal of the low-distortion mapping on meshes whose triangles are about a
 // cube or more, where the coordinates of the mesh itself cannot follow the polycube surface
 // (bunny: edges of 0.9 cubes at 32, sphere: 2.4), on the wingnut's plates and rims and on an
-// open box (measured, mean / p95 / compressed / area scale: bunny 1.24 / 1.55 / 0.03% /
-// 0.90..2.36; sphere 1.24 / 1.48 / 0% / 0.94..2.35; wingnut 1.24 / 1.77 / 0.03% /
-// 0.85..2.11; cube_no_bottom 1.00 / 1.00 / 0.04% / 1.00..1.00).
+// open box (measured, mean / p95 / compressed / area scale: bunny 1.22 / 1.55 / 0.00% /
+// 0.88..2.32; sphere 1.23 / 1.49 / 0% / 0.92..2.30; wingnut 1.21 / 1.58 / 0.00% /
+// 0.83..2.03; cube_no_bottom 1.00 / 1.00 / 0.01% / 1.00..1.00).
 class SubdividedCoordinates : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(SubdividedCoordinates, FullMeetsEveryDistortionGoal) {
@@ -393,6 +441,9 @@ TEST(PolycubeCoordinatesOptions, OutOfRangeIsRefusedWithTheValue) {
   options = {};
   options.refinement_sweeps = 10001;
   refused(options, "refinement sweeps must be in [0, 10000], not 10001");
+  options = {};
+  options.repair_passes = -1;
+  refused(options, "repair passes must be in [0, 100], not -1");
   options = {};
   options.refinement_max_step = 0.0;
   refused(options, "refinement step bound must be positive");

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <tuple>
 
@@ -37,6 +38,7 @@ PolycubeCoordinatesOptions coordinatesOptionsFor(Optimization optimization,
   options.refinement_sweeps = optimization == Optimization::Full    ? kFullRefinementSweeps
                               : optimization == Optimization::Relax ? kRelaxRefinementSweeps
                                                                     : 0;
+  options.repair_passes = optimization == Optimization::Full ? kFullRepairPasses : 0;
   return options;
 }
 
@@ -52,6 +54,23 @@ constexpr double kRefinementEmphasisCap = 8.0;
 // meshes at 32 and 64 (teapot at 32: 761 -> 608 ms), the same distortion (means over the 28
 // pairs: p95 1.578 both, compressed area 0.152% both).
 constexpr double kRefinementRemapDrift = 0.01;
+
+// The repair of near collapses (see optimizeOrdered): the points of a triangle it maps (a
+// barycentric grid of 10), the anisotropy and the area scale (the evaluation's compressed
+// bound) that mark a triangle, the cap on a point's cost (a collapsed point costs as much as a
+// mapping that fails), the weight of compression against anisotropy, and the least gain a
+// move must make.
+const glm::dvec3 kRepairPoints[10] = {
+    {1.0 / 12, 1.0 / 12, 10.0 / 12}, {4.0 / 12, 1.0 / 12, 7.0 / 12}, {7.0 / 12, 1.0 / 12, 4.0 / 12},
+    {10.0 / 12, 1.0 / 12, 1.0 / 12}, {1.0 / 12, 4.0 / 12, 7.0 / 12}, {4.0 / 12, 4.0 / 12, 4.0 / 12},
+    {7.0 / 12, 4.0 / 12, 1.0 / 12},  {1.0 / 12, 7.0 / 12, 4.0 / 12}, {4.0 / 12, 7.0 / 12, 1.0 / 12},
+    {1.0 / 12, 10.0 / 12, 1.0 / 12}};
+constexpr double kRepairAnisotropy = 10.0;
+constexpr double kRepairCompression = 0.25;
+constexpr double kRepairCostCap = 1e3;
+constexpr double kRepairCompressionWeight = 12.0;
+constexpr double kRepairGain = 0.999;
+constexpr size_t kRepairRing = 32;  // neighbours a vertex tries (the first; valences are ~6)
 
 // A mesh triangle in an orthonormal frame of its own plane: its area and the gradients of its
 // three hat functions, so that the Jacobian of the piecewise-linear map to images x_i is
@@ -152,6 +171,8 @@ void validate(const PolycubeCoordinatesOptions& options) {
   if (!(options.refinement_max_step > 0.0))
     throw Error("refinement step bound must be positive, not " +
                 std::to_string(options.refinement_max_step));
+  if (options.repair_passes < 0 || options.repair_passes > 100)
+    throw Error("repair passes must be in [0, 100], not " + std::to_string(options.repair_passes));
   if (options.threads < 0)
     throw Error("relaxation threads must be >= 0, not " + std::to_string(options.threads));
   if (!(options.min_scale > 0.0 && options.min_scale <= 1.0 && options.max_scale >= 1.0))
@@ -535,6 +556,133 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
     });
   }
 
+  // Repair of near collapses. The refinement holds each point's projection Jacobian F, so it
+  // cannot see where a point would leave the part of a cell whose projection runs along the
+  // image triangle's plane: there the rendered map collapses to a line (its anisotropy grows as
+  // 1 / distance, an integral that diverges), and the Gauss-Newton steps leave it. Each pass maps
+  // kRepairPoints points of every triangle and marks the triangles whose rendered map is at some
+  // point more anisotropic than kRepairAnisotropy or more compressed than the goal's bound
+  // (kRepairCompression); each corner of a marked triangle then tries a few positions (below),
+  // mapped through its cell, and takes the one whose triangles' rendered cost is lowest. Later
+  // passes map again only the triangles around vertices that moved. Measured with full on the
+  // cow at 64 (21 points in every triangle): the points over an anisotropy of 20, 0.10% of the
+  // area, carried 0.22 of the mean of 1.51; repaired, 0.013% of the area and 0.007 of 1.29.
+  // Marking from an anisotropy of 5 instead of 10 gains nothing.
+  uint64_t repaired = 0;
+  if (options.repair_passes > 0) {
+    const double compressed_det = kRepairCompression / (cube_size * cube_size);  // in face_uv
+    // Rendered cost of triangle t: the area times the mean over its points of the capped
+    // anisotropy, plus, where the point is compressed below the bound, by how far;
+    // *mark whether a point is more anisotropic than kRepairAnisotropy, compressed or unmapped.
+    auto renderedCost = [&](size_t t, bool* mark) {
+      const TriangleFrame& f = frames[t];
+      if (mark) *mark = false;
+      if (!(f.area > 0.0)) return 0.0;
+      const glm::uvec3 tri = mesh.triangles[t];
+      const glm::dmat2x3 j = jacobian(t);
+      const glm::dvec3 normal = normals[tri.x] + normals[tri.y] + normals[tri.z];
+      double sum = 0.0;
+      for (const glm::dvec3& w : kRepairPoints) {
+        const PolycellPoint point =
+            mapPoint(tables, w.x * image[tri.x] + w.y * image[tri.y] + w.z * image[tri.z], normal);
+        double cost = kRepairCostCap;
+        if (point.kind == PolycellKind::Direct) {
+          const glm::dmat2 r = point.face_jacobian * j;
+          const double squared =
+              r[0][0] * r[0][0] + r[0][1] * r[0][1] + r[1][0] * r[1][0] + r[1][1] * r[1][1];
+          const double det = std::fabs(r[0][0] * r[1][1] - r[0][1] * r[1][0]);
+          if (det > 0.0) {
+            const double sum_of_ratios = squared / det;  // s1 / s2 + s2 / s1
+            const double anisotropy =
+                0.5 *
+                (sum_of_ratios + std::sqrt(std::max(sum_of_ratios * sum_of_ratios - 4.0, 0.0)));
+            const double compression = std::max(compressed_det / det - 1.0, 0.0);
+            cost = std::min(anisotropy + kRepairCompressionWeight * compression, kRepairCostCap);
+            if (mark) *mark = *mark || anisotropy > kRepairAnisotropy || compression > 0.0;
+          } else if (mark) {
+            *mark = true;
+          }
+        } else if (mark) {
+          *mark = true;
+        }
+        sum += cost;
+      }
+      return f.area * sum / double(std::size(kRepairPoints));
+    };
+    std::vector<uint8_t> remap(triangles, 1), marked(triangles, 0), repair(count, 0);
+    std::vector<uint8_t> moved_vertex(count, 0), ever_moved(count, 0);
+    for (int pass = 0; pass < options.repair_passes; ++pass) {
+      team.run(triangles, [&](size_t begin, size_t end) {
+        for (size_t t = begin; t < end; ++t) {
+          if (!remap[t]) continue;
+          bool mark = false;
+          renderedCost(t, &mark);
+          marked[t] = mark;
+        }
+      });
+      std::fill(repair.begin(), repair.end(), uint8_t(0));
+      for (size_t t = 0; t < triangles; ++t)
+        if (remap[t] && marked[t])
+          for (int c = 0; c < 3; ++c) repair[mesh.triangles[t][c]] = 1;
+      std::fill(moved_vertex.begin(), moved_vertex.end(), uint8_t(0));
+      sweepVertices([&](uint32_t v) {
+        if (!repair[v]) return;
+        // The rendered cost of v's triangles, or a partial sum once that reaches `bound`.
+        auto localCost = [&](double bound) {
+          double sum = 0.0;
+          for (uint32_t k = first[v]; k < first[v + 1] && sum < bound; ++k)
+            sum += renderedCost(corners[k] / 3, nullptr);
+          return sum;
+        };
+        // The neighbours, each once, in the order of v's corners.
+        uint32_t ring[kRepairRing];
+        size_t neighbours = 0;
+        glm::dvec3 mean(0.0);
+        for (uint32_t k = first[v]; k < first[v + 1]; ++k)
+          for (int c = 0; c < 3; ++c) {
+            const uint32_t u = mesh.triangles[corners[k] / 3][c];
+            if (u == v || std::find(ring, ring + neighbours, u) != ring + neighbours) continue;
+            if (neighbours < kRepairRing) ring[neighbours++] = u;
+          }
+        if (neighbours == 0) return;
+        for (size_t i = 0; i < neighbours; ++i) mean += image[ring[i]];
+        mean /= double(neighbours);
+        // The candidates: the mean of the neighbours' images, half and a quarter of the way
+        // there, half the way to each neighbour, and the vertex's own cell projection (where the
+        // relaxation began). Measured on the cow and the teapot at 64, each kind is the best
+        // for some vertices: the mean and the steps towards it for 4 in 10, the neighbours
+        // for 2 in 10, the cell projection for 1 in 10.
+        const glm::dvec3 start = image[v], start_facelet = facelet[v];
+        const int8_t start_axis = plane_axis[v];
+        double best = localCost(std::numeric_limits<double>::infinity());
+        glm::dvec3 best_image = start, best_facelet = start_facelet;
+        int8_t best_axis = start_axis;
+        auto tryAt = [&](const glm::dvec3& target) {
+          if (!moveTo(v, target)) return;
+          const double cost = localCost(kRepairGain * best);
+          if (cost < kRepairGain * best)
+            best = cost, best_image = image[v], best_facelet = facelet[v],
+            best_axis = plane_axis[v];
+          image[v] = start, facelet[v] = start_facelet, plane_axis[v] = start_axis;
+        };
+        tryAt(mean);
+        tryAt(0.5 * (start + mean));
+        tryAt(0.75 * start + 0.25 * mean);
+        for (size_t i = 0; i < neighbours; ++i) tryAt(0.5 * (start + image[ring[i]]));
+        tryAt(glm::dvec3(mesh.positions[v]));
+        image[v] = best_image, facelet[v] = best_facelet, plane_axis[v] = best_axis;
+        if (best_image != start) moved_vertex[v] = 1, ever_moved[v] = 1;
+      });
+      if (std::find(moved_vertex.begin(), moved_vertex.end(), uint8_t(1)) == moved_vertex.end())
+        break;
+      for (size_t t = 0; t < triangles; ++t) {
+        const glm::uvec3 tri = mesh.triangles[t];
+        remap[t] = moved_vertex[tri.x] || moved_vertex[tri.y] || moved_vertex[tri.z];
+      }
+    }
+    repaired = uint64_t(std::count(ever_moved.begin(), ever_moved.end(), uint8_t(1)));
+  }
+
   // Where the mesh is coarse against the cubes, a triangle's interpolated attribute cuts deep
   // under the polycube surface, where the cell projections are no better than the raw
   // position's: blend towards the raw position by the vertex's mean edge length (in cubes).
@@ -584,6 +732,7 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
     stats->unmapped_vertices = unmapped;
     stats->iterations = sweeps;
     stats->refinement_sweeps = options.refinement_sweeps;
+    stats->repaired_vertices = repaired;
   }
   return positions;
 }

@@ -48,6 +48,10 @@ struct PolycubeCoordinatesOptions {
   // moving at most refinement_max_step cubes a sweep (longer Gauss-Newton steps can fold it).
   int refinement_sweeps = 0;
   double refinement_max_step = 0.1;
+  // Then passes of the repair of near collapses: corners of triangles whose rendered map nearly
+  // collapses somewhere, or is compressed, moved to the best of a few positions (see
+  // optimizePolycubeCoordinates).
+  int repair_passes = 0;
   int threads = 0;  // worker threads; 0 = std::thread::hardware_concurrency (same result for any)
 };
 
@@ -56,6 +60,12 @@ struct PolycubeCoordinatesOptions {
 // 1.467 / 1.559 -> 1.351 / 1.560; over the shared meshes at 32 and 64 every goal met on 20
 // pairs against 17, mean compressed area 0.151% -> 0.079%.
 inline constexpr int kFullRefinementSweeps = 8;
+// Optimization::Full's passes of the repair of near collapses. Measured with full over the
+// shared meshes at 32 and 64 (medians of seeds 1-3) against none: every goal met on 24 pairs
+// against 20, mean compressed area 0.079% -> 0.022%, mean of the anisotropy means 1.283 ->
+// 1.218, mean p95 1.535 -> 1.528, in 1.2-1.5x the time (teapot at 32: 580 -> 774 ms); with 2
+// passes, or compression weighed 4 instead of 12, 23 pairs.
+inline constexpr int kFullRepairPasses = 3;
 // Optimization::Relax's iterations and refinement sweeps. Measured with relax over the shared
 // meshes at 32 and 64 (medians of seeds 1-3), 15 + 0 -> 10 + 2: mean p95 2.071 -> 2.013, mean
 // compressed area 0.328% -> 0.242%, median of the anisotropy means 1.468 -> 1.409, every goal
@@ -68,7 +78,7 @@ inline constexpr int kRelaxIterations = 10;
 inline constexpr int kRelaxRefinementSweeps = 2;
 
 // `options` for an optimization level: Relax's iterations and refinement sweeps, Full's
-// refinement sweeps (its iterations as given), none for None.
+// refinement sweeps and repair passes (its iterations as given), none for None.
 PolycubeCoordinatesOptions coordinatesOptionsFor(Optimization optimization,
                                                  PolycubeCoordinatesOptions options = {});
 
@@ -77,6 +87,7 @@ struct PolycubeCoordinatesStats {
   uint64_t unmapped_vertices = 0;  // kept at their raw position (no cell record)
   int iterations = 0;
   int refinement_sweeps = 0;
+  uint64_t repaired_vertices = 0;  // vertices the repair of near collapses moved
   double milliseconds = 0.0;
 };
 
@@ -85,7 +96,9 @@ struct PolycubeCoordinatesStats {
 // local/global iterations of an as-similar-as-possible energy of mesh triangle -> image
 // triangle, each vertex moved to its minimizer and projected back through its cell, then
 // `refinement_sweeps` sweeps of the energy of the map the renderer applies (mesh -> interpolated
-// attribute -> cell projection), then blended towards the raw position where the mesh is coarse
+// attribute -> cell projection), then `repair_passes` passes of a local search for the corners of
+// triangles whose rendered map nearly collapses or is compressed at some point, then blended
+// towards the raw position where the mesh is coarse
 // against the cubes (but for the corners of a triangle the blend would collapse). Vertices at one
 // position (patches the mesh does not weld) move as one. Deterministic, and the same on any number
 // of threads. Memory O(vertices + triangles). Throws polytile::Error for options out of range.

@@ -175,6 +175,7 @@ std::string buildStatsJson(const BuildReport& report, const BuildOptions& option
   json["optimization"] = std::string(optimizationName(options.optimization));
   json["optimization_iterations"] = report.coordinates.iterations;
   json["optimization_refinement_sweeps"] = report.coordinates.refinement_sweeps;
+  json["optimization_repaired_vertices"] = report.coordinates.repaired_vertices;
   json["subdivision_edge"] = report.subdivision_edge;
   json["mapped_vertices"] = report.mapped_mesh.positions.size();
   json["mapped_triangles"] = report.mapped_mesh.triangles.size();
