@@ -18,7 +18,8 @@ enum class Optimization {
   None,   // raw positions (the thesis's mapping)
   Relax,  // cell projection of every vertex, then a bounded number of relaxation sweeps and a
           // few on the map the renderer applies (kRelaxIterations, kRelaxRefinementSweeps)
-  Full,   // on the mesh subdivided finer: more of both (lower distortion, some 10x the time)
+  Full,   // on the mesh subdivided finer: more of both, then the repair of near collapses
+          // (kFullRepairPasses; lower distortion, some 10x the time)
 };
 std::string_view optimizationName(Optimization optimization);  // "none", "relax", "full"
 // Throws polytile::Error listing the names for anything else.
