@@ -73,6 +73,13 @@ constexpr double kRepairCompressionWeight = 12.0;
 constexpr double kRepairGain = 0.999;
 constexpr size_t kRepairRing = 32;  // neighbours a vertex tries (the first; valences are ~6)
 
+// The anisotropy s1 / s2 of a 2 x 2 map from its squared Frobenius norm s1^2 + s2^2 and its
+// |determinant| s1 s2 (> 0): their ratio is a + 1 / a.
+double anisotropyOf(double squared_norm, double det) {
+  const double sum_of_ratios = squared_norm / det;
+  return 0.5 * (sum_of_ratios + std::sqrt(std::max(sum_of_ratios * sum_of_ratios - 4.0, 0.0)));
+}
+
 // A mesh triangle in an orthonormal frame of its own plane: its area and the gradients of its
 // three hat functions, so that the Jacobian of the piecewise-linear map to images x_i is
 // sum_i x_i gradient_i^T (3 x 2). Degenerate triangles have area 0 and take no part.
@@ -593,10 +600,7 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
               r[0][0] * r[0][0] + r[0][1] * r[0][1] + r[1][0] * r[1][0] + r[1][1] * r[1][1];
           const double det = std::fabs(r[0][0] * r[1][1] - r[0][1] * r[1][0]);
           if (det > 0.0) {
-            const double sum_of_ratios = squared / det;  // s1 / s2 + s2 / s1
-            const double anisotropy =
-                0.5 *
-                (sum_of_ratios + std::sqrt(std::max(sum_of_ratios * sum_of_ratios - 4.0, 0.0)));
+            const double anisotropy = anisotropyOf(squared, det);
             const double compression = std::max(compressed_det / det - 1.0, 0.0);
             cost = std::min(anisotropy + kRepairCompressionWeight * compression, kRepairCostCap);
             if (mark) *mark = *mark || anisotropy > kRepairAnisotropy || compression > 0.0;
@@ -637,10 +641,7 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
       const double squared = glm::dot(j[0], j[0]) + glm::dot(j[1], j[1]);
       const double det = glm::length(glm::cross(j[0], j[1]));
       if (!(det > 0.0)) return true;
-      const double sum_of_ratios = squared / det;
-      const double anisotropy =
-          0.5 * (sum_of_ratios + std::sqrt(std::max(sum_of_ratios * sum_of_ratios - 4.0, 0.0)));
-      return anisotropy > kRepairAnisotropy || det < compressed_det;
+      return anisotropyOf(squared, det) > kRepairAnisotropy || det < compressed_det;
     };
     std::vector<uint8_t> remap(triangles, 1), marked(triangles, 0), repair(count, 0);
     std::vector<uint8_t> moved_vertex(count, 0), ever_moved(count, 0);
@@ -687,8 +688,8 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
         // The candidates: the mean of the neighbours' images, half and a quarter of the way
         // there, half the way to each neighbour, and the vertex's own cell projection (where the
         // relaxation began). Measured on the cow and the teapot at 64, each kind is the best
-        // for some vertices: the mean and the steps towards it for 4 in 10, the neighbours
-        // for 2 in 10, the cell projection for 1 in 10.
+        // for some vertices: the mean and the steps towards it for about 6 in 10, the
+        // neighbours for 3 in 10, the cell projection for 1 in 10.
         const glm::dvec3 start = image[v], start_facelet = facelet[v];
         const int8_t start_axis = plane_axis[v];
         double best = localCost(std::numeric_limits<double>::infinity());
