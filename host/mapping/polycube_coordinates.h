@@ -65,7 +65,9 @@ inline constexpr int kFullRefinementSweeps = 8;
 // shared meshes at 32 and 64 (medians of seeds 1-3) against none: every goal met on 24 pairs
 // against 20, mean compressed area 0.079% -> 0.022%, mean of the anisotropy means 1.283 ->
 // 1.218, mean p95 1.535 -> 1.528, in 1.12-1.35x the time (teapot at 32: 474 -> 561 ms, the cow
-// at 64: 1222 -> 1654 ms); with 2 passes, or compression weighed 4 instead of 12, 23 pairs.
+// at 64: 1222 -> 1654 ms). With compression weighed 4 instead of 12 and 2 passes, 23 pairs; 2
+// passes at 12 meet the goals on the same pairs of the hardest 8 with a larger compressed area
+// (teapot at 64: 0.088% against 0.076%).
 inline constexpr int kFullRepairPasses = 3;
 // Optimization::Relax's iterations and refinement sweeps. Measured with relax over the shared
 // meshes at 32 and 64 (medians of seeds 1-3), 15 + 0 -> 10 + 2: mean p95 2.071 -> 2.013, mean
