@@ -568,14 +568,15 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   // cannot see where a point would leave the part of a cell whose projection runs along the
   // image triangle's plane: there the rendered map collapses to a line (its anisotropy grows as
   // 1 / distance, an integral that diverges), and the Gauss-Newton steps leave it. Each pass maps
-  // kRepairPoints points of every triangle and marks the triangles whose rendered map is at some
-  // point more anisotropic than kRepairAnisotropy or more compressed than the goal's bound
-  // (kRepairCompression); each corner of a marked triangle then tries a few positions (below),
-  // mapped through its cell, and takes the one whose triangles' rendered cost is lowest. Later
-  // passes map again only the triangles around vertices that moved. Measured with full on the
-  // cow at 64 (21 points in every triangle): the points over an anisotropy of 20, 0.10% of the
-  // area, carried 0.22 of the mean of 1.51; repaired, 0.013% of the area and 0.007 of 1.29.
-  // Marking from an anisotropy of 5 instead of 10 gains nothing.
+  // kRepairPoints points of every triangle (but those in one facelet: markedInOneFacelet) and
+  // marks the triangles whose rendered map is at some point more anisotropic than
+  // kRepairAnisotropy or more compressed than the goal's bound (kRepairCompression); each corner
+  // of a marked triangle then tries a few positions (below), mapped through its cell, and takes
+  // the one whose triangles' rendered cost is lowest. Later passes map again only the triangles
+  // around vertices that moved. Measured with full on the cow at 64 (21 points in every
+  // triangle): the points over an anisotropy of 20, 0.10% of the area, carried 0.22 of the mean
+  // of 1.51; repaired, 0.013% of the area and 0.007 of 1.29. Marking from an anisotropy of 5
+  // instead of 10 gains nothing.
   uint64_t repaired = 0;
   if (options.repair_passes > 0) {
     const double compressed_det = kRepairCompression / (cube_size * cube_size);  // in face_uv

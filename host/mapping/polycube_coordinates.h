@@ -101,10 +101,10 @@ struct PolycubeCoordinatesStats {
 // `refinement_sweeps` sweeps of the energy of the map the renderer applies (mesh -> interpolated
 // attribute -> cell projection), then `repair_passes` passes of a local search for the corners of
 // triangles whose rendered map nearly collapses or is compressed at some point, then blended
-// towards the raw position where the mesh is coarse
-// against the cubes (but for the corners of a triangle the blend would collapse). Vertices at one
-// position (patches the mesh does not weld) move as one. Deterministic, and the same on any number
-// of threads. Memory O(vertices + triangles). Throws polytile::Error for options out of range.
+// towards the raw position where the mesh is coarse against the cubes (but for the corners of a
+// triangle the blend would collapse). Vertices at one position (patches the mesh does not weld)
+// move as one. Deterministic, and the same on any number of threads. Memory O(vertices +
+// triangles). Throws polytile::Error for options out of range.
 std::vector<glm::vec3> optimizePolycubeCoordinates(const Mesh& mesh, const PolycellTables& tables,
                                                    const PolycubeCoordinatesOptions& options = {},
                                                    PolycubeCoordinatesStats* stats = nullptr);
