@@ -711,5 +711,47 @@ TEST(CellProjection, EquivariantUnderSymmetriesAndComplement) {
               max_point, max_jacobian);
 }
 
+// projectInCell takes its pattern's symmetry as a signed permutation of coordinates and Flat4b
+// cells by a shortcut of their own (the orthographic field needs no line search): both must
+// give exactly what the matrices give, the canonical projection moved into the cell's frame,
+// also on facelet edges and cell faces, where the tolerance decides the octant.
+TEST(CellProjection, EveryPatternIsItsCanonicalProjectionExactly) {
+  std::mt19937_64 rng(13);
+  const double edges[] = {0.0, 1e-13, -1e-13, 0.5, -0.5, 0.25};
+  std::uniform_int_distribution<int> pick(0, int(std::size(edges)) - 1);
+  std::uniform_int_distribution<int> coin(0, 2);
+  int flat_cells = 0;
+  for (uint8_t pattern : manifoldPatterns()) {
+    const CellConfig& config = cellConfig(pattern);
+    flat_cells += config.cell_class == CellClass::Flat4b;
+    const glm::dmat3 m(cubeSymmetries()[config.symmetry].matrix);
+    for (int i = 0; i < 400; ++i) {
+      glm::dvec3 q = randomInCell(rng);
+      for (int a = 0; a < 3; ++a)
+        if (coin(rng) == 0) q[a] = edges[pick(rng)];
+      const CellProjection canonical =
+          projectCanonical(config.cell_class, glm::transpose(m) * q, ProjectionJacobian::Compute);
+      const CellProjection r = projectInCell(pattern, q, ProjectionJacobian::Compute);
+      ASSERT_EQ(r.valid, canonical.valid) << "pattern " << int(pattern);
+      if (!r.valid) continue;
+      ASSERT_EQ(r.point, m * canonical.point)
+          << "pattern " << int(pattern) << " (" << className(pattern) << ")";
+      ASSERT_EQ(r.jacobian, m * canonical.jacobian * glm::transpose(m))
+          << "pattern " << int(pattern);
+      glm::dvec3 axis_vector(0.0);
+      axis_vector[canonical.axis] = 1.0;
+      EXPECT_EQ(std::fabs((m * axis_vector)[r.axis]), 1.0);
+      const int octant = cellOctant(m, canonical.octant);
+      EXPECT_EQ(r.octant, config.complement ? octant ^ (1 << r.axis) : octant)
+          << "pattern " << int(pattern);
+      const CellProjection skipped = projectInCell(pattern, q, ProjectionJacobian::Skip);
+      EXPECT_EQ(skipped.point, r.point);
+      EXPECT_EQ(skipped.octant, r.octant);
+      EXPECT_EQ(skipped.jacobian, glm::dmat3(0.0));
+    }
+  }
+  EXPECT_GT(flat_cells, 0);
+}
+
 }  // namespace
 }  // namespace polytile

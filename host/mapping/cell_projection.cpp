@@ -226,7 +226,8 @@ namespace {
 // and octant. Built once from cubeSymmetries().
 struct SymmetryFrame {
   glm::dmat3 to_cell{1.0}, to_canonical{1.0};
-  std::array<int, 3> axis{};
+  std::array<int, 3> axis{};     // the cell axis of canonical axis j
+  std::array<double, 3> sign{};  // canonical q[j] = sign[j] * cell q[axis[j]]
   std::array<uint8_t, 8> octant{};
 };
 
@@ -240,7 +241,10 @@ const std::array<SymmetryFrame, kCubeSymmetryCount>& symmetryFrames() {
       frame.to_canonical = glm::transpose(frame.to_cell);
       for (int axis = 0; axis < 3; ++axis)
         for (int row = 0; row < 3; ++row)
-          if (symmetry[axis][row] != 0) frame.axis[size_t(axis)] = row;
+          if (symmetry[axis][row] != 0) {
+            frame.axis[size_t(axis)] = row;
+            frame.sign[size_t(axis)] = double(symmetry[axis][row]);
+          }
       for (int octant = 0; octant < 8; ++octant) {
         const glm::dvec3 offset((octant & 1) ? 1.0 : -1.0, (octant & 2) ? 1.0 : -1.0,
                                 (octant & 4) ? 1.0 : -1.0);
@@ -255,6 +259,36 @@ const std::array<SymmetryFrame, kCubeSymmetryCount>& symmetryFrames() {
   return frames;
 }
 
+// projectInCell for a Flat4b cell, in the cell's own frame: its field is orthographic onto the
+// canonical plane z = 0, so the crossing is q with the coordinate of that plane's axis zeroed,
+// every in-plane point is on a facelet (the canonical solid octants are the four below the
+// plane), and the Jacobian is the identity less that axis. The same decisions as crossSurface
+// in the canonical frame (the signed permutation moves coordinates exactly): most cells of a
+// polycube are flat, and the general path's frame changes and line search are most of the
+// coordinate optimization's mapping time.
+CellProjection projectFlat(const SymmetryFrame& frame, bool complement, const glm::dvec3& q,
+                           ProjectionJacobian jacobian) {
+  CellProjection result;
+  int canonical_octant = 0;  // z bit 0: the solid side; in-plane bits: a coordinate >= -tol
+  for (int j = 0; j < 2; ++j) {
+    const double coordinate = frame.sign[size_t(j)] * q[frame.axis[size_t(j)]];
+    if (std::fabs(coordinate) > 0.5 + kTolerance) return invalidProjection(q);
+    if (coordinate >= -kTolerance) canonical_octant |= 1 << j;
+  }
+  const int axis = frame.axis[2];
+  result.valid = true;
+  result.point = glm::clamp(q, glm::dvec3(-0.5), glm::dvec3(0.5));
+  result.point[axis] = 0.0;
+  if (jacobian == ProjectionJacobian::Compute) {
+    result.jacobian = glm::dmat3(1.0);
+    result.jacobian[axis][axis] = 0.0;
+  }
+  result.axis = axis;
+  result.octant = frame.octant[size_t(canonical_octant)];
+  if (complement) result.octant ^= 1 << axis;
+  return result;
+}
+
 }  // namespace
 
 CellProjection projectInCell(uint8_t pattern, const glm::dvec3& q, ProjectionJacobian jacobian) {
@@ -263,13 +297,23 @@ CellProjection projectInCell(uint8_t pattern, const glm::dvec3& q, ProjectionJac
   // The symmetry maps canonical-frame offsets to cell-frame offsets; it is a signed permutation,
   // so its inverse is its transpose and every transform below is exact.
   const SymmetryFrame& frame = symmetryFrames()[config.symmetry];
-  CellProjection canonical = projectCanonical(config.cell_class, frame.to_canonical * q, jacobian);
+  if (config.cell_class == CellClass::Flat4b)
+    return projectFlat(frame, config.complement, q, jacobian);
+  // The frame changes as the signed permutations they are (the matrix products' other terms
+  // are zeros): q_canonical[j] = sign[j] q[axis[j]], and back.
+  glm::dvec3 canonical_q;
+  for (size_t j = 0; j < 3; ++j) canonical_q[int(j)] = frame.sign[j] * q[frame.axis[j]];
+  const CellProjection canonical = projectCanonical(config.cell_class, canonical_q, jacobian);
   if (!canonical.valid) return invalidProjection(q);
   CellProjection result;
   result.valid = true;
-  result.point = frame.to_cell * canonical.point;
+  for (size_t j = 0; j < 3; ++j)
+    result.point[frame.axis[j]] = frame.sign[j] * canonical.point[int(j)];
   if (jacobian == ProjectionJacobian::Compute)
-    result.jacobian = frame.to_cell * canonical.jacobian * frame.to_canonical;
+    for (size_t k = 0; k < 3; ++k)
+      for (size_t i = 0; i < 3; ++i)
+        result.jacobian[frame.axis[k]][frame.axis[i]] =
+            frame.sign[i] * frame.sign[k] * canonical.jacobian[int(k)][int(i)];
   result.axis = frame.axis[size_t(canonical.axis)];
   result.octant = frame.octant[size_t(canonical.octant)];
   // Complement: same surface, solid and empty swapped; the solid side is across the facelet.

@@ -325,6 +325,10 @@ PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh,
 
 namespace {
 
+// What mapThroughCell computes beyond the surface point and its facelet: the face Jacobian, or
+// that and the face, tile and their coordinates.
+enum class MapDetail { Surface, Jacobian, Full };
+
 // The record of lattice vertex v (kPolytileRecordWords words), or null where it has none.
 const uint32_t* recordOf(const PolycellTables& tables, const glm::ivec3& v) {
   const gpu::PolytileUniforms& u = tables.uniforms;
@@ -348,10 +352,10 @@ const uint32_t* recordOf(const PolycellTables& tables, const glm::ivec3& v) {
 
 // The mapping of grid point g through the record of lattice vertex v (normally round(g)). With
 // `outside` (the cell across a thin part), g may lie in a neighbouring cell: it is mirrored
-// through their shared face into v's. Without `full`, only the surface point and its facelet (no
-// face, tile or Jacobian).
+// through their shared face into v's. `detail` says what beyond the surface point and its facelet
+// it computes.
 PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, const glm::ivec3& v,
-                             bool outside, bool full) {
+                             bool outside, MapDetail detail) {
   const gpu::PolytileUniforms& u = tables.uniforms;
   const std::vector<uint32_t>& w = tables.words;
   PolycellPoint result;
@@ -392,8 +396,9 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
   }
   q = glm::clamp(q, glm::dvec3(-0.5), glm::dvec3(0.5));
 
-  const CellProjection projection =
-      projectInCell(pattern, q, full ? ProjectionJacobian::Compute : ProjectionJacobian::Skip);
+  const CellProjection projection = projectInCell(
+      pattern, q,
+      detail == MapDetail::Surface ? ProjectionJacobian::Skip : ProjectionJacobian::Compute);
   if (!projection.valid) return result;
   const int axis = projection.axis, octant = projection.octant;
   result.surface = glm::dvec3(target) + projection.point;
@@ -406,21 +411,24 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
                                    : kind == gpu::kPolytileKindRectangular
                                        ? PolycellKind::Rectangular
                                        : PolycellKind::Nearest;
-  if (!full) {
+  if (detail == MapDetail::Surface) {
     result.kind = mapped_kind;
     return result;
   }
 
   // The facelet's surface face.
-  const int lower = axis == 0 ? 1 : 0, higher = axis == 2 ? 1 : 2;
-  const uint32_t bit = uint32_t(4 * axis + ((octant >> lower) & 1) + 2 * ((octant >> higher) & 1));
-  const uint32_t mask = polycellFaceletMask(pattern);
-  const uint32_t facelet = uint32_t(std::popcount(mask & ((1u << bit) - 1u)));
-  const uint32_t facelet_index = (record[1] & gpu::kPolytileFaceletBaseMask) + facelet;
-  result.face = w[u.offsets2.x + facelet_index];
-  const uint32_t face_word = w[u.offsets2.y + facelet_index];
-  result.tile = face_word & gpu::kPolytileTileMask;
-  result.rotation = face_word >> gpu::kPolytileRotationShift;
+  if (detail == MapDetail::Full) {
+    const int lower = axis == 0 ? 1 : 0, higher = axis == 2 ? 1 : 2;
+    const uint32_t bit =
+        uint32_t(4 * axis + ((octant >> lower) & 1) + 2 * ((octant >> higher) & 1));
+    const uint32_t mask = polycellFaceletMask(pattern);
+    const uint32_t facelet = uint32_t(std::popcount(mask & ((1u << bit) - 1u)));
+    const uint32_t facelet_index = (record[1] & gpu::kPolytileFaceletBaseMask) + facelet;
+    result.face = w[u.offsets2.x + facelet_index];
+    const uint32_t face_word = w[u.offsets2.y + facelet_index];
+    result.tile = face_word & gpu::kPolytileTileMask;
+    result.rotation = face_word >> gpu::kPolytileRotationShift;
+  }
 
   // Face coordinates in the face's frame, origin at its corner of smallest u and v.
   const Direction direction = Direction(2 * axis + ((octant >> axis) & 1));
@@ -436,7 +444,7 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
     return 0.0;
   };
   glm::dvec3 row_u(0.0), row_v(0.0);
-  result.face_uv = glm::clamp(glm::dvec2(along(frame.u, row_u), along(frame.v, row_v)), 0.0, 1.0);
+  const glm::dvec2 face_uv(along(frame.u, row_u), along(frame.v, row_v));
   // d face_uv / d object = rows (u, v) . J . dq/dg / s.
   const glm::dmat3 chain = projection.jacobian * dq_dg * inverse_size;
   for (int c = 0; c < 3; ++c) {
@@ -444,11 +452,14 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
     result.face_jacobian[c][1] = glm::dot(row_v, chain[c]);
   }
 
+  result.kind = mapped_kind;
+  if (detail == MapDetail::Jacobian) return result;
+
   // Stored tile coordinates: turn counter-clockwise `rotation` times about the centre.
+  result.face_uv = glm::clamp(face_uv, 0.0, 1.0);
   glm::dvec2 t = result.face_uv;
   for (uint32_t r = 0; r < result.rotation; ++r) t = glm::dvec2(1.0 - t.y, t.x);
   result.tile_uv = t;
-  result.kind = mapped_kind;
   return result;
 }
 
@@ -458,7 +469,7 @@ double smoothStep(double low, double high, double x) {
 }
 
 ThinPartBlend blendThrough(const PolycellTables& tables, const glm::dvec3& object_position,
-                           const glm::dvec3& normal, bool full) {
+                           const glm::dvec3& normal, MapDetail detail) {
   const gpu::PolytileUniforms& u = tables.uniforms;
   ThinPartBlend blend;
   const glm::dvec3 g = (object_position - glm::dvec3(u.origin)) * double(u.origin.w);
@@ -466,7 +477,7 @@ ThinPartBlend blendThrough(const PolycellTables& tables, const glm::dvec3& objec
   if (!(glm::all(glm::greaterThanEqual(rounded, glm::dvec3(0.0))) &&
         glm::all(glm::lessThan(rounded, glm::dvec3(glm::ivec3(u.lattice))))))
     return blend;
-  blend.own = mapThroughCell(tables, g, glm::ivec3(rounded), false, full);
+  blend.own = mapThroughCell(tables, g, glm::ivec3(rounded), false, detail);
   const double length = glm::length(normal);
   if (!blend.own.mapped() || !(length > 0.0)) return blend;
   const double away = glm::dot(blend.own.facelet_normal, normal) / length;
@@ -483,7 +494,7 @@ ThinPartBlend blendThrough(const PolycellTables& tables, const glm::dvec3& objec
   // The cell across the face's plane, on the far side from the face found.
   glm::ivec3 across = blend.own.cell;
   across[axis] += blend.own.facelet_normal[axis] > 0.0 ? -1 : 1;
-  PolycellPoint other = mapThroughCell(tables, g, across, true, full);
+  PolycellPoint other = mapThroughCell(tables, g, across, true, detail);
   if (!other.mapped()) return blend;
   const double facing = glm::dot(other.facelet_normal, normal) / length;
   const auto thin_weight = [](double found, double towards) {
@@ -508,7 +519,7 @@ ThinPartBlend blendThrough(const PolycellTables& tables, const glm::dvec3& objec
 
 ThinPartBlend mapPointBlend(const PolycellTables& tables, const glm::dvec3& object_position,
                             const glm::dvec3& normal) {
-  return blendThrough(tables, object_position, normal, true);
+  return blendThrough(tables, object_position, normal, MapDetail::Full);
 }
 
 namespace {
@@ -652,12 +663,17 @@ std::vector<TriangleCase> triangleCases(const PolycellTables& tables, const Mesh
 
 PolycellPoint mapPoint(const PolycellTables& tables, const glm::dvec3& object_position,
                        const glm::dvec3& normal) {
-  return blendThrough(tables, object_position, normal, true).dominant();
+  return blendThrough(tables, object_position, normal, MapDetail::Full).dominant();
+}
+
+PolycellPoint mapPointJacobian(const PolycellTables& tables, const glm::dvec3& object_position,
+                               const glm::dvec3& normal) {
+  return blendThrough(tables, object_position, normal, MapDetail::Jacobian).dominant();
 }
 
 PolycellPoint mapSurfacePoint(const PolycellTables& tables, const glm::dvec3& object_position,
                               const glm::dvec3& normal) {
-  return blendThrough(tables, object_position, normal, false).dominant();
+  return blendThrough(tables, object_position, normal, MapDetail::Surface).dominant();
 }
 
 }  // namespace polytile

@@ -121,6 +121,11 @@ PolycellPoint mapPoint(const PolycellTables& tables, const glm::dvec3& object_po
 PolycellPoint mapSurfacePoint(const PolycellTables& tables, const glm::dvec3& object_position,
                               const glm::dvec3& normal = glm::dvec3(0.0));
 
+// mapSurfacePoint's and the face Jacobian (face_jacobian): no face, tile or face coordinates,
+// for the map's derivatives alone (polycube coordinates).
+PolycellPoint mapPointJacobian(const PolycellTables& tables, const glm::dvec3& object_position,
+                               const glm::dvec3& normal = glm::dvec3(0.0));
+
 // Per triangle of `mesh`, 1 where polytileTextureBlend may give the cell across a thin part
 // weight (its second pass), 0 where no point inside the triangle can. A triangle is 1 where a
 // cell its box of `mapped_positions` (the attribute the include maps; empty: the mesh's

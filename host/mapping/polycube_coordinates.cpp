@@ -11,6 +11,7 @@
 #include <tuple>
 
 #include "core/error.h"
+#include "core/huge_page_allocator.h"
 #include "core/worker_team.h"
 
 namespace polytile {
@@ -201,11 +202,11 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   const size_t count = mesh.positions.size();
   // mapPoint's side choice on parts thinner than a cube: the normals the renderer interpolates.
   const std::vector<glm::vec3> float_normals = vertexNormals(mesh);
-  const std::vector<glm::dvec3> normals(float_normals.begin(), float_normals.end());
+  const LargeVector<glm::dvec3> normals(float_normals.begin(), float_normals.end());
   WorkerTeam team(options.threads);
-  std::vector<glm::dvec3> image(count), facelet(count);
-  std::vector<uint8_t> mapped(count, 0);
-  std::vector<int8_t> plane_axis(count, -1);  // the facelet's axis (its face plane's); -1: none
+  LargeVector<glm::dvec3> image(count), facelet(count);
+  LargeVector<uint8_t> mapped(count, 0);
+  LargeVector<int8_t> plane_axis(count, -1);  // the facelet's axis (its face plane's); -1: none
   team.run(count, [&](size_t begin, size_t end) {
     for (size_t v = begin; v < end; ++v) {
       const glm::dvec3 position(mesh.positions[v]);
@@ -220,7 +221,7 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
 
   // Triangles in their own frames, and the triangles around each vertex (corner = 3t + c).
   const size_t triangles = mesh.triangles.size();
-  std::vector<TriangleFrame> frames(triangles);
+  LargeVector<TriangleFrame> frames(triangles);
   team.run(triangles, [&](size_t begin, size_t end) {
     for (size_t t = begin; t < end; ++t) {
       const glm::uvec3 tri = mesh.triangles[t];
@@ -230,12 +231,12 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
                           glm::dvec3(mesh.positions[tri.z]));
     }
   });
-  std::vector<uint32_t> first(count + 1, 0), corners(3 * triangles);
+  LargeVector<uint32_t> first(count + 1, 0), corners(3 * triangles);
   for (const glm::uvec3& tri : mesh.triangles)
     for (int c = 0; c < 3; ++c) ++first[tri[c] + 1];
   for (size_t v = 0; v < count; ++v) first[v + 1] += first[v];
   {
-    std::vector<uint32_t> fill(first.begin(), first.end() - 1);
+    LargeVector<uint32_t> fill(first.begin(), first.end() - 1);
     for (size_t t = 0; t < triangles; ++t)
       for (int c = 0; c < 3; ++c) corners[fill[mesh.triangles[t][c]]++] = uint32_t(3 * t + c);
   }
@@ -276,14 +277,14 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   // on the triangle's three images (computed where used: storing them per corner would take
   // more memory than the rest together), less area_t T_t g_c with T_t from the local step; the
   // Hessian, sum of area_t |g_c|^2, is fixed.
-  std::vector<double> hessians(count, 0.0);
+  LargeVector<double> hessians(count, 0.0);
   for (size_t v = 0; v < count; ++v)
     for (uint32_t k = first[v]; k < first[v + 1]; ++k) {
       const TriangleFrame& f = frames[corners[k] / 3];
       const glm::dvec2 g = f.gradient[corners[k] % 3];
       if (f.area > 0.0) hessians[v] += f.area * glm::dot(g, g);
     }
-  std::vector<glm::dmat2x3> targets(triangles, glm::dmat2x3(0.0));  // T_t
+  LargeVector<glm::dmat2x3> targets(triangles, glm::dmat2x3(0.0));  // T_t
 
   // The global step in parallel, the same whatever the thread count: the vertices (in Morton
   // order, see optimizePolycubeCoordinates) fall into kBlocks index ranges, compact patches of
@@ -403,7 +404,7 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
     }
     return false;
   };
-  std::vector<uint8_t> unfold(options.unfold_edges ? triangles : 0, 0);
+  LargeVector<uint8_t> unfold(options.unfold_edges ? triangles : 0, 0);
 
   int sweeps = 0;
   for (; sweeps < options.iterations; ++sweeps) {
@@ -481,9 +482,9 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
     float weight = 0.0f;  // area / 3; 0: no target (unmapped or degenerate)
   };
   const size_t refined = options.refinement_sweeps > 0 ? triangles : 0;
-  std::vector<PointTarget> point_targets(3 * refined);
-  std::vector<double> drift(refined, 0.0);                                    // per triangle, cubes
-  std::vector<double> moved(options.refinement_sweeps > 0 ? count : 0, 0.0);  // last sweep's
+  LargeVector<PointTarget> point_targets(3 * refined);
+  LargeVector<double> drift(refined, 0.0);                                    // per triangle, cubes
+  LargeVector<double> moved(options.refinement_sweeps > 0 ? count : 0, 0.0);  // last sweep's
   const double face_low = low / cube_size, face_high = high / cube_size;  // face_uv per unit
   const glm::dvec3 kInteriorPoints[3] = {
       {4.0 / 6, 1.0 / 6, 1.0 / 6}, {1.0 / 6, 4.0 / 6, 1.0 / 6}, {1.0 / 6, 1.0 / 6, 4.0 / 6}};
@@ -504,7 +505,7 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
           PointTarget& target = point_targets[3 * t + p];
           if (remap) {
             const glm::dvec3& w = kInteriorPoints[p];
-            const PolycellPoint point = mapPoint(
+            const PolycellPoint point = mapPointJacobian(
                 tables, w.x * image[tri.x] + w.y * image[tri.y] + w.z * image[tri.z], normal);
             target.f = point.kind == PolycellKind::Direct ? glm::mat3x2(point.face_jacobian)
                                                           : glm::mat3x2(0.0f);
@@ -592,8 +593,8 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
       const glm::dvec3 normal = normals[tri.x] + normals[tri.y] + normals[tri.z];
       double sum = 0.0;
       for (const glm::dvec3& w : kRepairPoints) {
-        const PolycellPoint point =
-            mapPoint(tables, w.x * image[tri.x] + w.y * image[tri.y] + w.z * image[tri.z], normal);
+        const PolycellPoint point = mapPointJacobian(
+            tables, w.x * image[tri.x] + w.y * image[tri.y] + w.z * image[tri.z], normal);
         double cost = kRepairCostCap;
         if (point.kind == PolycellKind::Direct) {
           const glm::dmat2 r = point.face_jacobian * j;
@@ -644,8 +645,8 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
       if (!(det > 0.0)) return true;
       return anisotropyOf(squared, det) > kRepairAnisotropy || det < compressed_det;
     };
-    std::vector<uint8_t> remap(triangles, 1), marked(triangles, 0), repair(count, 0);
-    std::vector<uint8_t> moved_vertex(count, 0), ever_moved(count, 0);
+    LargeVector<uint8_t> remap(triangles, 1), marked(triangles, 0), repair(count, 0);
+    LargeVector<uint8_t> moved_vertex(count, 0), ever_moved(count, 0);
     for (int pass = 0; pass < options.repair_passes; ++pass) {
       team.run(triangles, [&](size_t begin, size_t end) {
         for (size_t t = begin; t < end; ++t) {
@@ -725,7 +726,7 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   // Where the mesh is coarse against the cubes, a triangle's interpolated attribute cuts deep
   // under the polycube surface, where the cell projections are no better than the raw
   // position's: blend towards the raw position by the vertex's mean edge length (in cubes).
-  std::vector<double> edge_sum(count, 0.0), edge_n(count, 0.0);
+  LargeVector<double> edge_sum(count, 0.0), edge_n(count, 0.0);
   for (const glm::uvec3& t : mesh.triangles) {
     for (int c = 0; c < 3; ++c) {
       const uint32_t a = t[c], b = t[(c + 1) % 3];
@@ -734,7 +735,7 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
       edge_sum[b] += l, edge_n[b] += 1;
     }
   }
-  std::vector<double> weight(count);
+  LargeVector<double> weight(count);
   for (size_t v = 0; v < count; ++v) {
     const double length = edge_n[v] > 0 ? edge_sum[v] / edge_n[v] / cube_size : 0.0;
     weight[v] = std::clamp(
@@ -751,7 +752,7 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   // the mean of the anisotropy means 1.79 -> 1.65 (cow at 32 6.53 -> 2.74, wingnut at 32
   // 1.99 -> 1.51), mean p95 and compressed area the same to 0.002.
   for (int pass = 0; pass < 2; ++pass) {
-    std::vector<uint8_t> take_image(count, 0);
+    LargeVector<uint8_t> take_image(count, 0);
     for (const glm::uvec3& t : mesh.triangles) {
       if (weight[t.x] == weight[t.y] && weight[t.y] == weight[t.z]) continue;
       const glm::dvec3 image_normal = glm::cross(image[t.y] - image[t.x], image[t.z] - image[t.x]);
