@@ -212,7 +212,7 @@ TEST(Cli, BuildWritesAnAssetAndStats) {
   for (const char* key : {"\"surface_faces\"", "\"distinct_tiles\"", "\"tile_size\": 48",
                           "\"gutter\": 8", "\"samples_per_axis\": 2", "\"synthesis\": \"quilt\"",
                           "\"seed\": 1", "\"mean_seam_cost\"", "\"tile_synthesis\"",
-                          "\"optimization\": \"relax\"", "\"optimization_refinement_sweeps\": 2"})
+                          "\"optimization\": \"relax\"", "\"optimization_refinement_sweeps\": 1"})
     EXPECT_NE(text.find(key), std::string::npos) << key;
 }
 

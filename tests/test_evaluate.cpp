@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "asset/asset.h"
 #include "core/error.h"
 #include "eval/evaluate.h"
 #include "io/mesh_io.h"
@@ -596,7 +597,8 @@ TEST(EvaluatePositions, RawPositionsAsTheAttributeGiveTheRawMeasures) {
   const Built& b = sharedBuilt("spot", "gimp-walnut.png");
   const PolytileAsset raw_asset = withoutPositions(b.asset);
   PolytileAsset same = raw_asset;
-  same.polycube_positions = b.mesh.positions;
+  // One position per vertex of the mesh the asset maps (spot subdivided to relax's edges).
+  same.polycube_positions = assetMesh(b.asset, b.mesh, "spot").positions;
   same.optimization = "relax";
   EvaluationOptions options;
   options.samples = 20000;

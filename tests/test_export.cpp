@@ -42,6 +42,9 @@ const Built& bangle() {
     options.polycube.voxelizer = Voxelizer::Cpu;
     options.tiles.tile_size = 32;
     options.tiles.synthesis.method = Synthesis::Quilt;
+    // Coordinates on the mesh as read, so that the export holds its vertices as they are (an
+    // asset that maps the mesh subdivided: ASubdividedAssetExportsTheMeshItMaps).
+    options.subdivision_edge = 0.0;
     const BuildReport report = runBuildPipeline(b.mesh, texture, options, nullptr);
     b.asset = makeAsset(b.mesh, report, options);
     return b;

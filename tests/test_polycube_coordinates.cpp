@@ -312,7 +312,9 @@ TEST_P(PolycubeCoordinates, UnfoldedEdgesLowerTheRelaxedDistortion) {
 // collapsed one (measured: 4.89 before the guard, 2.64 after, in polytile eval).
 TEST(PolycubeCoordinates, BlendedCornersCollapseNoTriangle) {
   const Scene scene("cow", 32);
-  const Subdivided subdivided(scene, kRelaxSubdivisionEdge);
+  // Edges of a cube, so that vertices' mean edges fall between fine_edge and coarse_edge (on
+  // relax's own half-cube edges every vertex takes its image).
+  const Subdivided subdivided(scene, 1.0);
   const Mesh& mesh = subdivided.mesh;
   const PolycellTables& tables = subdivided.tables;
   const PolycubeCoordinatesOptions relax = coordinatesOptionsFor(Optimization::Relax);

@@ -600,7 +600,8 @@ TEST(RenderPolytile, PolytilePositionsAreMapped) {
 
   // renderView maps the asset's polycube coordinates unless told not to, and says which.
   PolytileAsset with_positions = f.asset;
-  with_positions.polycube_positions = f.mesh.positions;
+  // One per vertex of the mesh the asset maps (spot subdivided to relax's edges).
+  with_positions.polycube_positions = assetMesh(f.asset, f.mesh, "spot").positions;
   with_positions.optimization = "relax";
   RenderViewOptions view;
   view.render.width = 64;

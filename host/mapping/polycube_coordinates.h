@@ -16,8 +16,9 @@ namespace polytile {
 
 enum class Optimization {
   None,   // raw positions (the thesis's mapping)
-  Relax,  // cell projection of every vertex, then a bounded number of relaxation sweeps and a
-          // few on the map the renderer applies (kRelaxIterations, kRelaxRefinementSweeps)
+  Relax,  // on the mesh subdivided to half a cube: cell projection of every vertex, then a
+          // bounded number of relaxation sweeps and one on the map the renderer applies
+          // (kRelaxIterations, kRelaxRefinementSweeps)
   Full,   // on the mesh subdivided finer: more of both, then the repair of near collapses
           // (kFullRepairPasses; lower distortion, some 10x the time)
 };
@@ -69,16 +70,14 @@ inline constexpr int kFullRefinementSweeps = 8;
 // passes at 12 meet the goals on the same pairs of the hardest 8 with a larger compressed area
 // (teapot at 64: 0.088% against 0.076%).
 inline constexpr int kFullRepairPasses = 3;
-// Optimization::Relax's iterations and refinement sweeps. Measured with relax over the shared
-// meshes at 32 and 64 (medians of seeds 1-3), 15 + 0 -> 10 + 2: mean p95 2.071 -> 2.013, mean
-// compressed area 0.328% -> 0.242%, median of the anisotropy means 1.468 -> 1.409, every goal
-// met on 7 pairs both; spot at 32 in 1.12x the time. On the mesh subdivided to edges of half a
-// cube instead (--subdivide 0.5), 8 + 2 meets every goal on 19 pairs, but takes 1.4x the tile
-// synthesis on the teapot at 32 and 2.2x on spot at 64; within a vertex budget (edges of 0.75
-// cubes on the penguin at 32) the penguin's flippers read a seam ratio of 1.11 with water, over
-// the goal.
-inline constexpr int kRelaxIterations = 10;
-inline constexpr int kRelaxRefinementSweeps = 2;
+// Optimization::Relax's iterations and refinement sweeps, on the mesh subdivided to half a
+// cube (kRelaxSubdivisionEdge). Measured with relax over the shared meshes at 32 and 64 (medians
+// of seeds 1-3): 10 + 2 meet every goal on 19 pairs, mean p95 1.579, but take the teapot at 32
+// 1.5x its tile synthesis; 5 + 1 meet them on 18 (wingnut at 32 lost: mean 1.38), mean p95
+// 1.614, in 0.91x; 3 + 1 on 17. On edges of a cube, 15 + 0 -> 10 + 2 had lowered the mean p95
+// 2.071 -> 2.013.
+inline constexpr int kRelaxIterations = 5;
+inline constexpr int kRelaxRefinementSweeps = 1;
 
 // `options` for an optimization level: Relax's iterations and refinement sweeps, Full's
 // refinement sweeps and repair passes (its iterations as given), none for None.

@@ -27,12 +27,16 @@ struct BuildOptions {
 // Optimization::Full maps the mesh subdivided to edges of at most this many cubes: a linear
 // attribute across a triangle can follow the polycube surface only within about a cube.
 inline constexpr double kFullSubdivisionEdge = 0.3;
-// Optimization::Relax maps the mesh subdivided to edges of at most a cube: meshes coarser than
-// the cubes then relax too, within the time goal. Measured with relax over the shared meshes at
-// 32 and 64, against the mesh itself: mean p95 3.76 -> 2.30, mean compressed area 1.30% ->
-// 0.38% (sphere at 32: 2.20 / 5.25 / 1.34% -> 1.38 / 2.22 / 0.00%), 3.2x the time (teapot at
-// 32: 15 -> 27 ms against a tile synthesis of 67 ms); spot's edges are shorter already.
-inline constexpr double kRelaxSubdivisionEdge = 1.0;
+// Optimization::Relax maps the mesh subdivided to edges of at most half a cube: a triangle
+// across a polycube edge then bends over it within the half cube its attribute can follow.
+// Measured with relax over the shared meshes at 32 and 64 (medians of seeds 1-3), against
+// edges of a cube (with the 10 iterations and 2 sweeps that took then): every distortion goal
+// met on 18 pairs against 7, mean p95 2.003 -> 1.614, mean compressed area 0.202% -> 0.150%,
+// mean of the anisotropy means 1.457 -> 1.357 (sphere at 32: 1.33 / 1.94 -> 1.25 / 1.54); the
+// teapot at 32 in 0.91x its tile synthesis (23k vertices), spot at 32 in 0.48x, spot at 64 in
+// 1.38x (48k vertices; a cube's edges took it 0.76x). Edges of 0.7 cubes lose the sphere and
+// the fish again (p95 1.91, 1.81 at 64).
+inline constexpr double kRelaxSubdivisionEdge = 0.5;
 // The subdivision edge (cubes, 0 = none) that `options` build with.
 double subdivisionEdgeFor(const BuildOptions& options);
 
