@@ -222,10 +222,9 @@ CellProjection projectCanonical(CellClass cell_class, const glm::dvec3& q,
 namespace {
 
 // A cube symmetry as projectInCell applies it: the signed permutation taking canonical-frame
-// offsets to cell-frame offsets and back (its transpose: exact), and where it sends each axis
-// and octant. Built once from cubeSymmetries().
+// offsets to cell-frame offsets (and back, exactly), as where it sends each axis with its sign,
+// and each octant. Built once from cubeSymmetries().
 struct SymmetryFrame {
-  glm::dmat3 to_cell{1.0}, to_canonical{1.0};
   std::array<int, 3> axis{};     // the cell axis of canonical axis j
   std::array<double, 3> sign{};  // canonical q[j] = sign[j] * cell q[axis[j]]
   std::array<uint8_t, 8> octant{};
@@ -237,8 +236,6 @@ const std::array<SymmetryFrame, kCubeSymmetryCount>& symmetryFrames() {
     for (int s = 0; s < kCubeSymmetryCount; ++s) {
       const glm::mat<3, 3, int>& symmetry = cubeSymmetries()[size_t(s)].matrix;
       SymmetryFrame& frame = built[size_t(s)];
-      frame.to_cell = glm::dmat3(symmetry);
-      frame.to_canonical = glm::transpose(frame.to_cell);
       for (int axis = 0; axis < 3; ++axis)
         for (int row = 0; row < 3; ++row)
           if (symmetry[axis][row] != 0) {
@@ -248,7 +245,7 @@ const std::array<SymmetryFrame, kCubeSymmetryCount>& symmetryFrames() {
       for (int octant = 0; octant < 8; ++octant) {
         const glm::dvec3 offset((octant & 1) ? 1.0 : -1.0, (octant & 2) ? 1.0 : -1.0,
                                 (octant & 4) ? 1.0 : -1.0);
-        const glm::dvec3 cell_offset = frame.to_cell * offset;
+        const glm::dvec3 cell_offset = glm::dmat3(symmetry) * offset;
         frame.octant[size_t(octant)] =
             uint8_t((cell_offset.x > 0 ? 1 : 0) | (cell_offset.y > 0 ? 2 : 0) |
                     (cell_offset.z > 0 ? 4 : 0));
