@@ -56,6 +56,14 @@ uint64_t PolycellResources::deviceBytes() const { return impl_->objects.device_b
 namespace {
 constexpr uint32_t kMapBatch = 1u << 20;  // points per submission: 80 MiB of buffers at most
 constexpr VkDeviceSize kIdBytes = 16, kValueBytes = 48;
+// A triangle case with fewer pixels than this in a shade submission is shaded by the next, more
+// general case's pipeline (a superset of its cells: the same colours) rather than by a dispatch
+// of its own: on lavapipe a dispatch costs about 65 us, a pixel in the more general pipeline a
+// few ns more. Measured on spot at 1280 x 720 (24588 / 60155 / 657 / 5586 pixels by case), its
+// 657 pixels of any cells with the thin parts' pipeline: the shade 1.0385 -> 1.026x
+// triplanar's, each directly after it. The flat cells' 24588 pixels gain nothing with the
+// direct cells' pipeline (1.044x).
+constexpr uint32_t kShadeMergeBelow = 8192;
 }  // namespace
 
 // Push constants of shade_points.comp after {first, count}.
@@ -173,9 +181,14 @@ std::vector<glm::vec4> GpuPolycellMapper::shade(const ShadeInput& input) {
                               std::vector<gpu::PointPass::Range> ranges;
                               const uint32_t lit_pipelines =
                                   input.lit ? uint32_t(kTriangleCaseCount) : 0u;
-                              for (uint32_t c = 0; c < uint32_t(kTriangleCaseCount); ++c)
-                                ranges.push_back({c + lit_pipelines, batch.case_begin[c],
-                                                  batch.case_begin[c + 1]});
+                              uint32_t begin = batch.case_begin[0];
+                              for (uint32_t c = 0; c < uint32_t(kTriangleCaseCount); ++c) {
+                                const uint32_t end = batch.case_begin[c + 1];
+                                const bool last = c + 1 == uint32_t(kTriangleCaseCount);
+                                if (!last && end - begin < kShadeMergeBelow) continue;
+                                ranges.push_back({c + lit_pipelines, begin, end});
+                                begin = end;
+                              }
                               const auto times = impl_->shadePass().run(
                                   impl_->polycell_set, batch.input, std::span(&batch.colours, 1),
                                   ranges, std::as_bytes(std::span(&constants, 1)));
