@@ -135,6 +135,9 @@ Mesh subdivideMesh(const Mesh& mesh, const SubdivisionOptions& options, Subdivis
     std::vector<uint32_t> midpoint(table.keys.size(), kUnsplit);
     Mesh next;
     next.positions = std::move(current.positions);
+    // Grown once: each reallocation would copy the positions and touch fresh pages.
+    next.positions.reserve(next.positions.size() +
+                           size_t(std::count(split.begin(), split.end(), uint8_t(1))));
     for (size_t e = 0; e < table.keys.size(); ++e) {
       if (!split[e]) continue;
       midpoint[e] = uint32_t(next.positions.size());
