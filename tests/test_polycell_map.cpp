@@ -208,6 +208,49 @@ TEST_P(PolycellMapOnMesh, SurfacePointIsMapPointsSurfacePoint) {
   RecordProperty("other_side", std::to_string(other_side));
 }
 
+// The Jacobians of a few points (what the polycube coordinates' refinement and repair map) are
+// mapPoint's, bit for bit, where the later points share the first's flat cell and where they do
+// not, also on the thin parts' other side and off the surface.
+TEST_P(PolycellMapOnMesh, PointJacobiansAreMapPointsJacobians) {
+  const auto& [name, resolution] = GetParam();
+  const Built& b = built(name, resolution);
+  const auto samples = sampleSurface(b.mesh, 6000, 12);
+  const double cube = 1.0 / double(b.tables.uniforms.origin.w);
+  size_t shared_cell = 0, points = 0;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    const SurfaceSample& sample = samples[i];
+    // A small triangle's worth of points around the sample, some a cell apart, some off it.
+    glm::dvec3 positions[4];
+    for (int k = 0; k < 4; ++k) {
+      const double spread = (k == 3 ? 0.6 : 0.1) * cube;
+      positions[k] = sample.position + (double(i % 5) - 2.0) * 0.1 * cube * sample.normal +
+                     spread * glm::dvec3(k == 1, k == 2, k == 3);
+    }
+    // No normal, the surface's, and one along the surface (its faces found face neither way: the
+    // slab band's test decides).
+    const glm::dvec3 along = glm::cross(sample.normal, glm::dvec3(0.6, 0.0, 0.8));
+    for (const glm::dvec3& normal : {glm::dvec3(0.0), sample.normal, along}) {
+      PointJacobian jacobians[4];
+      mapPointJacobians(b.tables, positions, normal, jacobians);
+      const PolycellPoint first = mapPoint(b.tables, positions[0], normal);
+      for (int k = 0; k < 4; ++k) {
+        const PolycellPoint full = mapPoint(b.tables, positions[k], normal);
+        ASSERT_EQ(jacobians[k].kind, full.kind) << "sample " << i << " point " << k;
+        if (!full.mapped()) continue;
+        ++points;
+        shared_cell += k > 0 && full.cell == first.cell && full.cell_class == CellClass::Flat4b;
+        ASSERT_EQ(jacobians[k].face_jacobian, full.face_jacobian)
+            << "sample " << i << " point " << k;
+      }
+    }
+  }
+  EXPECT_GT(points, samples.size());
+  EXPECT_GT(shared_cell, samples.size() / 4) << "few points share the first's flat cell";
+  PointJacobian one[1];
+  const glm::dvec3 two[2] = {samples[0].position, samples[1].position};
+  EXPECT_THROW(mapPointJacobians(b.tables, two, glm::dvec3(0.0), one), Error);
+}
+
 // Points 1e-4 cube apart across a cell face whose four cubes are mixed map to the same surface
 // point. Where the two faces' rules disagree at a cell edge no projection can be continuous
 // (docs/projections.md): turning around the edge at distance d the image must travel ~0.7 cube

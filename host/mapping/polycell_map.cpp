@@ -5,6 +5,7 @@
 #include <cmath>
 #include <deque>
 #include <limits>
+#include <optional>
 #include <string>
 #include <unordered_map>
 
@@ -468,6 +469,29 @@ double smoothStep(double low, double high, double x) {
   return t * t * (3.0 - 2.0 * t);
 }
 
+// What decides whether blendThrough looks at the cell across a thin part, from `own` (grid point
+// g mapped through its own cell) and the surface normal of length `length` (> 0): how far the
+// face found faces away from the normal, how far g is into the band at the cell face towards the
+// cell across (0 outside, 1 on the face), and whether either calls for the cell across.
+struct AcrossTest {
+  double away = 0.0, towards_across = 0.0;
+  bool in_band = false, looks_across = false;
+};
+
+AcrossTest acrossTest(const PolycellPoint& own, const glm::dvec3& g, const glm::dvec3& normal,
+                      double length) {
+  AcrossTest test;
+  test.away = glm::dot(own.facelet_normal, normal) / length;
+  const int axis = own.facelet_axis;
+  test.towards_across = -(g[axis] - double(own.cell[axis])) * own.facelet_normal[axis];
+  const double band = double(gpu::kPolytileSlabBand);
+  // The include also asks for own.slab_across here, which changes nothing (without it the
+  // mapping across weighs 0) but work; the reference keeps the rule whole.
+  test.in_band = test.towards_across > 0.5 - band && test.away < double(gpu::kPolytileAwayFar);
+  test.looks_across = test.away < -double(gpu::kPolytileAwayNear) || test.in_band;
+  return test;
+}
+
 ThinPartBlend blendThrough(const PolycellTables& tables, const glm::dvec3& object_position,
                            const glm::dvec3& normal, MapDetail detail) {
   const gpu::PolytileUniforms& u = tables.uniforms;
@@ -480,17 +504,12 @@ ThinPartBlend blendThrough(const PolycellTables& tables, const glm::dvec3& objec
   blend.own = mapThroughCell(tables, g, glm::ivec3(rounded), false, detail);
   const double length = glm::length(normal);
   if (!blend.own.mapped() || !(length > 0.0)) return blend;
-  const double away = glm::dot(blend.own.facelet_normal, normal) / length;
-  // How far into the band at the cell face towards the cell across (0 outside, 1 on the face).
+  const AcrossTest test = acrossTest(blend.own, g, normal, length);
+  const double away = test.away, towards_across = test.towards_across;
   const int axis = blend.own.facelet_axis;
-  const double towards_across =
-      -(g[axis] - double(blend.own.cell[axis])) * blend.own.facelet_normal[axis];
   const double band = double(gpu::kPolytileSlabBand);
-  // The include also asks for own.slab_across here, which changes nothing (without it the
-  // mapping across weighs 0) but work; the reference keeps the rule whole.
-  const bool in_band = towards_across > 0.5 - band && away < double(gpu::kPolytileAwayFar);
-  blend.slab_band = in_band;
-  if (!(away < -double(gpu::kPolytileAwayNear)) && !in_band) return blend;
+  blend.slab_band = test.in_band;
+  if (!test.looks_across) return blend;
   // The cell across the face's plane, on the far side from the face found.
   glm::ivec3 across = blend.own.cell;
   across[axis] += blend.own.facelet_normal[axis] > 0.0 ? -1 : 1;
@@ -666,9 +685,38 @@ PolycellPoint mapPoint(const PolycellTables& tables, const glm::dvec3& object_po
   return blendThrough(tables, object_position, normal, MapDetail::Full).dominant();
 }
 
-PolycellPoint mapPointJacobian(const PolycellTables& tables, const glm::dvec3& object_position,
-                               const glm::dvec3& normal) {
-  return blendThrough(tables, object_position, normal, MapDetail::Jacobian).dominant();
+void mapPointJacobians(const PolycellTables& tables, std::span<const glm::dvec3> object_positions,
+                       const glm::dvec3& normal, std::span<PointJacobian> jacobians) {
+  if (jacobians.size() != object_positions.size())
+    throw Error("mapPointJacobians: " + std::to_string(jacobians.size()) + " results for " +
+                std::to_string(object_positions.size()) + " points");
+  const gpu::PolytileUniforms& u = tables.uniforms;
+  const double length = glm::length(normal);
+  auto gridPoint = [&](const glm::dvec3& p) {
+    return (p - glm::dvec3(u.origin)) * double(u.origin.w);
+  };
+  // The first point's mapping where it is through a flat cell of its own, not across a thin
+  // part: a later point in that cell that does not look across either has its Jacobian.
+  std::optional<PolycellPoint> flat;
+  for (size_t i = 0; i < object_positions.size(); ++i) {
+    if (flat) {
+      const glm::dvec3 g = gridPoint(object_positions[i]);
+      if (glm::floor(g + 0.5) == glm::dvec3(flat->cell) &&
+          !(length > 0.0 && acrossTest(*flat, g, normal, length).looks_across)) {
+        jacobians[i] = jacobians[0];
+        continue;
+      }
+    }
+    const ThinPartBlend blend =
+        blendThrough(tables, object_positions[i], normal, MapDetail::Jacobian);
+    const PolycellPoint& point = blend.dominant();
+    jacobians[i] = {point.kind, point.face_jacobian};
+    const PolycellPoint& own = blend.own;
+    if (i == 0 && own.kind == PolycellKind::Direct && own.cell_class == CellClass::Flat4b &&
+        !(length > 0.0 &&
+          acrossTest(own, gridPoint(object_positions[0]), normal, length).looks_across))
+      flat = own;
+  }
 }
 
 PolycellPoint mapSurfacePoint(const PolycellTables& tables, const glm::dvec3& object_position,

@@ -121,10 +121,18 @@ PolycellPoint mapPoint(const PolycellTables& tables, const glm::dvec3& object_po
 PolycellPoint mapSurfacePoint(const PolycellTables& tables, const glm::dvec3& object_position,
                               const glm::dvec3& normal = glm::dvec3(0.0));
 
-// mapSurfacePoint's and the face Jacobian (face_jacobian): no face, tile or face coordinates,
-// for the map's derivatives alone (polycube coordinates).
-PolycellPoint mapPointJacobian(const PolycellTables& tables, const glm::dvec3& object_position,
-                               const glm::dvec3& normal = glm::dvec3(0.0));
+// mapPoint's kind and face Jacobian (face_jacobian) alone, exactly, at each of a few points with
+// one normal (a triangle's points, say), for the map's derivatives (polycube coordinates): no
+// face, tile or face coordinates, and a point in the same flat cell as the first, both mapped
+// through it alone (not across a thin part), takes the first's, as a flat cell's projection is
+// orthographic and its Jacobian the same throughout. Throws polytile::Error for spans of
+// different sizes.
+struct PointJacobian {
+  PolycellKind kind = PolycellKind::Unmapped;
+  glm::dmat3x2 face_jacobian{0.0};
+};
+void mapPointJacobians(const PolycellTables& tables, std::span<const glm::dvec3> object_positions,
+                       const glm::dvec3& normal, std::span<PointJacobian> jacobians);
 
 // Per triangle of `mesh`, 1 where polytileTextureBlend may give the cell across a thin part
 // weight (its second pass), 0 where no point inside the triangle can. A triangle is 1 where a

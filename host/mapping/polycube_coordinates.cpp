@@ -499,17 +499,22 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
         const double moved_since = drift[t] + std::max({moved[tri.x], moved[tri.y], moved[tri.z]});
         const bool remap = refinement == 0 || !(moved_since < kRefinementRemapDrift);
         drift[t] = remap ? 0.0 : moved_since;
-        const glm::dvec3 normal =
-            remap ? normals[tri.x] + normals[tri.y] + normals[tri.z] : glm::dvec3(0.0);
+        if (remap) {
+          const glm::dvec3 normal = normals[tri.x] + normals[tri.y] + normals[tri.z];
+          glm::dvec3 points[3];
+          for (int p = 0; p < 3; ++p) {
+            const glm::dvec3& w = kInteriorPoints[p];
+            points[p] = w.x * image[tri.x] + w.y * image[tri.y] + w.z * image[tri.z];
+          }
+          PointJacobian jacobians[3];
+          mapPointJacobians(tables, points, normal, jacobians);
+          for (int p = 0; p < 3; ++p)
+            point_targets[3 * t + p].f = jacobians[p].kind == PolycellKind::Direct
+                                             ? glm::mat3x2(jacobians[p].face_jacobian)
+                                             : glm::mat3x2(0.0f);
+        }
         for (int p = 0; p < 3; ++p) {
           PointTarget& target = point_targets[3 * t + p];
-          if (remap) {
-            const glm::dvec3& w = kInteriorPoints[p];
-            const PolycellPoint point = mapPointJacobian(
-                tables, w.x * image[tri.x] + w.y * image[tri.y] + w.z * image[tri.z], normal);
-            target.f = point.kind == PolycellKind::Direct ? glm::mat3x2(point.face_jacobian)
-                                                          : glm::mat3x2(0.0f);
-          }
           const glm::dmat2 rendered = glm::dmat3x2(target.f) * j;
           // Conformal part q (rotation and scale) of the 2 x 2 rendered Jacobian.
           const double qx = 0.5 * (rendered[0][0] + rendered[1][1]);
@@ -592,9 +597,15 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
       const glm::dmat2x3 j = jacobian(t);
       const glm::dvec3 normal = normals[tri.x] + normals[tri.y] + normals[tri.z];
       double sum = 0.0;
-      for (const glm::dvec3& w : kRepairPoints) {
-        const PolycellPoint point = mapPointJacobian(
-            tables, w.x * image[tri.x] + w.y * image[tri.y] + w.z * image[tri.z], normal);
+      constexpr size_t kPoints = std::size(kRepairPoints);
+      glm::dvec3 points[kPoints];
+      for (size_t p = 0; p < kPoints; ++p) {
+        const glm::dvec3& w = kRepairPoints[p];
+        points[p] = w.x * image[tri.x] + w.y * image[tri.y] + w.z * image[tri.z];
+      }
+      PointJacobian jacobians[kPoints];
+      mapPointJacobians(tables, points, normal, jacobians);
+      for (const PointJacobian& point : jacobians) {
         double cost = kRepairCostCap;
         if (point.kind == PolycellKind::Direct) {
           const glm::dmat2 r = point.face_jacobian * j;
