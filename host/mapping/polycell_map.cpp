@@ -692,20 +692,20 @@ void mapPointJacobians(const PolycellTables& tables, std::span<const glm::dvec3>
                 std::to_string(object_positions.size()) + " points");
   const gpu::PolytileUniforms& u = tables.uniforms;
   const double length = glm::length(normal);
-  auto gridPoint = [&](const glm::dvec3& p) {
-    return (p - glm::dvec3(u.origin)) * double(u.origin.w);
+  // Whether the point at object position p, mapped through `own` (its own cell's mapping),
+  // stays with it: blendThrough then looks at no cell across a thin part.
+  auto staysWith = [&](const PolycellPoint& own, const glm::dvec3& p) {
+    const glm::dvec3 g = (p - glm::dvec3(u.origin)) * double(u.origin.w);
+    return glm::floor(g + 0.5) == glm::dvec3(own.cell) &&
+           !(length > 0.0 && acrossTest(own, g, normal, length).looks_across);
   };
   // The first point's mapping where it is through a flat cell of its own, not across a thin
   // part: a later point in that cell that does not look across either has its Jacobian.
   std::optional<PolycellPoint> flat;
   for (size_t i = 0; i < object_positions.size(); ++i) {
-    if (flat) {
-      const glm::dvec3 g = gridPoint(object_positions[i]);
-      if (glm::floor(g + 0.5) == glm::dvec3(flat->cell) &&
-          !(length > 0.0 && acrossTest(*flat, g, normal, length).looks_across)) {
-        jacobians[i] = jacobians[0];
-        continue;
-      }
+    if (flat && staysWith(*flat, object_positions[i])) {
+      jacobians[i] = jacobians[0];
+      continue;
     }
     const ThinPartBlend blend =
         blendThrough(tables, object_positions[i], normal, MapDetail::Jacobian);
@@ -713,8 +713,7 @@ void mapPointJacobians(const PolycellTables& tables, std::span<const glm::dvec3>
     jacobians[i] = {point.kind, point.face_jacobian};
     const PolycellPoint& own = blend.own;
     if (i == 0 && own.kind == PolycellKind::Direct && own.cell_class == CellClass::Flat4b &&
-        !(length > 0.0 &&
-          acrossTest(own, gridPoint(object_positions[0]), normal, length).looks_across))
+        staysWith(own, object_positions[0]))
       flat = own;
   }
 }
