@@ -494,7 +494,10 @@ TEST_P(SeamsOnMesh, MatchTheSeamlessPrediction) {
   const MeshCase& c = GetParam();
   const Built b = build(test::loadSharedMesh(c.mesh), c.texture, 64, 64, 8);
   EvaluationOptions options;
-  options.samples = 100000;
+  // 4*10^5 samples: at 10^5 the tile edge ratio moves by up to 0.03 from seed to seed (the torus
+  // with water, seeds 1-3: 1.029-1.075 optimized, 1.013-1.031 raw), as much as the margin over
+  // raw allowed below; at 4*10^5 by about 0.01 (1.035-1.049, 1.028-1.043).
+  options.samples = 400000;
   const Evaluation ours = evaluate(b.mesh, b.asset, &b.texture, options);
   options.shader = EvaluationShader::Naive;
   const Evaluation naive = evaluate(b.mesh, b.asset, &b.texture, options);

@@ -236,7 +236,7 @@ TEST(PolycubeCoordinates, FullRepairsNearCollapses) {
   const PolycellTables& tables = subdivided.tables;
   const PolycubeCoordinatesOptions full = coordinatesOptionsFor(Optimization::Full);
   EXPECT_EQ(full.repair_passes, kFullRepairPasses);
-  EXPECT_EQ(coordinatesOptionsFor(Optimization::Relax).repair_passes, 0);
+  EXPECT_EQ(coordinatesOptionsFor(Optimization::Relax).repair_passes, kRelaxRepairPasses);
   PolycubeCoordinatesStats stats;
   const std::vector<glm::vec3> repaired = optimizePolycubeCoordinates(mesh, tables, full, &stats);
   EXPECT_GT(stats.repaired_vertices, 100u);
@@ -261,6 +261,49 @@ TEST(PolycubeCoordinates, FullRepairsNearCollapses) {
   EXPECT_LT(d.anisotropy_mean, before.anisotropy_mean - 0.05);
   EXPECT_LE(d.anisotropy_p95, before.anisotropy_p95 * 1.005);
   expectDistortionGoals(d);
+}
+
+// --optimize relax ends with one pass of the repair, its triangles marked by the refinement
+// sweep's points. On the teapot at 32 (thin spout and handle) it takes the compressed area and
+// the mean down where the sweep leaves near collapses, at a p95 within 1% (measured: mean 1.390
+// -> 1.308, p95 1.738 -> 1.746, compressed 0.12% -> 0.04%); without the sweep the repair marks
+// by mapping the points, and takes them down as far (1.651 -> 1.342, 1.805 -> 1.817, 0.21% ->
+// 0.06%). The same on any thread count.
+TEST(PolycubeCoordinates, RelaxRepairsNearCollapses) {
+  const Scene scene("teapot", 32);
+  const Subdivided subdivided(scene, kRelaxSubdivisionEdge);
+  const Mesh& mesh = subdivided.mesh;
+  const PolycellTables& tables = subdivided.tables;
+  const double cube_size = scene.asset.grid.cube_size;
+  constexpr int kSamples = 200000;
+  for (const int sweeps : {kRelaxRefinementSweeps, 0}) {
+    PolycubeCoordinatesOptions relax = coordinatesOptionsFor(Optimization::Relax);
+    ASSERT_GT(relax.repair_passes, 0);
+    relax.refinement_sweeps = sweeps;
+    PolycubeCoordinatesStats stats;
+    const std::vector<glm::vec3> repaired =
+        optimizePolycubeCoordinates(mesh, tables, relax, &stats);
+    EXPECT_GT(stats.repaired_vertices, 20u);
+    PolycubeCoordinatesOptions one_thread = relax;
+    one_thread.threads = 1;
+    EXPECT_EQ(repaired, optimizePolycubeCoordinates(mesh, tables, one_thread)) << "thread count";
+    PolycubeCoordinatesOptions unrepaired = relax;
+    unrepaired.repair_passes = 0;
+    const Distortion before = measure(
+        mesh, tables, optimizePolycubeCoordinates(mesh, tables, unrepaired), cube_size, kSamples);
+    const Distortion d = measure(mesh, tables, repaired, cube_size, kSamples);
+    std::printf(
+        "teapot 32 relax (%d refinement sweeps), unrepaired -> repaired (%llu vertices moved): "
+        "anisotropy mean %.3f -> %.3f, p95 %.3f -> %.3f; compressed %.4f -> %.4f; over 20 %.5f -> "
+        "%.5f\n",
+        sweeps, static_cast<unsigned long long>(stats.repaired_vertices), before.anisotropy_mean,
+        d.anisotropy_mean, before.anisotropy_p95, d.anisotropy_p95, before.compressed, d.compressed,
+        before.collapsing, d.collapsing);
+    EXPECT_LE(d.compressed, 0.5 * before.compressed);
+    EXPECT_LE(d.collapsing, 0.5 * before.collapsing);
+    EXPECT_LT(d.anisotropy_mean, before.anisotropy_mean - 0.05);
+    EXPECT_LE(d.anisotropy_p95, before.anisotropy_p95 * 1.01);
+  }
 }
 
 // --optimize relax on the mesh it maps (subdivided to kRelaxSubdivisionEdge cubes): its energy

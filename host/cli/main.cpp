@@ -120,7 +120,7 @@ void addBuildOptions(CLI::App& command, BuildCommand& options, bool texture_requ
       ->check(CLI::IsMember({"none", "relax", "full"}));
   command.add_option("--subdivide", options.subdivide,
                      "map the mesh subdivided to edges of at most CUBES cubes (the coordinates, "
-                     "the render and the export use it): auto (0.3 with full, 0.5 with relax), "
+                     "the render and the export use it): auto (0.3 with full, 0.55 with relax), "
                      "off, or CUBES");
   command.add_option("--threads", options.threads, "worker threads (default: all cores)");
   command.add_option("--dump-tiles", options.dump_tiles, "write every tile as a PNG into DIR");

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -40,7 +41,9 @@ PolycubeCoordinatesOptions coordinatesOptionsFor(Optimization optimization,
   options.refinement_sweeps = optimization == Optimization::Full    ? kFullRefinementSweeps
                               : optimization == Optimization::Relax ? kRelaxRefinementSweeps
                                                                     : 0;
-  options.repair_passes = optimization == Optimization::Full ? kFullRepairPasses : 0;
+  options.repair_passes = optimization == Optimization::Full    ? kFullRepairPasses
+                          : optimization == Optimization::Relax ? kRelaxRepairPasses
+                                                                : 0;
   return options;
 }
 
@@ -457,6 +460,14 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
     });
   }
 
+  // Where the rendered map at a point marks its triangle for the repair of near collapses
+  // (below): collapsed, compressed below the goal's bound, or more anisotropic than
+  // kRepairAnisotropy. `squared` and `det` are its Jacobian's squared norm and |determinant|.
+  const double compressed_det = kRepairCompression / (cube_size * cube_size);  // in face_uv
+  auto marksTriangle = [&](double squared, double det) {
+    return !(det > 0.0) || det < compressed_det || anisotropyOf(squared, det) > kRepairAnisotropy;
+  };
+
   // Refinement of the map the renderer applies: a mesh triangle -> its attribute triangle
   // (the chord) -> the cell projection onto the faces. The chord energy above stands in for
   // it well within a face but not where a triangle bends over a polycube edge (most of the
@@ -486,6 +497,8 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   LargeVector<double> drift(refined, 0.0);                                    // per triangle, cubes
   LargeVector<double> moved(options.refinement_sweeps > 0 ? count : 0, 0.0);  // last sweep's
   const double face_low = low / cube_size, face_high = high / cube_size;  // face_uv per unit
+  // The last sweep's points mark the repair's first triangles (see below).
+  LargeVector<uint8_t> suspect(refined > 0 && options.repair_passes > 0 ? triangles : 0, 0);
   const glm::dvec3 kInteriorPoints[3] = {
       {4.0 / 6, 1.0 / 6, 1.0 / 6}, {1.0 / 6, 4.0 / 6, 1.0 / 6}, {1.0 / 6, 1.0 / 6, 4.0 / 6}};
   for (int refinement = 0; refinement < options.refinement_sweeps; ++refinement) {
@@ -513,9 +526,15 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
                                              ? glm::mat3x2(jacobians[p].face_jacobian)
                                              : glm::mat3x2(0.0f);
         }
+        const bool last = refinement + 1 == options.refinement_sweeps;
         for (int p = 0; p < 3; ++p) {
           PointTarget& target = point_targets[3 * t + p];
           const glm::dmat2 rendered = glm::dmat3x2(target.f) * j;
+          if (last && !suspect.empty())
+            suspect[t] |= uint8_t(marksTriangle(
+                rendered[0][0] * rendered[0][0] + rendered[0][1] * rendered[0][1] +
+                    rendered[1][0] * rendered[1][0] + rendered[1][1] * rendered[1][1],
+                std::fabs(rendered[0][0] * rendered[1][1] - rendered[0][1] * rendered[1][0])));
           // Conformal part q (rotation and scale) of the 2 x 2 rendered Jacobian.
           const double qx = 0.5 * (rendered[0][0] + rendered[1][1]);
           const double qy = 0.5 * (rendered[0][1] - rendered[1][0]);
@@ -573,68 +592,46 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   // Repair of near collapses. The refinement holds each point's projection Jacobian F, so it
   // cannot see where a point would leave the part of a cell whose projection runs along the
   // image triangle's plane: there the rendered map collapses to a line (its anisotropy grows as
-  // 1 / distance, an integral that diverges), and the Gauss-Newton steps leave it. Each pass maps
-  // kRepairPoints points of every triangle (but those in one facelet: markedInOneFacelet) and
-  // marks the triangles whose rendered map is at some point more anisotropic than
-  // kRepairAnisotropy or more compressed than the goal's bound (kRepairCompression); each corner
-  // of a marked triangle then tries a few positions (below), mapped through its cell, and takes
-  // the one whose triangles' rendered cost is lowest. Later passes map again only the triangles
-  // around vertices that moved. Measured with full on the cow at 64 (21 points in every
-  // triangle): the points over an anisotropy of 20, 0.10% of the area, carried 0.22 of the mean
-  // of 1.51; repaired, 0.013% of the area and 0.007 of 1.29. Marking from an anisotropy of 5
-  // instead of 10 gains nothing.
+  // 1 / distance, an integral that diverges), and the Gauss-Newton steps leave it. A pass marks
+  // the triangles whose rendered map is at some point more anisotropic than kRepairAnisotropy or
+  // more compressed than the goal's bound (kRepairCompression); each corner of a marked triangle
+  // then tries a few positions (below), mapped through its cell, and takes the one whose
+  // triangles' rendered cost is lowest, or the first that leaves none of them marked. The first
+  // pass marks from the last refinement sweep's points (or, without one, maps kRepairPoints
+  // points of every triangle but those in one facelet: inOneFacelet); later passes map again
+  // only the triangles around vertices that moved. Measured with full on the cow at 64 (21
+  // points in every triangle): the points over an anisotropy of 20, 0.10% of the area, carried
+  // 0.22 of the mean of 1.51; repaired, 0.013% of the area and 0.007 of 1.29. Marking from an
+  // anisotropy of 5 instead of 10 gains nothing. Measured with relax (one pass) on the 12 pairs
+  // of the six shared meshes it left short of a goal at 32 and 64, marking from the sweep's
+  // three points rather than mapping ten: the same mean compressed area to 0.002% (0.151%, from
+  // 0.337% unrepaired), the repair's time on the teapot at 32 16.7 + 11.5 ms (marks + moves)
+  // -> 16.4 ms; moving by colours rather than in the blocks, 11.0 ms, and stopping at the
+  // first position that leaves no triangle marked, 8.8 ms, at the same distortion (every goal
+  // met on the same pairs, mean compressed area 0.141%).
   uint64_t repaired = 0;
   if (options.repair_passes > 0) {
-    const double compressed_det = kRepairCompression / (cube_size * cube_size);  // in face_uv
-    // Rendered cost of triangle t: the area times the mean over its points of the capped
-    // anisotropy, plus, where the point is compressed below the bound, by how far;
-    // *mark whether a point is more anisotropic than kRepairAnisotropy, compressed or unmapped.
-    auto renderedCost = [&](size_t t, bool* mark) {
-      const TriangleFrame& f = frames[t];
-      if (mark) *mark = false;
-      if (!(f.area > 0.0)) return 0.0;
-      const glm::uvec3 tri = mesh.triangles[t];
-      const glm::dmat2x3 j = jacobian(t);
-      const glm::dvec3 normal = normals[tri.x] + normals[tri.y] + normals[tri.z];
-      double sum = 0.0;
-      constexpr size_t kPoints = std::size(kRepairPoints);
-      glm::dvec3 points[kPoints];
-      for (size_t p = 0; p < kPoints; ++p) {
-        const glm::dvec3& w = kRepairPoints[p];
-        points[p] = w.x * image[tri.x] + w.y * image[tri.y] + w.z * image[tri.z];
+    // A point's cost, from the squared norm and the |determinant| of its rendered Jacobian: the
+    // capped anisotropy plus, where it is compressed below the bound, by how far; *mark whether
+    // it is more anisotropic than kRepairAnisotropy or compressed.
+    auto pointCost = [&](double squared, double det, bool* mark) {
+      if (!(det > 0.0)) {
+        if (mark) *mark = true;
+        return kRepairCostCap;
       }
-      PointJacobian jacobians[kPoints];
-      mapPointJacobians(tables, points, normal, jacobians);
-      for (const PointJacobian& point : jacobians) {
-        double cost = kRepairCostCap;
-        if (point.kind == PolycellKind::Direct) {
-          const glm::dmat2 r = point.face_jacobian * j;
-          const double squared =
-              r[0][0] * r[0][0] + r[0][1] * r[0][1] + r[1][0] * r[1][0] + r[1][1] * r[1][1];
-          const double det = std::fabs(r[0][0] * r[1][1] - r[0][1] * r[1][0]);
-          if (det > 0.0) {
-            const double anisotropy = anisotropyOf(squared, det);
-            const double compression = std::max(compressed_det / det - 1.0, 0.0);
-            cost = std::min(anisotropy + kRepairCompressionWeight * compression, kRepairCostCap);
-            if (mark) *mark = *mark || anisotropy > kRepairAnisotropy || compression > 0.0;
-          } else if (mark) {
-            *mark = true;
-          }
-        } else if (mark) {
-          *mark = true;
-        }
-        sum += cost;
-      }
-      return f.area * sum / double(std::size(kRepairPoints));
+      const double anisotropy = anisotropyOf(squared, det);
+      const double compression = std::max(compressed_det / det - 1.0, 0.0);
+      if (mark) *mark = *mark || marksTriangle(squared, det);
+      return std::min(anisotropy + kRepairCompressionWeight * compression, kRepairCostCap);
     };
-    // Whether triangle t is marked, known without mapping a point where its three images lie in
-    // one facelet (one unit square of a face plane) facing the side its normals face: there the
-    // cell projection leaves the images' plane as it is, so the rendered map is the triangle's
-    // own Jacobian in the face's frame. nullopt where that does not hold. Checked against mapping
-    // the points, with full on spot and the teapot at 32 and the cow at 64: the same marks on every
-    // such triangle (57-62% of them), the same coordinates, the repair in 0.5-0.7x its time.
-    auto markedInOneFacelet = [&](size_t t) -> std::optional<bool> {
-      if (!(frames[t].area > 0.0)) return false;
+    // Where triangle t's three images lie in one facelet (one unit square of a face plane)
+    // facing the side its normals face, the cell projection leaves the images' plane as it is,
+    // so the rendered map is the triangle's own Jacobian in the face's frame at every point:
+    // its squared norm and |determinant| (in face_uv), known without mapping a point. nullopt
+    // where that does not hold. Checked against mapping the points, with full on spot and the
+    // teapot at 32 and the cow at 64: the same marks on every such triangle (57-62% of them),
+    // the same coordinates, the repair in 0.5-0.7x its time.
+    auto inOneFacelet = [&](size_t t) -> std::optional<std::pair<double, double>> {
       const glm::uvec3 tri = mesh.triangles[t];
       const int axis = plane_axis[tri.x];
       if (axis < 0 || plane_axis[tri.y] != axis || plane_axis[tri.z] != axis ||
@@ -651,19 +648,57 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
       }
       // Its columns lie in the face plane: the singular values of F J are those of J / cube.
       const glm::dmat2x3 j = jacobian(t) / cube_size;
-      const double squared = glm::dot(j[0], j[0]) + glm::dot(j[1], j[1]);
-      const double det = glm::length(glm::cross(j[0], j[1]));
-      if (!(det > 0.0)) return true;
-      return anisotropyOf(squared, det) > kRepairAnisotropy || det < compressed_det;
+      return std::pair(glm::dot(j[0], j[0]) + glm::dot(j[1], j[1]),
+                       glm::length(glm::cross(j[0], j[1])));
+    };
+    // Rendered cost of triangle t: the area times the mean of its points' costs (a point the
+    // renderer does not map directly costs the cap); *mark whether any point is marked or
+    // unmapped; *worst raised to the most a point costs.
+    auto renderedCost = [&](size_t t, bool* mark, double* worst = nullptr) {
+      const TriangleFrame& f = frames[t];
+      if (mark) *mark = false;
+      if (!(f.area > 0.0)) return 0.0;
+      if (const auto flat = inOneFacelet(t)) {
+        const double cost = pointCost(flat->first, flat->second, mark);
+        if (worst) *worst = std::max(*worst, cost);
+        return f.area * cost;
+      }
+      const glm::uvec3 tri = mesh.triangles[t];
+      const glm::dmat2x3 j = jacobian(t);
+      const glm::dvec3 normal = normals[tri.x] + normals[tri.y] + normals[tri.z];
+      constexpr size_t kPoints = std::size(kRepairPoints);
+      glm::dvec3 points[kPoints];
+      for (size_t p = 0; p < kPoints; ++p) {
+        const glm::dvec3& w = kRepairPoints[p];
+        points[p] = w.x * image[tri.x] + w.y * image[tri.y] + w.z * image[tri.z];
+      }
+      PointJacobian jacobians[kPoints];
+      mapPointJacobians(tables, points, normal, jacobians);
+      double sum = 0.0;
+      for (const PointJacobian& point : jacobians) {
+        if (point.kind != PolycellKind::Direct) {
+          if (mark) *mark = true;
+          sum += kRepairCostCap;
+          if (worst) *worst = kRepairCostCap;
+          continue;
+        }
+        const glm::dmat2 r = point.face_jacobian * j;
+        const double cost =
+            pointCost(r[0][0] * r[0][0] + r[0][1] * r[0][1] + r[1][0] * r[1][0] + r[1][1] * r[1][1],
+                      std::fabs(r[0][0] * r[1][1] - r[0][1] * r[1][0]), mark);
+        sum += cost;
+        if (worst) *worst = std::max(*worst, cost);
+      }
+      return f.area * sum / double(kPoints);
     };
     LargeVector<uint8_t> remap(triangles, 1), marked(triangles, 0), repair(count, 0);
-    LargeVector<uint8_t> moved_vertex(count, 0), ever_moved(count, 0);
+    LargeVector<uint8_t> moved_vertex(count, 0), ever_moved(count, 0), colour(count, 0);
     for (int pass = 0; pass < options.repair_passes; ++pass) {
       team.run(triangles, [&](size_t begin, size_t end) {
         for (size_t t = begin; t < end; ++t) {
           if (!remap[t]) continue;
-          if (const std::optional<bool> known = markedInOneFacelet(t)) {
-            marked[t] = *known;
+          if (pass == 0 && !suspect.empty()) {
+            marked[t] = suspect[t];
             continue;
           }
           bool mark = false;
@@ -676,13 +711,15 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
         if (remap[t] && marked[t])
           for (int c = 0; c < 3; ++c) repair[mesh.triangles[t][c]] = 1;
       std::fill(moved_vertex.begin(), moved_vertex.end(), uint8_t(0));
-      sweepVertices([&](uint32_t v) {
-        if (!repair[v]) return;
+      auto repairVertex = [&](uint32_t v) {
         // The rendered cost of v's triangles, or a partial sum once that reaches `bound`.
-        auto localCost = [&](double bound) {
+        auto localCost = [&](double bound, bool* mark, double* worst = nullptr) {
           double sum = 0.0;
-          for (uint32_t k = first[v]; k < first[v + 1] && sum < bound; ++k)
-            sum += renderedCost(corners[k] / 3, nullptr);
+          for (uint32_t k = first[v]; k < first[v + 1] && sum < bound; ++k) {
+            bool triangle_mark = false;
+            sum += renderedCost(corners[k] / 3, mark ? &triangle_mark : nullptr, worst);
+            if (mark) *mark = *mark || triangle_mark;
+          }
           return sum;
         };
         // The neighbours, each once, in the order of v's corners.
@@ -705,15 +742,27 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
         // neighbours for 3 in 10, the cell projection for 1 in 10.
         const glm::dvec3 start = image[v], start_facelet = facelet[v];
         const int8_t start_axis = plane_axis[v];
-        double best = localCost(std::numeric_limits<double>::infinity());
+        // A position is taken only where no point of v's triangles then costs more than the
+        // most one did before (or kRepairAnisotropy): the points are few, and a move that lowers
+        // their sum can leave a band of a small triangle between them stretched (spot at 32,
+        // relax: a triangle over a polycube corner over an anisotropy of 10 on 65% of its area,
+        // the mean 1.25 -> 1.33 on one seed of 2*10^5 samples). Measured over the shared meshes
+        // at 32 and 64 (medians of seeds 1-3), with relax every goal met on the same 20 pairs,
+        // mean compressed area 0.062% -> 0.066%; with full on the same 24, 0.023% -> 0.027%.
+        double start_worst = 0.0;
+        double best = localCost(std::numeric_limits<double>::infinity(), nullptr, &start_worst);
+        const double worst_bound = std::max(start_worst, kRepairAnisotropy);
         glm::dvec3 best_image = start, best_facelet = start_facelet;
         int8_t best_axis = start_axis;
+        bool settled = false;  // at a position that leaves none of v's triangles marked
         auto tryAt = [&](const glm::dvec3& target) {
-          if (!moveTo(v, target)) return;
-          const double cost = localCost(kRepairGain * best);
-          if (cost < kRepairGain * best)
+          if (settled || !moveTo(v, target)) return;
+          bool mark = false;
+          double worst = 0.0;
+          const double cost = localCost(kRepairGain * best, &mark, &worst);
+          if (cost < kRepairGain * best && worst <= worst_bound)
             best = cost, best_image = image[v], best_facelet = facelet[v],
-            best_axis = plane_axis[v];
+            best_axis = plane_axis[v], settled = !mark;
           image[v] = start, facelet[v] = start_facelet, plane_axis[v] = start_axis;
         };
         tryAt(mean);
@@ -723,7 +772,31 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
         tryAt(glm::dvec3(mesh.positions[v]));
         image[v] = best_image, facelet[v] = best_facelet, plane_axis[v] = best_axis;
         if (best_image != start) moved_vertex[v] = 1, ever_moved[v] = 1;
-      });
+      };
+      // The vertices to repair are few and clustered (the corners of marked triangles), so
+      // rather than in the relaxation's blocks they run by colours: each takes the lowest
+      // colour that none of its neighbours to repair, coloured before it (in index order),
+      // has; as a vertex reads the images of its neighbours alone, one colour's vertices run
+      // in parallel, the colours in turn. The same on any number of threads. A vertex with 64 or
+      // more such neighbours (none in the shared meshes) runs alone, after the colours.
+      constexpr int kRepairColours = 64;
+      std::vector<std::vector<uint32_t>> by_colour(kRepairColours + 1);
+      for (size_t v = 0; v < count; ++v) {
+        if (!repair[v]) continue;
+        uint64_t taken = 0;
+        for (uint32_t k = first[v]; k < first[v + 1]; ++k)
+          for (int c = 0; c < 3; ++c) {
+            const uint32_t u = mesh.triangles[corners[k] / 3][c];
+            if (u < v && repair[u] && colour[u] < kRepairColours) taken |= uint64_t(1) << colour[u];
+          }
+        colour[v] = uint8_t(taken == ~uint64_t(0) ? kRepairColours : std::countr_one(taken));
+        by_colour[colour[v]].push_back(uint32_t(v));
+      }
+      for (int c = 0; c < kRepairColours; ++c)
+        team.run(by_colour[c].size(), [&](size_t begin, size_t end) {
+          for (size_t i = begin; i < end; ++i) repairVertex(by_colour[c][i]);
+        });
+      for (const uint32_t v : by_colour[kRepairColours]) repairVertex(v);
       if (std::find(moved_vertex.begin(), moved_vertex.end(), uint8_t(1)) == moved_vertex.end())
         break;
       for (size_t t = 0; t < triangles; ++t) {

@@ -16,9 +16,10 @@ namespace polytile {
 
 enum class Optimization {
   None,   // raw positions (the thesis's mapping)
-  Relax,  // on the mesh subdivided to half a cube: cell projection of every vertex, then a
-          // bounded number of relaxation sweeps and one on the map the renderer applies
-          // (kRelaxIterations, kRelaxRefinementSweeps)
+  Relax,  // on the mesh subdivided to about half a cube: cell projection of every vertex, then
+          // a bounded number of relaxation sweeps, one on the map the renderer applies and one
+          // pass of the repair of near collapses (kRelaxIterations, kRelaxRefinementSweeps,
+          // kRelaxRepairPasses)
   Full,   // on the mesh subdivided finer: more of both, then the repair of near collapses
           // (kFullRepairPasses; lower distortion, some 10x the time)
 };
@@ -70,17 +71,27 @@ inline constexpr int kFullRefinementSweeps = 8;
 // passes at 12 meet the goals on the same pairs of the hardest 8 with a larger compressed area
 // (teapot at 64: 0.088% against 0.076%).
 inline constexpr int kFullRepairPasses = 3;
-// Optimization::Relax's iterations and refinement sweeps, on the mesh subdivided to half a
-// cube (kRelaxSubdivisionEdge). Measured with relax over the shared meshes at 32 and 64 (medians
-// of seeds 1-3): 10 + 2 meet every goal on 19 pairs, mean p95 1.579, but take the teapot at 32
-// 1.5x its tile synthesis; 5 + 1 meet them on 18 (wingnut at 32 lost: mean 1.38), mean p95
-// 1.614, in 0.91x; 3 + 1 on 17. On edges of a cube, 15 + 0 -> 10 + 2 had lowered the mean p95
-// 2.071 -> 2.013.
+// Optimization::Relax's iterations and refinement sweeps, on the mesh subdivided to about half
+// a cube (kRelaxSubdivisionEdge). Measured without the repair, on edges of half a cube, with
+// relax over the shared meshes at 32 and 64 (medians of seeds 1-3): 10 + 2 meet every goal on
+// 19 pairs, mean p95 1.579, but take the teapot at 32 1.5x its tile synthesis; 5 + 1 meet them
+// on 18 (wingnut at 32 lost: mean 1.38), mean p95 1.614, in 0.91x; 3 + 1 on 17. With the
+// repair, 4 iterations instead of 5 raise the mean of the anisotropy means of the six meshes
+// short of a goal 1.369 -> 1.417. On edges of a cube, 15 + 0 -> 10 + 2 had lowered the mean
+// p95 2.071 -> 2.013.
 inline constexpr int kRelaxIterations = 5;
 inline constexpr int kRelaxRefinementSweeps = 1;
+// Optimization::Relax's passes of the repair of near collapses. Measured with relax over the
+// shared meshes at 32 and 64 (medians of seeds 1-3), on edges of half a cube, against none:
+// every goal met on 20 pairs against 18 (the penguin at 64, wingnut at 32), mean compressed area
+// 0.150% -> 0.063%, mean of the anisotropy means 1.357 -> 1.259, mean p95 1.614 -> 1.616; the
+// teapot at 32 in 1.05x its tile synthesis, so relax maps edges of 0.55 cubes
+// (kRelaxSubdivisionEdge). A second pass lowers the compressed area further (the six meshes
+// then short of a goal: 0.151% -> 0.103%) but meets the goals on no more pairs.
+inline constexpr int kRelaxRepairPasses = 1;
 
-// `options` for an optimization level: Relax's iterations and refinement sweeps, Full's
-// refinement sweeps and repair passes (its iterations as given), none for None.
+// `options` for an optimization level: Relax's iterations, refinement sweeps and repair passes,
+// Full's refinement sweeps and repair passes (its iterations as given), none for None.
 PolycubeCoordinatesOptions coordinatesOptionsFor(Optimization optimization,
                                                  PolycubeCoordinatesOptions options = {});
 

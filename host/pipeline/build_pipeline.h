@@ -27,16 +27,18 @@ struct BuildOptions {
 // Optimization::Full maps the mesh subdivided to edges of at most this many cubes: a linear
 // attribute across a triangle can follow the polycube surface only within about a cube.
 inline constexpr double kFullSubdivisionEdge = 0.3;
-// Optimization::Relax maps the mesh subdivided to edges of at most half a cube: a triangle
-// across a polycube edge then bends over it within the half cube its attribute can follow.
-// Measured with relax over the shared meshes at 32 and 64 (medians of seeds 1-3), against
-// edges of a cube (with the 10 iterations and 2 sweeps that took then): every distortion goal
-// met on 18 pairs against 7, mean p95 2.003 -> 1.614, mean compressed area 0.202% -> 0.150%,
-// mean of the anisotropy means 1.457 -> 1.357 (sphere at 32: 1.33 / 1.94 -> 1.25 / 1.54); the
-// teapot at 32 in 0.91x its tile synthesis (23k vertices), spot at 32 in 0.48x, spot at 64 in
-// 1.38x (48k vertices; a cube's edges took it 0.76x). Edges of 0.7 cubes lose the sphere and
-// the fish again (p95 1.91, 1.81 at 64).
-inline constexpr double kRelaxSubdivisionEdge = 0.5;
+// Optimization::Relax maps the mesh subdivided to edges of at most 0.55 cubes: a triangle
+// across a polycube edge then bends over it within the half cube or so its attribute can
+// follow. Measured with relax over the shared meshes at 32 and 64 (medians of seeds 1-3):
+// edges of half a cube against a cube's (with the 10 iterations and 2 sweeps that took then,
+// no repair) met every distortion goal on 18 pairs against 7, mean p95 2.003 -> 1.614, mean
+// compressed area 0.202% -> 0.150%, mean of the anisotropy means 1.457 -> 1.357 (sphere at
+// 32: 1.33 / 1.94 -> 1.25 / 1.54). With the repair pass (kRelaxRepairPasses), edges of 0.5 /
+// 0.55 / 0.6 cubes meet them on 20 pairs each, mean p95 1.616 / 1.635 / 1.665, mean compressed
+// area 0.063% / 0.062% / 0.072%, and take the teapot at 32 1.09x / 0.97x / 0.82x its tile
+// synthesis (23k / 20k / 17k vertices). Edges of 0.7 cubes lose the sphere and the fish
+// (p95 1.91, 1.81 at 64).
+inline constexpr double kRelaxSubdivisionEdge = 0.55;
 // The subdivision edge (cubes, 0 = none) that `options` build with.
 double subdivisionEdgeFor(const BuildOptions& options);
 
