@@ -222,6 +222,46 @@ TEST_P(PolycubeCoordinates, FullRefinementLowersTheRenderedDistortion) {
   if (name == "spot") expectDistortionGoals(d);
 }
 
+// The coordinates `options` give, and those without the repair, measured at 2*10^5 samples; the
+// repair's result checked to be the same on one thread.
+struct RepairEffect {
+  Distortion before, after;
+  unsigned long long moved = 0;  // vertices the repair moved
+};
+RepairEffect repairEffect(const Mesh& mesh, const PolycellTables& tables,
+                          const PolycubeCoordinatesOptions& options, double cube_size) {
+  constexpr int kSamples = 200000;
+  PolycubeCoordinatesStats stats;
+  const std::vector<glm::vec3> repaired =
+      optimizePolycubeCoordinates(mesh, tables, options, &stats);
+  PolycubeCoordinatesOptions one_thread = options;
+  one_thread.threads = 1;
+  EXPECT_EQ(repaired, optimizePolycubeCoordinates(mesh, tables, one_thread)) << "thread count";
+  PolycubeCoordinatesOptions unrepaired = options;
+  unrepaired.repair_passes = 0;
+  RepairEffect effect;
+  effect.before = measure(mesh, tables, optimizePolycubeCoordinates(mesh, tables, unrepaired),
+                          cube_size, kSamples);
+  effect.after = measure(mesh, tables, repaired, cube_size, kSamples);
+  effect.moved = stats.repaired_vertices;
+  std::printf(
+      "  unrepaired -> repaired (%llu vertices moved): anisotropy mean %.3f -> %.3f, p95 %.3f -> "
+      "%.3f; compressed %.4f -> %.4f; over 20 %.5f -> %.5f\n",
+      effect.moved, effect.before.anisotropy_mean, effect.after.anisotropy_mean,
+      effect.before.anisotropy_p95, effect.after.anisotropy_p95, effect.before.compressed,
+      effect.after.compressed, effect.before.collapsing, effect.after.collapsing);
+  return effect;
+}
+
+// The repair's gains: the collapsing (anisotropy over 20) and compressed areas halved, the mean
+// lower by more than 0.05, at a p95 at most `p95_ratio` times the unrepaired one.
+void expectRepairGains(const RepairEffect& effect, double p95_ratio) {
+  EXPECT_LE(effect.after.collapsing, 0.5 * effect.before.collapsing);
+  EXPECT_LE(effect.after.compressed, 0.5 * effect.before.compressed);
+  EXPECT_LT(effect.after.anisotropy_mean, effect.before.anisotropy_mean - 0.05);
+  EXPECT_LE(effect.after.anisotropy_p95, effect.before.anisotropy_p95 * p95_ratio);
+}
+
 // --optimize full ends with passes of the repair of near collapses: where a triangle's rendered
 // map nearly collapses to a line at some point inside it (the projection there runs along the
 // image triangle's plane) or squeezes its area under the compressed bound, its corners try a
@@ -232,77 +272,35 @@ TEST_P(PolycubeCoordinates, FullRefinementLowersTheRenderedDistortion) {
 TEST(PolycubeCoordinates, FullRepairsNearCollapses) {
   const Scene scene("cow", 64);
   const Subdivided subdivided(scene, kFullSubdivisionEdge);
-  const Mesh& mesh = subdivided.mesh;
-  const PolycellTables& tables = subdivided.tables;
   const PolycubeCoordinatesOptions full = coordinatesOptionsFor(Optimization::Full);
   EXPECT_EQ(full.repair_passes, kFullRepairPasses);
-  EXPECT_EQ(coordinatesOptionsFor(Optimization::Relax).repair_passes, kRelaxRepairPasses);
-  PolycubeCoordinatesStats stats;
-  const std::vector<glm::vec3> repaired = optimizePolycubeCoordinates(mesh, tables, full, &stats);
-  EXPECT_GT(stats.repaired_vertices, 100u);
-  PolycubeCoordinatesOptions one_thread = full;
-  one_thread.threads = 1;
-  EXPECT_EQ(repaired, optimizePolycubeCoordinates(mesh, tables, one_thread)) << "thread count";
-  PolycubeCoordinatesOptions unrepaired = full;
-  unrepaired.repair_passes = 0;
-  constexpr int kSamples = 200000;
-  const Distortion before =
-      measure(mesh, tables, optimizePolycubeCoordinates(mesh, tables, unrepaired),
-              scene.asset.grid.cube_size, kSamples);
-  const Distortion d = measure(mesh, tables, repaired, scene.asset.grid.cube_size, kSamples);
-  std::printf(
-      "cow 64 full, unrepaired -> repaired (%llu vertices moved): anisotropy mean %.3f -> %.3f, "
-      "p95 %.3f -> %.3f; compressed %.4f -> %.4f; over 20 %.5f -> %.5f\n",
-      static_cast<unsigned long long>(stats.repaired_vertices), before.anisotropy_mean,
-      d.anisotropy_mean, before.anisotropy_p95, d.anisotropy_p95, before.compressed, d.compressed,
-      before.collapsing, d.collapsing);
-  EXPECT_LE(d.collapsing, 0.5 * before.collapsing);
-  EXPECT_LE(d.compressed, 0.5 * before.compressed);
-  EXPECT_LT(d.anisotropy_mean, before.anisotropy_mean - 0.05);
-  EXPECT_LE(d.anisotropy_p95, before.anisotropy_p95 * 1.005);
-  expectDistortionGoals(d);
+  std::printf("cow 64 full:\n");
+  const RepairEffect effect =
+      repairEffect(subdivided.mesh, subdivided.tables, full, scene.asset.grid.cube_size);
+  EXPECT_GT(effect.moved, 100u);
+  expectRepairGains(effect, 1.005);
+  expectDistortionGoals(effect.after);
 }
 
 // --optimize relax ends with one pass of the repair, its triangles marked by the refinement
 // sweep's points. On the teapot at 32 (thin spout and handle) it takes the compressed area and
 // the mean down where the sweep leaves near collapses, at a p95 within 1% (measured: mean 1.390
-// -> 1.308, p95 1.738 -> 1.746, compressed 0.12% -> 0.04%); without the sweep the repair marks
-// by mapping the points, and takes them down as far (1.651 -> 1.342, 1.805 -> 1.817, 0.21% ->
-// 0.06%). The same on any thread count.
+// -> 1.312, p95 1.738 -> 1.745, compressed 0.12% -> 0.05%); without the sweep the repair marks
+// by mapping the points, and takes them down as far (1.651 -> 1.340, 1.805 -> 1.820, 0.21% ->
+// 0.08%). The same on any thread count.
 TEST(PolycubeCoordinates, RelaxRepairsNearCollapses) {
   const Scene scene("teapot", 32);
   const Subdivided subdivided(scene, kRelaxSubdivisionEdge);
-  const Mesh& mesh = subdivided.mesh;
-  const PolycellTables& tables = subdivided.tables;
-  const double cube_size = scene.asset.grid.cube_size;
-  constexpr int kSamples = 200000;
+  EXPECT_EQ(coordinatesOptionsFor(Optimization::Relax).repair_passes, kRelaxRepairPasses);
   for (const int sweeps : {kRelaxRefinementSweeps, 0}) {
     PolycubeCoordinatesOptions relax = coordinatesOptionsFor(Optimization::Relax);
     ASSERT_GT(relax.repair_passes, 0);
     relax.refinement_sweeps = sweeps;
-    PolycubeCoordinatesStats stats;
-    const std::vector<glm::vec3> repaired =
-        optimizePolycubeCoordinates(mesh, tables, relax, &stats);
-    EXPECT_GT(stats.repaired_vertices, 20u);
-    PolycubeCoordinatesOptions one_thread = relax;
-    one_thread.threads = 1;
-    EXPECT_EQ(repaired, optimizePolycubeCoordinates(mesh, tables, one_thread)) << "thread count";
-    PolycubeCoordinatesOptions unrepaired = relax;
-    unrepaired.repair_passes = 0;
-    const Distortion before = measure(
-        mesh, tables, optimizePolycubeCoordinates(mesh, tables, unrepaired), cube_size, kSamples);
-    const Distortion d = measure(mesh, tables, repaired, cube_size, kSamples);
-    std::printf(
-        "teapot 32 relax (%d refinement sweeps), unrepaired -> repaired (%llu vertices moved): "
-        "anisotropy mean %.3f -> %.3f, p95 %.3f -> %.3f; compressed %.4f -> %.4f; over 20 %.5f -> "
-        "%.5f\n",
-        sweeps, static_cast<unsigned long long>(stats.repaired_vertices), before.anisotropy_mean,
-        d.anisotropy_mean, before.anisotropy_p95, d.anisotropy_p95, before.compressed, d.compressed,
-        before.collapsing, d.collapsing);
-    EXPECT_LE(d.compressed, 0.5 * before.compressed);
-    EXPECT_LE(d.collapsing, 0.5 * before.collapsing);
-    EXPECT_LT(d.anisotropy_mean, before.anisotropy_mean - 0.05);
-    EXPECT_LE(d.anisotropy_p95, before.anisotropy_p95 * 1.01);
+    std::printf("teapot 32 relax, %d refinement sweeps:\n", sweeps);
+    const RepairEffect effect =
+        repairEffect(subdivided.mesh, subdivided.tables, relax, scene.asset.grid.cube_size);
+    EXPECT_GT(effect.moved, 20u);
+    expectRepairGains(effect, 1.01);
   }
 }
 
