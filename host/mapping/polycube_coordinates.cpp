@@ -10,6 +10,7 @@
 #include <optional>
 #include <string>
 #include <tuple>
+#include <utility>
 
 #include "core/error.h"
 #include "core/huge_page_allocator.h"
@@ -82,6 +83,12 @@ constexpr size_t kRepairRing = 32;  // neighbours a vertex tries (the first; val
 double anisotropyOf(double squared_norm, double det) {
   const double sum_of_ratios = squared_norm / det;
   return 0.5 * (sum_of_ratios + std::sqrt(std::max(sum_of_ratios * sum_of_ratios - 4.0, 0.0)));
+}
+
+// The squared Frobenius norm and the |determinant| of a 2 x 2 map: anisotropyOf's arguments.
+std::pair<double, double> normAndDeterminant(const glm::dmat2& r) {
+  return {r[0][0] * r[0][0] + r[0][1] * r[0][1] + r[1][0] * r[1][0] + r[1][1] * r[1][1],
+          std::fabs(r[0][0] * r[1][1] - r[0][1] * r[1][0])};
 }
 
 // A mesh triangle in an orthonormal frame of its own plane: its area and the gradients of its
@@ -530,11 +537,10 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
         for (int p = 0; p < 3; ++p) {
           PointTarget& target = point_targets[3 * t + p];
           const glm::dmat2 rendered = glm::dmat3x2(target.f) * j;
-          if (last && !suspect.empty())
-            suspect[t] |= uint8_t(marksTriangle(
-                rendered[0][0] * rendered[0][0] + rendered[0][1] * rendered[0][1] +
-                    rendered[1][0] * rendered[1][0] + rendered[1][1] * rendered[1][1],
-                std::fabs(rendered[0][0] * rendered[1][1] - rendered[0][1] * rendered[1][0])));
+          if (last && !suspect.empty()) {
+            const auto [squared, det] = normAndDeterminant(rendered);
+            suspect[t] |= uint8_t(marksTriangle(squared, det));
+          }
           // Conformal part q (rotation and scale) of the 2 x 2 rendered Jacobian.
           const double qx = 0.5 * (rendered[0][0] + rendered[1][1]);
           const double qy = 0.5 * (rendered[0][1] - rendered[1][0]);
@@ -549,8 +555,7 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
           // area to theirs: measured with full over the shared meshes at 32 and 64, mean compressed
           // area 0.093% -> 0.088% (bunny at 32, 10^6 samples: 0.023% -> 0.016%; the relaxation
           // alone 0.013%), p95 the same to 0.002.
-          const double det = std::max(
-              std::fabs(rendered[0][0] * rendered[1][1] - rendered[0][1] * rendered[1][0]), 1e-300);
+          const double det = std::max(normAndDeterminant(rendered).second, 1e-300);
           const double emphasis =
               std::clamp(std::max(q * q, face_low * face_low) / det, 1.0, kRefinementEmphasisCap);
           target.weight = float(emphasis * f.area / 3.0);
@@ -676,16 +681,11 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
       mapPointJacobians(tables, points, normal, jacobians);
       double sum = 0.0;
       for (const PointJacobian& point : jacobians) {
-        if (point.kind != PolycellKind::Direct) {
-          if (mark) *mark = true;
-          sum += kRepairCostCap;
-          if (worst) *worst = kRepairCostCap;
-          continue;
-        }
-        const glm::dmat2 r = point.face_jacobian * j;
-        const double cost =
-            pointCost(r[0][0] * r[0][0] + r[0][1] * r[0][1] + r[1][0] * r[1][0] + r[1][1] * r[1][1],
-                      std::fabs(r[0][0] * r[1][1] - r[0][1] * r[1][0]), mark);
+        // A point not mapped directly costs as a collapsed one.
+        const auto [squared, det] = point.kind == PolycellKind::Direct
+                                        ? normAndDeterminant(point.face_jacobian * j)
+                                        : std::pair(0.0, 0.0);
+        const double cost = pointCost(squared, det, mark);
         sum += cost;
         if (worst) *worst = std::max(*worst, cost);
       }
