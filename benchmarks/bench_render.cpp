@@ -7,8 +7,9 @@
 // shading of every covered pixel: the pass's GPU time plus the compute submission's host time,
 // since lavapipe's timestamps do not cover compute work; the timestamps' own figure is reported
 // beside it), against forward plain and triplanar and, like for like, against the baselines' own
-// deferred path (the same G-buffer pass, shaded in turn by each, + a compute shade with their
-// lookup, Renderer::shadeGBuffer; ratios frame by frame); the summary lines give the ratios.
+// deferred path (the same G-buffer pass, each shade right after one of its own, + a compute
+// shade with their lookup, Renderer::shadeGBuffer; ratios frame by frame); the summary lines
+// give the ratios.
 #include <algorithm>
 #include <cstdio>
 #include <string>
@@ -79,12 +80,16 @@ double medianRatio(const std::vector<double>& a, const std::vector<double>& b) {
   return median(ratios);
 }
 
-// The deferred paths' times per frame: one G-buffer pass (GPU timestamps) shaded in turn by the
-// baselines' compute shade (Renderer::shadeGBuffer: plain, triplanar) and polytile's
-// (GpuPolycellMapper::shade), each shade's submission host time (submit to fence: lavapipe's
-// timestamps do not cover compute work) added to the pass's: every path pays the same G-buffer
-// pass, so each frame compares the shades like for like on the same machine moment, as the
-// forward frames do. kDeferredFrames frames after one warm-up.
+// The deferred paths' times per frame: each path (the baselines' compute shade,
+// Renderer::shadeGBuffer: plain, triplanar; polytile's, GpuPolycellMapper::shade) right after
+// a G-buffer pass of its own, as a deferred frame runs: on a CPU device the pass (and its read
+// back) evicts the caches, and a shade run later in the frame, after another's, finds more of
+// its tables and textures there (measured on spot: polytile's shade 3.05 ms right after the
+// pass, 2.39 ms after two other shades; triplanar's 2.80 and 2.13). A path's frame is its pass's
+// GPU time plus its shade's submission host time (submit to fence: lavapipe's timestamps do
+// not cover compute work). The paths take turns in an order rotated frame by frame, and their
+// ratios are taken frame by frame (neighbouring moments of the machine), as the forward
+// frames' are. kDeferredFrames frames after one warm-up.
 constexpr int kDeferredFrames = 10;
 struct DeferredFrames {
   std::vector<double> plain, triplanar, polytile;       // frame times, milliseconds
@@ -94,31 +99,41 @@ DeferredFrames interleavedDeferredMs(Renderer& renderer, GpuPolycellMapper& mapp
   RenderOptions options = forwardOptions(ShadingMode::Plain, mipmaps, 1);
   DeferredFrames frames;
   for (int frame = 0; frame <= kDeferredFrames; ++frame) {
-    const GBuffer gbuffer = renderer.renderGBuffer(options);
-    options.mode = ShadingMode::Plain;
-    renderer.shadeGBuffer(gbuffer, options);
-    const double plain_shade = renderer.lastShadeSubmitMs();
-    options.mode = ShadingMode::Triplanar;
-    renderer.shadeGBuffer(gbuffer, options);
-    const double triplanar_shade = renderer.lastShadeSubmitMs();
-    GpuPolycellMapper::ShadeInput input;
-    input.positions = gbuffer.position;
-    input.ddx = gbuffer.ddx;
-    input.ddy = gbuffer.ddy;
-    input.normals = gbuffer.normal;
-    input.cases = gbuffer.cases;
-    input.lit = false;
-    input.mip0 = !mipmaps;
-    mapper.shade(input);
-    if (gbuffer.gpu_ms <= 0 || mapper.lastShadeGpuMs() <= 0)
-      throw Error("the device's queue has no timestamps; GPU frame times cannot be measured");
+    double plain = 0, triplanar = 0, polytile = 0;
+    for (int turn = 0; turn < 3; ++turn) {
+      const int path = (frame + turn) % 3;  // 0 plain, 1 triplanar, 2 polytile
+      options.mode = ShadingMode::Plain;
+      const GBuffer gbuffer = renderer.renderGBuffer(options);
+      if (gbuffer.gpu_ms <= 0)
+        throw Error("the device's queue has no timestamps; GPU frame times cannot be measured");
+      if (path < 2) {
+        options.mode = path == 0 ? ShadingMode::Plain : ShadingMode::Triplanar;
+        renderer.shadeGBuffer(gbuffer, options);
+        (path == 0 ? plain : triplanar) = gbuffer.gpu_ms + renderer.lastShadeSubmitMs();
+        continue;
+      }
+      GpuPolycellMapper::ShadeInput input;
+      input.positions = gbuffer.position;
+      input.ddx = gbuffer.ddx;
+      input.ddy = gbuffer.ddy;
+      input.normals = gbuffer.normal;
+      input.cases = gbuffer.cases;
+      input.lit = false;
+      input.mip0 = !mipmaps;
+      mapper.shade(input);
+      if (mapper.lastShadeGpuMs() <= 0)
+        throw Error("the device's queue has no timestamps; GPU frame times cannot be measured");
+      polytile = gbuffer.gpu_ms + mapper.lastShadeSubmitMs();
+      if (frame > 0) {
+        frames.gbuffer.push_back(gbuffer.gpu_ms);
+        frames.shade.push_back(mapper.lastShadeSubmitMs());
+        frames.shade_timestamp.push_back(mapper.lastShadeGpuMs());
+      }
+    }
     if (frame == 0) continue;
-    frames.plain.push_back(gbuffer.gpu_ms + plain_shade);
-    frames.triplanar.push_back(gbuffer.gpu_ms + triplanar_shade);
-    frames.polytile.push_back(gbuffer.gpu_ms + mapper.lastShadeSubmitMs());
-    frames.gbuffer.push_back(gbuffer.gpu_ms);
-    frames.shade.push_back(mapper.lastShadeSubmitMs());
-    frames.shade_timestamp.push_back(mapper.lastShadeGpuMs());
+    frames.plain.push_back(plain);
+    frames.triplanar.push_back(triplanar);
+    frames.polytile.push_back(polytile);
   }
   return frames;
 }

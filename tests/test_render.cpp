@@ -495,6 +495,28 @@ TEST_F(Render, GBufferDerivativesMatchFiniteDifferences) {
   EXPECT_LT(errors[errors.size() / 2], 0.02);
 }
 
+// The deferred shade keeps its buffers from call to call (ShadeBuffers), growing them for a
+// larger view: shading a view, a smaller one and the first again gives each the colours it
+// gets first, bit for bit, and a new renderer's.
+TEST_F(Render, DeferredShadeReusesItsBuffersAcrossViews) {
+  Renderer& renderer = bunnyRenderer();
+  RenderOptions large = smallOptions(ShadingMode::Triplanar, true);
+  RenderOptions small = large;
+  small.width = kWidth / 2;
+  small.height = kHeight / 2;
+  const GBuffer large_gbuffer = renderer.renderGBuffer(large);
+  const GBuffer small_gbuffer = renderer.renderGBuffer(small);
+  const std::vector<glm::vec4> small_first = renderer.shadeGBuffer(small_gbuffer, small);
+  const std::vector<glm::vec4> large_first = renderer.shadeGBuffer(large_gbuffer, large);
+  EXPECT_EQ(renderer.shadeGBuffer(small_gbuffer, small), small_first);
+  EXPECT_EQ(renderer.shadeGBuffer(large_gbuffer, large), large_first);
+  Renderer fresh(test::sharedContext(), bunny(), stoneTexture());
+  EXPECT_EQ(fresh.shadeGBuffer(large_gbuffer, large), large_first);
+  size_t covered = 0;
+  for (const glm::vec4& colour : small_first) covered += colour.a == 1.0f;
+  EXPECT_GT(covered, size_t(small.width * small.height / 10));
+}
+
 // The baselines' deferred path (the like-for-like comparison of the polytile deferred path's
 // cost): the G-buffer shaded in compute gives the forward image, lit and unlit, trilinear
 // and level 0 (measured: mean 0.04-0.07 of 255, no byte off by more than 4). The forward

@@ -83,6 +83,7 @@ struct GpuPolycellMapper::Impl {
   // built on first use: pipeline c + kTriangleCaseCount * lit.
   gpu::PointPass map_pass;
   std::unique_ptr<gpu::PointPass> shade_pass;
+  ShadeBuffers shade_buffers;  // its, kept between calls
   VkDescriptorSetLayout polycell_layout;
   bool every_brick;
   double shade_gpu_ms = 0.0;     // of the last shade()
@@ -176,7 +177,8 @@ std::vector<glm::vec4> GpuPolycellMapper::shade(const ShadeInput& input) {
   const ShadeConstants constants{input.mip0 ? 1u : 0u, 0u, glm::vec4(input.camera_position, 1.0f),
                                  glm::vec4(input.light_direction, 0.0f)};
   return shadeCoveredPixels(context, input.positions, input.ddx, input.ddy, input.normals,
-                            input.cases, kMapBatch, [&](const ShadeSubmission& batch) {
+                            input.cases, kMapBatch, impl_->shade_buffers,
+                            [&](const ShadeSubmission& batch) {
                               // Each case's pixels with its pipeline, in one submission.
                               std::vector<gpu::PointPass::Range> ranges;
                               const uint32_t lit_pipelines =

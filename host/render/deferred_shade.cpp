@@ -14,7 +14,7 @@ std::vector<glm::vec4> shadeCoveredPixels(
     const gpu::Context& context, std::span<const glm::vec4> positions,
     std::span<const glm::vec4> ddx, std::span<const glm::vec4> ddy,
     std::span<const glm::vec4> normals, std::span<const TriangleCase> cases, size_t max_pixels,
-    const std::function<void(const ShadeSubmission&)>& submit) {
+    ShadeBuffers& buffers, const std::function<void(const ShadeSubmission&)>& submit) {
   if (!cases.empty() && cases.size() != positions.size())
     throw Error("shadeCoveredPixels: " + std::to_string(cases.size()) + " triangle cases for " +
                 std::to_string(positions.size()) + " pixels");
@@ -36,24 +36,30 @@ std::vector<glm::vec4> shadeCoveredPixels(
   const size_t per_submission =
       std::max<size_t>(1, std::min<size_t>(max_pixels, context.limits().maxTexelBufferElements /
                                                            gpu::kShadeTexelsPerPixel));
+  const size_t largest = std::min(per_submission, covered.size());
+  if (largest > buffers.pixels) {
+    // Released before the new ones are made: at most one set is held at a time.
+    buffers = ShadeBuffers{};
+    const VkDeviceSize input_bytes =
+        VkDeviceSize(largest) * gpu::kShadeTexelsPerPixel * sizeof(glm::vec4);
+    buffers.input = gpu::Buffer(context, input_bytes, gpu::MemoryDomain::Upload,
+                                VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
+    buffers.input_view = gpu::texelBufferView(context.device(), buffers.input.get(),
+                                              VK_FORMAT_R32G32B32A32_SFLOAT, input_bytes);
+    buffers.colours = gpu::Buffer(context, VkDeviceSize(largest) * sizeof(glm::vec4),
+                                  gpu::MemoryDomain::Readback);
+    buffers.pixels = largest;
+  }
   for (size_t start = 0; start < covered.size(); start += per_submission) {
     const uint32_t count = uint32_t(std::min(per_submission, covered.size() - start));
-    const VkDeviceSize input_bytes =
-        VkDeviceSize(count) * gpu::kShadeTexelsPerPixel * sizeof(glm::vec4);
-    const gpu::Buffer input(context, input_bytes, gpu::MemoryDomain::Upload,
-                            VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
     gpu::packShadeInput(positions.data(), ddx.data(), ddy.data(), normals.data(),
                         covered.data() + start, count,
-                        reinterpret_cast<glm::vec4*>(input.mapped()));
-    const gpu::UniqueBufferView view = gpu::texelBufferView(
-        context.device(), input.get(), VK_FORMAT_R32G32B32A32_SFLOAT, input_bytes);
-    const gpu::Buffer out(context, VkDeviceSize(count) * sizeof(glm::vec4),
-                          gpu::MemoryDomain::Readback);
-    ShadeSubmission submission{view.get(), out.get(), count, {}};
+                        reinterpret_cast<glm::vec4*>(buffers.input.mapped()));
+    ShadeSubmission submission{buffers.input_view.get(), buffers.colours.get(), count, {}};
     for (size_t c = 0; c <= size_t(kTriangleCaseCount); ++c)
       submission.case_begin[c] = uint32_t(std::clamp(case_begin[c], start, start + count) - start);
     submit(submission);
-    const auto* shaded = reinterpret_cast<const glm::vec4*>(out.mapped());
+    const auto* shaded = reinterpret_cast<const glm::vec4*>(buffers.colours.mapped());
     for (uint32_t k = 0; k < count; ++k) colours[covered[start + k]] = shaded[k];
   }
   return colours;

@@ -250,6 +250,7 @@ struct Renderer::Impl {
   // mode (plain, triplanar) and lighting (unlit, lit) with the renderer's set as set 0, built on
   // first use.
   std::unique_ptr<gpu::PointPass> shade_passes[2][2];
+  ShadeBuffers shade_buffers;  // theirs, kept between calls
   double shade_submit_ms = 0.0;
 
   Impl(gpu::Context& context_in, const Mesh& mesh, const Image& texture_image);
@@ -1019,7 +1020,8 @@ std::vector<glm::vec4> Renderer::shadeGBuffer(const GBuffer& gbuffer,
   const VkDescriptorSet render_set = options.mipmaps ? impl_->mip_set : impl_->level0_set;
   impl_->shade_submit_ms = 0.0;
   return shadeCoveredPixels(context, gbuffer.position, gbuffer.ddx, gbuffer.ddy, gbuffer.normal, {},
-                            kShadeBatch, [&](const ShadeSubmission& submission) {
+                            kShadeBatch, impl_->shade_buffers,
+                            [&](const ShadeSubmission& submission) {
                               impl_->shade_submit_ms +=
                                   pass.run(render_set, submission.input,
                                            std::span(&submission.colours, 1), submission.count)
