@@ -112,12 +112,7 @@ DeferredFrames interleavedDeferredMs(Renderer& renderer, GpuPolycellMapper& mapp
         (path == 0 ? plain : triplanar) = gbuffer.gpu_ms + renderer.lastShadeSubmitMs();
         continue;
       }
-      GpuPolycellMapper::ShadeInput input;
-      input.positions = gbuffer.position;
-      input.ddx = gbuffer.ddx;
-      input.ddy = gbuffer.ddy;
-      input.normals = gbuffer.normal;
-      input.cases = gbuffer.cases;
+      GpuPolycellMapper::ShadeInput input = GpuPolycellMapper::shadeInputOf(gbuffer);
       input.lit = false;
       input.mip0 = !mipmaps;
       mapper.shade(input);

@@ -5,6 +5,7 @@
 
 #include "core/error.h"
 #include "render/deferred_shade.h"
+#include "render/render.h"
 #include "render_layout.h"
 #include "runtime/device_upload.h"
 #include "vk/buffer.h"
@@ -166,6 +167,16 @@ std::vector<GpuPolycellPoint> GpuPolycellMapper::map(std::span<const glm::vec3> 
 
 double GpuPolycellMapper::lastShadeGpuMs() const { return impl_->shade_gpu_ms; }
 double GpuPolycellMapper::lastShadeSubmitMs() const { return impl_->shade_submit_ms; }
+
+GpuPolycellMapper::ShadeInput GpuPolycellMapper::shadeInputOf(const GBuffer& gbuffer) {
+  ShadeInput input;
+  input.positions = gbuffer.position;
+  input.ddx = gbuffer.ddx;
+  input.ddy = gbuffer.ddy;
+  input.normals = gbuffer.normal;
+  input.cases = gbuffer.cases;
+  return input;
+}
 
 std::vector<glm::vec4> GpuPolycellMapper::shade(const ShadeInput& input) {
   gpu::Context& context = impl_->context;

@@ -16,6 +16,8 @@
 
 namespace polytile {
 
+struct GBuffer;  // render/render.h
+
 namespace gpu {
 class Context;
 }
@@ -83,6 +85,9 @@ class GpuPolycellMapper {
     bool mip0 = false;                                                   // level 0 only
     glm::vec3 camera_position{0.0f}, light_direction{0.0f, 1.0f, 0.0f};  // object space
   };
+  // A G-buffer's planes as a shade's input (lit, trilinear, the camera and light as
+  // ShadeInput's defaults: set them after).
+  static ShadeInput shadeInputOf(const GBuffer& gbuffer);
   // Linear RGB, alpha 1 on covered pixels.
   std::vector<glm::vec4> shade(const ShadeInput& input);
   // GPU time of the last shade()'s dispatches, milliseconds (0 without timestamps).

@@ -57,12 +57,7 @@ ShadingMode shadingModeOf(RenderShader shader) {
 Image renderDeferred(Renderer& renderer, GpuPolycellMapper& mapper, const Mesh& mesh, const RenderOptions& options) {
   const GBuffer gbuffer = renderer.renderGBuffer(options);
   const RenderView view = makeRenderView(options.frame_bounds ? *options.frame_bounds : meshBounds(mesh), options);
-  GpuPolycellMapper::ShadeInput input;
-  input.positions = gbuffer.position;
-  input.ddx = gbuffer.ddx;
-  input.ddy = gbuffer.ddy;
-  input.normals = gbuffer.normal;
-  input.cases = gbuffer.cases;
+  GpuPolycellMapper::ShadeInput input = GpuPolycellMapper::shadeInputOf(gbuffer);
   input.lit = options.lit;
   input.mip0 = !options.mipmaps;
   input.camera_position = glm::vec3(view.eye);
