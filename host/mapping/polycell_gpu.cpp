@@ -84,7 +84,7 @@ struct GpuPolycellMapper::Impl {
   // built on first use: pipeline c + kTriangleCaseCount * lit.
   gpu::PointPass map_pass;
   std::unique_ptr<gpu::PointPass> shade_pass;
-  ShadeBuffers shade_buffers;  // its, kept between calls
+  ShadeBuffers shade_buffers;  // the shade's, kept between calls
   VkDescriptorSetLayout polycell_layout;
   bool every_brick;
   double shade_gpu_ms = 0.0;     // of the last shade()

@@ -250,7 +250,7 @@ struct Renderer::Impl {
   // mode (plain, triplanar) and lighting (unlit, lit) with the renderer's set as set 0, built on
   // first use.
   std::unique_ptr<gpu::PointPass> shade_passes[2][2];
-  ShadeBuffers shade_buffers;  // theirs, kept between calls
+  ShadeBuffers shade_buffers;  // the shades', kept between calls
   double shade_submit_ms = 0.0;
 
   Impl(gpu::Context& context_in, const Mesh& mesh, const Image& texture_image);
