@@ -509,6 +509,7 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   const glm::dvec3 kInteriorPoints[3] = {
       {4.0 / 6, 1.0 / 6, 1.0 / 6}, {1.0 / 6, 4.0 / 6, 1.0 / 6}, {1.0 / 6, 1.0 / 6, 4.0 / 6}};
   for (int refinement = 0; refinement < options.refinement_sweeps; ++refinement) {
+    const bool mark_suspects = refinement + 1 == options.refinement_sweeps && !suspect.empty();
     team.run(triangles, [&](size_t begin, size_t end) {
       for (size_t t = begin; t < end; ++t) {
         for (int p = 0; p < 3; ++p) point_targets[3 * t + p].weight = 0.0f;
@@ -533,14 +534,11 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
                                              ? glm::mat3x2(jacobians[p].face_jacobian)
                                              : glm::mat3x2(0.0f);
         }
-        const bool last = refinement + 1 == options.refinement_sweeps;
         for (int p = 0; p < 3; ++p) {
           PointTarget& target = point_targets[3 * t + p];
           const glm::dmat2 rendered = glm::dmat3x2(target.f) * j;
-          if (last && !suspect.empty()) {
-            const auto [squared, det] = normAndDeterminant(rendered);
-            suspect[t] |= uint8_t(marksTriangle(squared, det));
-          }
+          const auto [squared, det] = normAndDeterminant(rendered);
+          if (mark_suspects) suspect[t] |= uint8_t(marksTriangle(squared, det));
           // Conformal part q (rotation and scale) of the 2 x 2 rendered Jacobian.
           const double qx = 0.5 * (rendered[0][0] + rendered[1][1]);
           const double qy = 0.5 * (rendered[0][1] - rendered[1][0]);
@@ -555,9 +553,9 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
           // area to theirs: measured with full over the shared meshes at 32 and 64, mean compressed
           // area 0.093% -> 0.088% (bunny at 32, 10^6 samples: 0.023% -> 0.016%; the relaxation
           // alone 0.013%), p95 the same to 0.002.
-          const double det = std::max(normAndDeterminant(rendered).second, 1e-300);
           const double emphasis =
-              std::clamp(std::max(q * q, face_low * face_low) / det, 1.0, kRefinementEmphasisCap);
+              std::clamp(std::max(q * q, face_low * face_low) / std::max(det, 1e-300), 1.0,
+                         kRefinementEmphasisCap);
           target.weight = float(emphasis * f.area / 3.0);
         }
       }
