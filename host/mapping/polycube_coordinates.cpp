@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <bit>
 #include <chrono>
 #include <cmath>
@@ -9,6 +10,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <thread>
 #include <tuple>
 #include <utility>
 
@@ -300,7 +302,7 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   // order, see optimizePolycubeCoordinates) fall into kBlocks index ranges, compact patches of
   // the surface; a vertex whose neighbours all lie in its own block (interior) reads and is
   // read by its block only, so the blocks' interiors sweep concurrently; the vertices next to
-  // another block (interface) then sweep on one thread. Boundary vertices move like the others
+  // another block (interface) then sweep in levels (below). Boundary vertices move like the others
   // (a free boundary; the bounded target scale keeps it from shrinking): measured with full on
   // the meshes with boundaries, against keeping them at their projections (medians of seeds 1-3),
   // teapot at 32 anisotropy mean / p95 / compressed area 1.96 / 1.81 / 0.66% -> 1.31 / 1.57 /
@@ -319,6 +321,36 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
       (inside ? interiors[blockOf(v)] : interface).push_back(uint32_t(v));
     }
   }
+  // The interface swept in index order, as on one thread, but level by level (level
+  // scheduling): a vertex's level is one more than the highest of its interface neighbours
+  // before it, so it runs after those have moved and before those after it, and the vertices of
+  // a level, no two of them neighbours, run concurrently. The same result as the serial sweep
+  // on any number of threads. Measured on spot at 64 (3563 interface vertices of 46575 in 94
+  // levels) and the teapot at 32 (2493 of 19416 in 99): the interface's share of a sweep
+  // roughly halves on two threads.
+  std::vector<uint32_t> interface_order;           // by level, then index
+  std::vector<uint32_t> interface_level_begin{0};  // level l: [begin[l], begin[l + 1])
+  {
+    std::vector<int32_t> level(interface.empty() ? 0 : count, -1);
+    int32_t levels = 0;
+    for (const uint32_t v : interface) {
+      int32_t l = 0;
+      for (uint32_t k = first[v]; k < first[v + 1]; ++k)
+        for (int i = 0; i < 3; ++i) {
+          const uint32_t u = mesh.triangles[corners[k] / 3][i];
+          if (u < v && level[u] >= 0) l = std::max(l, level[u] + 1);
+        }
+      level[v] = l;
+      levels = std::max(levels, l + 1);
+    }
+    interface_level_begin.assign(size_t(levels) + 1, 0);
+    for (const uint32_t v : interface) ++interface_level_begin[size_t(level[v]) + 1];
+    for (int32_t l = 0; l < levels; ++l)
+      interface_level_begin[size_t(l) + 1] += interface_level_begin[size_t(l)];
+    std::vector<uint32_t> fill(interface_level_begin.begin(), interface_level_begin.end() - 1);
+    interface_order.resize(interface.size());
+    for (const uint32_t v : interface) interface_order[fill[size_t(level[v])]++] = v;
+  }
   // A vertex moved to `target` and back onto the surface through its cell; kept (false) where
   // that is not a surface cell of its own, or, with `same_facing`, a facelet facing elsewhere.
   auto moveTo = [&](uint32_t v, const glm::dvec3& target, bool same_facing = false) {
@@ -330,12 +362,43 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
     plane_axis[v] = int8_t(point.facelet_axis);
     return true;
   };
+  const size_t interface_levels = interface_level_begin.size() - 1;
+  std::vector<std::atomic<uint32_t>> level_done(interface_levels);
   auto sweepVertices = [&](const auto& update) {
     team.run(kBlocks, [&](size_t begin, size_t end) {
       for (size_t b = begin; b < end; ++b)
         for (const uint32_t v : interiors[b]) update(v);
     });
-    for (const uint32_t v : interface) update(v);
+    // Each thread claims the next vertex in level order and waits, before moving it, for the
+    // level before to be done: a claimed vertex is always in the hands of a running thread, so
+    // the wait ends whichever threads take part.
+    for (std::atomic<uint32_t>& done : level_done) done.store(0, std::memory_order_relaxed);
+    std::atomic<size_t> next{0};
+    team.run(
+        size_t(team.size()),
+        [&](size_t, size_t) {
+          size_t level = 0;
+          for (;;) {
+            const size_t i = next.fetch_add(1, std::memory_order_relaxed);
+            if (i >= interface_order.size()) return;
+            while (interface_level_begin[level + 1] <= i) ++level;
+            if (level > 0) {
+              const uint32_t before =
+                  interface_level_begin[level] - interface_level_begin[level - 1];
+              for (int spins = 0; level_done[level - 1].load(std::memory_order_acquire) < before;)
+                if (++spins > 64) std::this_thread::yield();
+            }
+            try {
+              update(interface_order[i]);
+            } catch (...) {
+              level_done[level].fetch_add(1,
+                                          std::memory_order_release);  // never leave a wait hanging
+              throw;
+            }
+            level_done[level].fetch_add(1, std::memory_order_release);
+          }
+        },
+        size_t(team.size()));
   };
 
   // Across a polycube edge (a triangle's images on two face planes that meet in a line), the
@@ -862,20 +925,25 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
 // `mesh` with one vertex per distinct position, in the order of their first vertices, and in
 // `index` each input vertex's vertex there.
 Mesh weldedMesh(const Mesh& mesh, std::vector<uint32_t>& index) {
-  std::vector<uint32_t> by_position(mesh.positions.size());
-  for (size_t v = 0; v < by_position.size(); ++v) by_position[v] = uint32_t(v);
-  auto key = [&](uint32_t v) {
-    const glm::vec3& p = mesh.positions[v];
-    return std::make_tuple(p.x, p.y, p.z, v);
+  // The positions sorted with their indices beside them (ties by index), not the indices through
+  // the mesh: the comparisons then read memory in order (spot subdivided at 64, 46k vertices:
+  // 5.2 -> 2 ms).
+  struct Keyed {
+    glm::vec3 position;
+    uint32_t vertex;
   };
-  std::sort(by_position.begin(), by_position.end(),
-            [&](uint32_t a, uint32_t b) { return key(a) < key(b); });
+  std::vector<Keyed> by_position(mesh.positions.size());
+  for (size_t v = 0; v < by_position.size(); ++v) by_position[v] = {mesh.positions[v], uint32_t(v)};
+  std::sort(by_position.begin(), by_position.end(), [](const Keyed& a, const Keyed& b) {
+    return std::tie(a.position.x, a.position.y, a.position.z, a.vertex) <
+           std::tie(b.position.x, b.position.y, b.position.z, b.vertex);
+  });
   // The lowest-index vertex at each vertex's position (itself if none is lower).
   std::vector<uint32_t> first(mesh.positions.size());
   for (size_t i = 0; i < by_position.size(); ++i) {
-    const uint32_t v = by_position[i];
-    const bool same = i > 0 && mesh.positions[by_position[i - 1]] == mesh.positions[v];
-    first[v] = same ? first[by_position[i - 1]] : v;
+    const uint32_t v = by_position[i].vertex;
+    const bool same = i > 0 && by_position[i - 1].position == by_position[i].position;
+    first[v] = same ? first[by_position[i - 1].vertex] : v;
   }
   Mesh welded;
   index.assign(mesh.positions.size(), 0);
@@ -907,14 +975,21 @@ std::vector<uint32_t> mortonOrder(const Mesh& mesh) {
     x = (x | (x << 4)) & 0x30C30C3;
     return (x | (x << 2)) & 0x9249249;
   };
-  std::vector<std::pair<uint64_t, uint32_t>> keyed(mesh.positions.size());
-  for (size_t v = 0; v < keyed.size(); ++v) {
+  std::vector<uint32_t> keys(mesh.positions.size());
+  for (size_t v = 0; v < keys.size(); ++v) {
     const glm::dvec3 unit = (glm::dvec3(mesh.positions[v]) - bounds.min) / extent;
     const glm::u64vec3 cell(glm::clamp(unit * 1024.0, glm::dvec3(0.0), glm::dvec3(1023.0)));
-    keyed[v] = {spread(cell.x) | spread(cell.y) << 1 | spread(cell.z) << 2, uint32_t(v)};
+    keys[v] = uint32_t(spread(cell.x) | spread(cell.y) << 1 | spread(cell.z) << 2);
   }
-  std::sort(keyed.begin(), keyed.end());
-  for (size_t i = 0; i < keyed.size(); ++i) order[i] = keyed[i].second;
+  // A stable radix sort of the 30-bit codes, 10 bits a pass: ties keep index order.
+  std::vector<uint32_t> sorted(order.size());
+  for (int shift = 0; shift < 30; shift += 10) {
+    std::array<uint32_t, 1025> start{};
+    for (const uint32_t v : order) ++start[((keys[v] >> shift) & 1023u) + 1];
+    for (size_t b = 1; b < start.size(); ++b) start[b] += start[b - 1];
+    for (const uint32_t v : order) sorted[start[(keys[v] >> shift) & 1023u]++] = v;
+    order.swap(sorted);
+  }
   return order;
 }
 
@@ -945,10 +1020,15 @@ std::vector<glm::vec3> optimizePolycubeCoordinates(const Mesh& mesh, const Polyc
   sorted.triangles.reserve(mesh.triangles.size());
   for (const glm::uvec3& t : unique.triangles)
     sorted.triangles.emplace_back(renumber[t.x], renumber[t.y], renumber[t.z]);
-  std::stable_sort(sorted.triangles.begin(), sorted.triangles.end(),
-                   [](const glm::uvec3& a, const glm::uvec3& b) {
-                     return std::min({a.x, a.y, a.z}) < std::min({b.x, b.y, b.z});
-                   });
+  {
+    // Stably by lowest vertex (a counting sort).
+    std::vector<uint32_t> next(order.size() + 1, 0);
+    for (const glm::uvec3& t : sorted.triangles) ++next[std::min({t.x, t.y, t.z}) + 1];
+    for (size_t v = 0; v < order.size(); ++v) next[v + 1] += next[v];
+    std::vector<glm::uvec3> by_lowest(sorted.triangles.size());
+    for (const glm::uvec3& t : sorted.triangles) by_lowest[next[std::min({t.x, t.y, t.z})]++] = t;
+    sorted.triangles.swap(by_lowest);
+  }
   const std::vector<glm::vec3> sorted_positions = optimizeOrdered(sorted, tables, options, stats);
   std::vector<glm::vec3> positions(mesh.positions.size());
   for (size_t v = 0; v < mesh.positions.size(); ++v)
