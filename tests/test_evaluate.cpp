@@ -218,6 +218,7 @@ TEST(Evaluate, AxisAlignedBoxIsUndistorted) {
   ASSERT_TRUE(e.distortion.has_value());
   const DistortionStats& d = *e.distortion;
   EXPECT_NEAR(d.anisotropy_mean, 1.0, 1e-6);
+  EXPECT_NEAR(d.anisotropy_capped_mean, 1.0, 1e-6);
   ASSERT_TRUE(d.anisotropy_p99.has_value());
   EXPECT_NEAR(*d.anisotropy_p99, 1.0, 1e-6);
   EXPECT_NEAR(d.area_scale_p05, 1.0, 1e-6);
@@ -761,6 +762,13 @@ TEST(EvaluatePositions, OptimizedAgainstRawOnSharedMeshes) {
     // What the optimized coordinates are for, with a margin (p95 measured: spot 5.4 -> 1.8,
     // bunny 5.6 -> 3.2); the other figures are reported above.
     EXPECT_LT(*o.anisotropy_p95, 0.9 * *r.anisotropy_p95);
+    // The capped mean is the mean with its tail cut: never above it, never below 1; the raw
+    // positions' tail (singular at the projection centres, DESIGN §4) always reaches the cap.
+    for (const DistortionStats* d : {&o, &r}) {
+      EXPECT_LE(d->anisotropy_capped_mean, d->anisotropy_mean);
+      EXPECT_GE(d->anisotropy_capped_mean, 1.0);
+    }
+    EXPECT_LT(r.anisotropy_capped_mean, r.anisotropy_mean);
     // The mean, over three sample sets: where the rendered map folds (sigma2 crosses 0 along a
     // line) the mean of sigma1 / sigma2 has no finite limit, and one sample of 10^5 next to
     // the fold can outweigh the rest (bunny, seeds 1 to 4: 3.63, 1.97, 1.76, 1.77 against raw
@@ -812,9 +820,10 @@ TEST(Cli, EvalWritesMeasuresAndRejectsMismatches) {
     EXPECT_EQ(json.at("samples"), 5000);
     EXPECT_EQ(json.at("coverage"), 1.0);
     for (const char* key :
-         {"seam_ratio_tile_edges", "seam_ratio_cell_faces", "anisotropy_mean", "anisotropy_p95",
-          "anisotropy_p99", "area_scale_p05", "area_scale_p95", "compressed_area_fraction",
-          "fallback_area_fraction", "distinct_tiles_per_face", "pairs", "timings_ms"}) {
+         {"seam_ratio_tile_edges", "seam_ratio_cell_faces", "anisotropy_mean",
+          "anisotropy_capped_mean", "anisotropy_p95", "anisotropy_p99", "area_scale_p05",
+          "area_scale_p95", "compressed_area_fraction", "fallback_area_fraction",
+          "distinct_tiles_per_face", "pairs", "timings_ms"}) {
       ASSERT_TRUE(json.contains(key)) << key;
       if (shader == "triplanar" && std::string(key) != "pairs" && std::string(key) != "timings_ms")
         EXPECT_TRUE(json.at(key).is_null()) << key;

@@ -376,7 +376,8 @@ int runEval(const EvalCommand& command) {
               << show(m.seam_ratio_cell_faces_continuation) << "; " << m.pairs.measured
               << " pairs, mean difference " << m.pairs.mean_difference;
     if (const auto& d = m.distortion)
-      std::cout << "; anisotropy mean " << d->anisotropy_mean << ", p95 " << show(d->anisotropy_p95)
+      std::cout << "; anisotropy mean " << d->anisotropy_mean << " (capped at " << kAnisotropyCap
+                << ": " << d->anisotropy_capped_mean << "), p95 " << show(d->anisotropy_p95)
                 << ", p99 " << show(d->anisotropy_p99) << "; area scale p05 " << d->area_scale_p05
                 << ", p95 " << d->area_scale_p95 << ", compressed " << d->compressed_area_fraction;
     std::cout << "\n";

@@ -404,7 +404,7 @@ struct ChunkTotals {
          sum_same_cell = 0, sum_off_corners = 0, sum_per_texel_different = 0,
          sum_per_texel_same = 0;
   uint64_t finite_anisotropy = 0, singular = 0, compressed = 0;
-  double anisotropy_sum = 0;
+  double anisotropy_sum = 0, capped_anisotropy_sum = 0;
   DistanceBins across_faces, same_face_bins, across_cells, same_cell_bins;
   ContinuationTotals continued_faces, continued_cells, continued_same;
   std::array<ContinuationTotals, kSeamCrossingCount> continued_crossings;
@@ -432,7 +432,7 @@ struct ChunkTotals {
     sum_per_texel_different += o.sum_per_texel_different;
     sum_per_texel_same += o.sum_per_texel_same;
     finite_anisotropy += o.finite_anisotropy, singular += o.singular, compressed += o.compressed;
-    anisotropy_sum += o.anisotropy_sum;
+    anisotropy_sum += o.anisotropy_sum, capped_anisotropy_sum += o.capped_anisotropy_sum;
   }
 };
 
@@ -697,6 +697,7 @@ Evaluation evaluate(const Mesh& input_mesh, const PolytileAsset& asset, const Im
           if (d.sigma2 > 0) {
             ++out.finite_anisotropy;
             out.anisotropy_sum += d.anisotropy;
+            out.capped_anisotropy_sum += std::min(d.anisotropy, kAnisotropyCap);
           } else {
             ++out.singular;
           }
@@ -874,6 +875,7 @@ Evaluation evaluate(const Mesh& input_mesh, const PolytileAsset& asset, const Im
     if (sum.mapped > 0) {
       DistortionStats d;
       d.anisotropy_mean = mean(sum.anisotropy_sum, sum.finite_anisotropy);
+      d.anisotropy_capped_mean = mean(sum.capped_anisotropy_sum, sum.finite_anisotropy);
       d.compressed_area_fraction = double(sum.compressed) / double(sum.mapped);
       d.singular_area_fraction = double(sum.singular) / double(sum.mapped);
       std::vector<double> values;
@@ -940,6 +942,7 @@ void measuresJson(Json& json, const EvaluationMeasures& e, bool tiled) {
   }
   const std::optional<DistortionStats>& d = e.distortion;
   json["anisotropy_mean"] = d ? Json(d->anisotropy_mean) : Json(nullptr);
+  json["anisotropy_capped_mean"] = d ? Json(d->anisotropy_capped_mean) : Json(nullptr);
   json["anisotropy_p95"] = d ? optionalJson(d->anisotropy_p95) : Json(nullptr);
   json["anisotropy_p99"] = d ? optionalJson(d->anisotropy_p99) : Json(nullptr);
   json["area_scale_p05"] = d ? Json(d->area_scale_p05) : Json(nullptr);

@@ -58,6 +58,11 @@ struct EvaluationOptions {
 // the samples are uniform by area). Percentiles are nearest-rank.
 struct DistortionStats {
   double anisotropy_mean = 0;  // over samples with sigma2 > 0
+  // The same mean with each sample's anisotropy capped at kAnisotropyCap: the mean without its
+  // near-singular tail. Where the rendered map nearly folds, sigma1 / sigma2 grows without bound
+  // over a vanishing area, and a few samples of 10^5 there can move the mean by a few hundredths
+  // from one sample set to the next; the capped mean holds still.
+  double anisotropy_capped_mean = 0;
   // nullopt when the percentile falls on samples with sigma2 = 0 (infinite anisotropy).
   std::optional<double> anisotropy_p95, anisotropy_p99;
   double area_scale_p05 = 0, area_scale_p95 = 0;
@@ -65,6 +70,7 @@ struct DistortionStats {
   double singular_area_fraction = 0;    // sigma2 = 0 (a fallback's squeezed axis)
 };
 inline constexpr double kCompressedAreaScale = 0.25;
+inline constexpr double kAnisotropyCap = 10.0;
 
 // Image-distance bins of the matched seam ratios: kSeamDistanceBinsPerOctave per doubling,
 // from 2^kSeamDistanceMinOctave texels up (distances outside go to the end bins); a bin with
