@@ -290,12 +290,14 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   // more memory than the rest together), less area_t T_t g_c with T_t from the local step; the
   // Hessian, sum of area_t |g_c|^2, is fixed.
   LargeVector<double> hessians(count, 0.0);
-  for (size_t v = 0; v < count; ++v)
-    for (uint32_t k = first[v]; k < first[v + 1]; ++k) {
-      const TriangleFrame& f = frames[corners[k] / 3];
-      const glm::dvec2 g = f.gradient[corners[k] % 3];
-      if (f.area > 0.0) hessians[v] += f.area * glm::dot(g, g);
-    }
+  team.run(count, [&](size_t begin, size_t end) {
+    for (size_t v = begin; v < end; ++v)
+      for (uint32_t k = first[v]; k < first[v + 1]; ++k) {
+        const TriangleFrame& f = frames[corners[k] / 3];
+        const glm::dvec2 g = f.gradient[corners[k] % 3];
+        if (f.area > 0.0) hessians[v] += f.area * glm::dot(g, g);
+      }
+  });
   LargeVector<glm::dmat2x3> targets(triangles, glm::dmat2x3(0.0));  // T_t
 
   // The global step in parallel, the same whatever the thread count: the vertices (in Morton
@@ -312,14 +314,20 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   std::vector<uint32_t> interface;
   {
     auto blockOf = [&](size_t v) { return v * kBlocks / count; };
-    for (size_t v = 0; v < count; ++v) {
-      if (!mapped[v] || !(hessians[v] > 0.0)) continue;
-      bool inside = true;
-      for (uint32_t k = first[v]; k < first[v + 1] && inside; ++k)
-        for (int i = 0; i < 3; ++i)
-          inside = inside && blockOf(mesh.triangles[corners[k] / 3][i]) == blockOf(v);
-      (inside ? interiors[blockOf(v)] : interface).push_back(uint32_t(v));
-    }
+    // 0: not swept, 1: interior, 2: interface.
+    LargeVector<uint8_t> place(count, 0);
+    team.run(count, [&](size_t begin, size_t end) {
+      for (size_t v = begin; v < end; ++v) {
+        if (!mapped[v] || !(hessians[v] > 0.0)) continue;
+        bool inside = true;
+        for (uint32_t k = first[v]; k < first[v + 1] && inside; ++k)
+          for (int i = 0; i < 3; ++i)
+            inside = inside && blockOf(mesh.triangles[corners[k] / 3][i]) == blockOf(v);
+        place[v] = inside ? 1 : 2;
+      }
+    });
+    for (size_t v = 0; v < count; ++v)
+      if (place[v] != 0) (place[v] == 1 ? interiors[blockOf(v)] : interface).push_back(uint32_t(v));
   }
   // The interface swept in index order, as on one thread, but level by level (level
   // scheduling): a vertex's level is one more than the highest of its interface neighbours
@@ -871,21 +879,29 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   // Where the mesh is coarse against the cubes, a triangle's interpolated attribute cuts deep
   // under the polycube surface, where the cell projections are no better than the raw
   // position's: blend towards the raw position by the vertex's mean edge length (in cubes).
-  LargeVector<double> edge_sum(count, 0.0), edge_n(count, 0.0);
-  for (const glm::uvec3& t : mesh.triangles) {
-    for (int c = 0; c < 3; ++c) {
-      const uint32_t a = t[c], b = t[(c + 1) % 3];
-      const double l = glm::length(glm::dvec3(mesh.positions[a]) - glm::dvec3(mesh.positions[b]));
-      edge_sum[a] += l, edge_n[a] += 1;
-      edge_sum[b] += l, edge_n[b] += 1;
-    }
-  }
   LargeVector<double> weight(count);
-  for (size_t v = 0; v < count; ++v) {
-    const double length = edge_n[v] > 0 ? edge_sum[v] / edge_n[v] / cube_size : 0.0;
-    weight[v] = std::clamp(
-        (options.coarse_edge - length) / (options.coarse_edge - options.fine_edge), 0.0, 1.0);
-  }
+  team.run(count, [&](size_t begin, size_t end) {
+    for (size_t v = begin; v < end; ++v) {
+      // v's edges in the order of its triangles, each triangle's in order (a triangle with v
+      // at two corners, degenerate, once): the sum a pass over the triangles would make.
+      double sum = 0.0, edges = 0.0;
+      for (uint32_t k = first[v]; k < first[v + 1]; ++k) {
+        if (k > first[v] && corners[k - 1] / 3 == corners[k] / 3) continue;
+        const glm::uvec3 t = mesh.triangles[corners[k] / 3];
+        for (int c = 0; c < 3; ++c) {
+          const uint32_t a = t[c], b = t[(c + 1) % 3];
+          if (a != v && b != v) continue;
+          const double l =
+              glm::length(glm::dvec3(mesh.positions[a]) - glm::dvec3(mesh.positions[b]));
+          if (a == v) sum += l, edges += 1;
+          if (b == v) sum += l, edges += 1;
+        }
+      }
+      const double length = edges > 0 ? sum / edges / cube_size : 0.0;
+      weight[v] = std::clamp(
+          (options.coarse_edge - length) / (options.coarse_edge - options.fine_edge), 0.0, 1.0);
+    }
+  });
   auto blended = [&](uint32_t v) {
     const glm::dvec3 raw(mesh.positions[v]);
     return raw + weight[v] * (image[v] - raw);
@@ -896,22 +912,31 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   // triangles). Measured with relax over the shared meshes at 32 and 64 (medians of 3 seeds):
   // the mean of the anisotropy means 1.79 -> 1.65 (cow at 32 6.53 -> 2.74, wingnut at 32
   // 1.99 -> 1.51), mean p95 and compressed area the same to 0.002.
+  LargeVector<uint8_t> collapses(triangles, 0);
   for (int pass = 0; pass < 2; ++pass) {
-    LargeVector<uint8_t> take_image(count, 0);
-    for (const glm::uvec3& t : mesh.triangles) {
-      if (weight[t.x] == weight[t.y] && weight[t.y] == weight[t.z]) continue;
-      const glm::dvec3 image_normal = glm::cross(image[t.y] - image[t.x], image[t.z] - image[t.x]);
-      const glm::dvec3 b0 = blended(t.x), b1 = blended(t.y), b2 = blended(t.z);
-      // The blended triangle's area along the image's normal, below a quarter of the image's.
-      if (glm::dot(glm::cross(b1 - b0, b2 - b0), image_normal) <
-          0.25 * glm::dot(image_normal, image_normal))
-        for (int c = 0; c < 3; ++c) take_image[t[c]] = 1;
-    }
-    for (size_t v = 0; v < count; ++v)
-      if (take_image[v]) weight[v] = 1.0;
+    team.run(triangles, [&](size_t begin, size_t end) {
+      for (size_t i = begin; i < end; ++i) {
+        const glm::uvec3 t = mesh.triangles[i];
+        collapses[i] = 0;
+        if (weight[t.x] == weight[t.y] && weight[t.y] == weight[t.z]) continue;
+        const glm::dvec3 image_normal =
+            glm::cross(image[t.y] - image[t.x], image[t.z] - image[t.x]);
+        const glm::dvec3 b0 = blended(t.x), b1 = blended(t.y), b2 = blended(t.z);
+        // The blended triangle's area along the image's normal, below a quarter of the image's.
+        collapses[i] = glm::dot(glm::cross(b1 - b0, b2 - b0), image_normal) <
+                       0.25 * glm::dot(image_normal, image_normal);
+      }
+    });
+    team.run(count, [&](size_t begin, size_t end) {
+      for (size_t v = begin; v < end; ++v)
+        for (uint32_t k = first[v]; k < first[v + 1]; ++k)
+          if (collapses[corners[k] / 3]) weight[v] = 1.0;
+    });
   }
   std::vector<glm::vec3> positions(count);
-  for (size_t v = 0; v < count; ++v) positions[v] = glm::vec3(blended(uint32_t(v)));
+  team.run(count, [&](size_t begin, size_t end) {
+    for (size_t v = begin; v < end; ++v) positions[v] = glm::vec3(blended(uint32_t(v)));
+  });
   if (stats) {
     stats->vertices = count;
     stats->unmapped_vertices = unmapped;
