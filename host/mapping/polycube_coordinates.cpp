@@ -80,6 +80,20 @@ constexpr double kRepairCompressionWeight = 12.0;
 constexpr double kRepairGain = 0.999;
 constexpr size_t kRepairRing = 32;  // neighbours a vertex tries (the first; valences are ~6)
 
+// 0 .. count - 1 ordered by key(i) in [0, buckets), ties by index (a counting sort); `begin`,
+// if given, receives each bucket's first position (buckets + 1 entries).
+template <class Key>
+std::vector<uint32_t> countingOrder(size_t count, size_t buckets, const Key& key,
+                                    std::vector<uint32_t>* begin = nullptr) {
+  std::vector<uint32_t> next(buckets + 1, 0);
+  for (size_t i = 0; i < count; ++i) ++next[size_t(key(i)) + 1];
+  for (size_t b = 0; b < buckets; ++b) next[b + 1] += next[b];
+  if (begin) *begin = next;
+  std::vector<uint32_t> order(count);
+  for (size_t i = 0; i < count; ++i) order[next[size_t(key(i))]++] = uint32_t(i);
+  return order;
+}
+
 // The anisotropy s1 / s2 of a 2 x 2 map from its squared Frobenius norm s1^2 + s2^2 and its
 // |determinant| s1 s2 (> 0): their ratio is a + 1 / a.
 double anisotropyOf(double squared_norm, double det) {
@@ -351,13 +365,10 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
       level[v] = l;
       levels = std::max(levels, l + 1);
     }
-    interface_level_begin.assign(size_t(levels) + 1, 0);
-    for (const uint32_t v : interface) ++interface_level_begin[size_t(level[v]) + 1];
-    for (int32_t l = 0; l < levels; ++l)
-      interface_level_begin[size_t(l) + 1] += interface_level_begin[size_t(l)];
-    std::vector<uint32_t> fill(interface_level_begin.begin(), interface_level_begin.end() - 1);
-    interface_order.resize(interface.size());
-    for (const uint32_t v : interface) interface_order[fill[size_t(level[v])]++] = v;
+    interface_order = countingOrder(
+        interface.size(), size_t(levels), [&](size_t i) { return level[interface[i]]; },
+        &interface_level_begin);
+    for (uint32_t& v : interface_order) v = interface[v];
   }
   // A vertex moved to `target` and back onto the surface through its cell; kept (false) where
   // that is not a surface cell of its own, or, with `same_facing`, a facelet facing elsewhere.
@@ -399,8 +410,8 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
             try {
               update(interface_order[i]);
             } catch (...) {
-              level_done[level].fetch_add(1,
-                                          std::memory_order_release);  // never leave a wait hanging
+              // Counted all the same: no wait is left hanging.
+              level_done[level].fetch_add(1, std::memory_order_release);
               throw;
             }
             level_done[level].fetch_add(1, std::memory_order_release);
@@ -1006,13 +1017,12 @@ std::vector<uint32_t> mortonOrder(const Mesh& mesh) {
     const glm::u64vec3 cell(glm::clamp(unit * 1024.0, glm::dvec3(0.0), glm::dvec3(1023.0)));
     keys[v] = uint32_t(spread(cell.x) | spread(cell.y) << 1 | spread(cell.z) << 2);
   }
-  // A stable radix sort of the 30-bit codes, 10 bits a pass: ties keep index order.
-  std::vector<uint32_t> sorted(order.size());
+  // A radix sort of the 30-bit codes, 10 bits a pass: ties keep index order.
   for (int shift = 0; shift < 30; shift += 10) {
-    std::array<uint32_t, 1025> start{};
-    for (const uint32_t v : order) ++start[((keys[v] >> shift) & 1023u) + 1];
-    for (size_t b = 1; b < start.size(); ++b) start[b] += start[b - 1];
-    for (const uint32_t v : order) sorted[start[(keys[v] >> shift) & 1023u]++] = v;
+    const std::vector<uint32_t> by_digit = countingOrder(
+        order.size(), 1024, [&](size_t i) { return (keys[order[i]] >> shift) & 1023u; });
+    std::vector<uint32_t> sorted(order.size());
+    for (size_t i = 0; i < sorted.size(); ++i) sorted[i] = order[by_digit[i]];
     order.swap(sorted);
   }
   return order;
@@ -1046,13 +1056,14 @@ std::vector<glm::vec3> optimizePolycubeCoordinates(const Mesh& mesh, const Polyc
   for (const glm::uvec3& t : unique.triangles)
     sorted.triangles.emplace_back(renumber[t.x], renumber[t.y], renumber[t.z]);
   {
-    // Stably by lowest vertex (a counting sort).
-    std::vector<uint32_t> next(order.size() + 1, 0);
-    for (const glm::uvec3& t : sorted.triangles) ++next[std::min({t.x, t.y, t.z}) + 1];
-    for (size_t v = 0; v < order.size(); ++v) next[v + 1] += next[v];
-    std::vector<glm::uvec3> by_lowest(sorted.triangles.size());
-    for (const glm::uvec3& t : sorted.triangles) by_lowest[next[std::min({t.x, t.y, t.z})]++] = t;
-    sorted.triangles.swap(by_lowest);
+    const std::vector<uint32_t> by_lowest =
+        countingOrder(sorted.triangles.size(), order.size(), [&](size_t t) {
+          const glm::uvec3& tri = sorted.triangles[t];
+          return std::min({tri.x, tri.y, tri.z});
+        });
+    std::vector<glm::uvec3> triangles(by_lowest.size());
+    for (size_t i = 0; i < triangles.size(); ++i) triangles[i] = sorted.triangles[by_lowest[i]];
+    sorted.triangles.swap(triangles);
   }
   const std::vector<glm::vec3> sorted_positions = optimizeOrdered(sorted, tables, options, stats);
   std::vector<glm::vec3> positions(mesh.positions.size());
