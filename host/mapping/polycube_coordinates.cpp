@@ -963,7 +963,7 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
 Mesh weldedMesh(const Mesh& mesh, std::vector<uint32_t>& index) {
   // The positions sorted with their indices beside them (ties by index), not the indices through
   // the mesh: the comparisons then read memory in order (spot subdivided at 64, 46k vertices:
-  // 5.2 -> 2 ms).
+  // 4.0 -> 3.5 ms; with the Morton and triangle orders, 10.9 -> 5.5 ms).
   struct Keyed {
     glm::vec3 position;
     uint32_t vertex;
