@@ -225,6 +225,13 @@ TEST(Evaluate, AxisAlignedBoxIsUndistorted) {
   EXPECT_NEAR(d.area_scale_p95, 1.0, 1e-6);
   EXPECT_EQ(d.compressed_area_fraction, 0.0);
   EXPECT_EQ(d.singular_area_fraction, 0.0);
+  // The box's corner normals (shared by three faces) lie 109 degrees apart on every triangle, so
+  // the renderer draws them all with the thin-part blend: every sample is on such a triangle.
+  ASSERT_TRUE(e.thin_part_triangle_area_fraction && e.distortion_thin_part_triangles);
+  EXPECT_EQ(*e.thin_part_triangle_area_fraction, 1.0);
+  EXPECT_FALSE(e.distortion_other_triangles.has_value());
+  EXPECT_EQ(e.distortion_thin_part_triangles->anisotropy_mean, d.anisotropy_mean);
+  EXPECT_EQ(e.distortion_thin_part_triangles->anisotropy_p95, d.anisotropy_p95);
   EXPECT_EQ(e.pairs.dropped_boundary, 0u);  // closed
   // With the identity map the tiles alone decide: away from the corners, pairs across tile
   // edges differ no more than pairs within a tile, and against each pair's seamless
@@ -285,12 +292,18 @@ TEST(Evaluate, CrossingsSplitTheTileEdgeContinuation) {
   EXPECT_EQ(ours.continuation_by_side[size_t(ThinPartSide::Own)].pairs, pairs);
 }
 
+// The cow at 32 (T 64, crinkle paper), built once.
+const Built& cow32() {
+  static const Built cow = build(test::loadSharedMesh("cow"), "gimp-crinklepaper.png", 32, 64, 8);
+  return cow;
+}
+
 // The cow at 32: its ears and legs are thinner than a cube, so their two sides share cells and
 // the side facing away maps through the cells across. Blended there rather than switched
 // (ThinPartBlend), the texture stays within the seam goal; the pairs through the cells across
 // are few and still above the rest (where the found face changes inside the blend's band).
 TEST(Evaluate, ThinPartBlendKeepsTheCowWithinTheSeamGoal) {
-  const Built b = build(test::loadSharedMesh("cow"), "gimp-crinklepaper.png", 32, 64, 8);
+  const Built& b = cow32();
   EvaluationOptions options;
   options.samples = 100000;
   const Evaluation e = evaluate(b.mesh, b.asset, &b.texture, options);
@@ -322,7 +335,7 @@ TEST(Evaluate, ThinPartBlendKeepsTheCowWithinTheSeamGoal) {
 // mapping (the cow at 32, clamped: 0.17% of the area with the optimized positions, 0.38% with
 // the raw ones).
 TEST(Evaluate, ThinPartsMapThroughTheCellAcrossWithoutSingularities) {
-  const Built b = build(test::loadSharedMesh("cow"), "gimp-crinklepaper.png", 32, 64, 8);
+  const Built& b = cow32();
   EvaluationOptions options;
   options.samples = 200000;
   const Evaluation e = evaluate(b.mesh, b.asset, &b.texture, options);
@@ -334,6 +347,44 @@ TEST(Evaluate, ThinPartsMapThroughTheCellAcrossWithoutSingularities) {
   EXPECT_GT(*e.thin_part_blend_area_fraction, 0.0) << "no thin part seen";
   EXPECT_EQ(e.distortion->singular_area_fraction, 0.0);
   EXPECT_EQ(e.raw->distortion->singular_area_fraction, 0.0);
+}
+
+// The distortion split at the cow's thin parts (ears, horns, legs and tail at 32): the two sets
+// of triangles make up the whole, and the thin parts' are where the map stretches (measured
+// with 10^5 samples: 19% of the area, anisotropy mean 2.6 there against 1.30 elsewhere).
+TEST(Evaluate, DistortionSplitsAtThinParts) {
+  const Built& b = cow32();
+  EvaluationOptions options;
+  options.samples = 100000;
+  const Evaluation e = evaluate(b.mesh, b.asset, &b.texture, options);
+  ASSERT_TRUE(e.raw);
+  for (const EvaluationMeasures* m : {static_cast<const EvaluationMeasures*>(&e), &*e.raw}) {
+    ASSERT_TRUE(m->distortion && m->thin_part_triangle_area_fraction &&
+                m->distortion_thin_part_triangles && m->distortion_other_triangles);
+    const DistortionStats &all = *m->distortion, &thin = *m->distortion_thin_part_triangles,
+                          &elsewhere = *m->distortion_other_triangles;
+    const double f = *m->thin_part_triangle_area_fraction;
+    std::printf(
+        "cow 32 %s: thin parts %.3f of the area, anisotropy mean %.3f (capped %.3f) there, "
+        "%.3f (%.3f) elsewhere, %.3f (%.3f) in all\n",
+        m == &e ? "optimized" : "raw", f, thin.anisotropy_mean, thin.anisotropy_capped_mean,
+        elsewhere.anisotropy_mean, elsewhere.anisotropy_capped_mean, all.anisotropy_mean,
+        all.anisotropy_capped_mean);
+    EXPECT_GT(f, 0.05);
+    EXPECT_LT(f, 0.5);
+    // No singular sample (ThinPartsMapThroughTheCellAcrossWithoutSingularities): each mean of
+    // the whole is the parts' weighted by their areas.
+    ASSERT_EQ(all.singular_area_fraction, 0.0);
+    EXPECT_NEAR(all.anisotropy_mean, f * thin.anisotropy_mean + (1 - f) * elsewhere.anisotropy_mean,
+                1e-9);
+    EXPECT_NEAR(all.anisotropy_capped_mean,
+                f * thin.anisotropy_capped_mean + (1 - f) * elsewhere.anisotropy_capped_mean, 1e-9);
+    EXPECT_NEAR(all.compressed_area_fraction,
+                f * thin.compressed_area_fraction + (1 - f) * elsewhere.compressed_area_fraction,
+                1e-9);
+    EXPECT_GT(thin.anisotropy_mean, elsewhere.anisotropy_mean);
+    EXPECT_GT(*thin.anisotropy_p95, *elsewhere.anisotropy_p95);
+  }
 }
 
 // At 32 the penguin's flippers are slabs one cube thick: the cell across is the slab's other
@@ -823,12 +874,22 @@ TEST(Cli, EvalWritesMeasuresAndRejectsMismatches) {
          {"seam_ratio_tile_edges", "seam_ratio_cell_faces", "anisotropy_mean",
           "anisotropy_capped_mean", "anisotropy_p95", "anisotropy_p99", "area_scale_p05",
           "area_scale_p95", "compressed_area_fraction", "fallback_area_fraction",
-          "distinct_tiles_per_face", "pairs", "timings_ms"}) {
+          "distinct_tiles_per_face", "thin_part_triangle_area_fraction",
+          "distortion_other_triangles", "pairs", "timings_ms"}) {
       ASSERT_TRUE(json.contains(key)) << key;
       if (shader == "triplanar" && std::string(key) != "pairs" && std::string(key) != "timings_ms")
         EXPECT_TRUE(json.at(key).is_null()) << key;
       else
         EXPECT_FALSE(json.at(key).is_null()) << shader << " " << key;
+    }
+    // The cube (its faces' own normals) has no part thinner than a cube: every sample is on
+    // another triangle.
+    ASSERT_TRUE(json.contains("distortion_thin_part_triangles"));
+    EXPECT_TRUE(json.at("distortion_thin_part_triangles").is_null());
+    if (shader != "triplanar") {
+      EXPECT_EQ(json.at("thin_part_triangle_area_fraction"), 0.0);
+      EXPECT_EQ(json.at("distortion_other_triangles").at("anisotropy_mean"),
+                json.at("anisotropy_mean"));
     }
   }
 

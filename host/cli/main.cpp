@@ -380,6 +380,22 @@ int runEval(const EvalCommand& command) {
                 << ": " << d->anisotropy_capped_mean << "), p95 " << show(d->anisotropy_p95)
                 << ", p99 " << show(d->anisotropy_p99) << "; area scale p05 " << d->area_scale_p05
                 << ", p95 " << d->area_scale_p95 << ", compressed " << d->compressed_area_fraction;
+    if (m.thin_part_triangle_area_fraction) {
+      // Where the distortion is: about parts thinner than a cube, or elsewhere.
+      auto part = [&](const char* label, const std::optional<DistortionStats>& d) {
+        std::cout << label;
+        if (d)
+          std::cout << " anisotropy mean " << d->anisotropy_mean << " (capped "
+                    << d->anisotropy_capped_mean << "), p95 " << show(d->anisotropy_p95)
+                    << ", compressed " << d->compressed_area_fraction;
+        else
+          std::cout << " n/a";
+      };
+      std::cout << "\n    triangles drawn with the thin-part blend ("
+                << *m.thin_part_triangle_area_fraction << " of the area):";
+      part("", m.distortion_thin_part_triangles);
+      part("; other triangles:", m.distortion_other_triangles);
+    }
     std::cout << "\n";
   };
   line(result.optimized ? "optimized" : "raw", result);

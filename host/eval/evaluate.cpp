@@ -403,8 +403,6 @@ struct ChunkTotals {
   double sum_all = 0, sum_different_faces = 0, sum_same_face = 0, sum_different_cells = 0,
          sum_same_cell = 0, sum_off_corners = 0, sum_per_texel_different = 0,
          sum_per_texel_same = 0;
-  uint64_t finite_anisotropy = 0, singular = 0, compressed = 0;
-  double anisotropy_sum = 0, capped_anisotropy_sum = 0;
   DistanceBins across_faces, same_face_bins, across_cells, same_cell_bins;
   ContinuationTotals continued_faces, continued_cells, continued_same;
   std::array<ContinuationTotals, kSeamCrossingCount> continued_crossings;
@@ -431,8 +429,6 @@ struct ChunkTotals {
     per_texel_different += o.per_texel_different, per_texel_same += o.per_texel_same;
     sum_per_texel_different += o.sum_per_texel_different;
     sum_per_texel_same += o.sum_per_texel_same;
-    finite_anisotropy += o.finite_anisotropy, singular += o.singular, compressed += o.compressed;
-    anisotropy_sum += o.anisotropy_sum, capped_anisotropy_sum += o.capped_anisotropy_sum;
   }
 };
 
@@ -443,6 +439,44 @@ double percentile(std::vector<double>& values, double p) {
   rank = std::clamp<size_t>(rank, 1, n);
   std::nth_element(values.begin(), values.begin() + ptrdiff_t(rank - 1), values.end());
   return values[rank - 1];
+}
+
+// The distortion of the mapped samples i (anisotropy not NaN) for which include(i) holds, from
+// each sample's anisotropy (infinite where sigma2 = 0) and area scale, summed in sample order;
+// nullopt without one.
+template <class Include>
+std::optional<DistortionStats> distortionOver(const std::vector<double>& anisotropy,
+                                              const std::vector<double>& area_scale,
+                                              const Include& include) {
+  std::vector<double> anisotropies, scales;
+  uint64_t finite = 0, singular = 0, compressed = 0;
+  double sum = 0, capped_sum = 0;
+  for (size_t i = 0; i < anisotropy.size(); ++i) {
+    const double a = anisotropy[i];
+    if (std::isnan(a) || !include(i)) continue;
+    anisotropies.push_back(a);
+    scales.push_back(area_scale[i]);
+    compressed += area_scale[i] < kCompressedAreaScale;
+    if (std::isfinite(a)) {
+      ++finite;
+      sum += a;
+      capped_sum += std::min(a, kAnisotropyCap);
+    } else {
+      ++singular;
+    }
+  }
+  if (anisotropies.empty()) return std::nullopt;
+  DistortionStats d;
+  d.anisotropy_mean = finite > 0 ? sum / double(finite) : 0.0;
+  d.anisotropy_capped_mean = finite > 0 ? capped_sum / double(finite) : 0.0;
+  d.compressed_area_fraction = double(compressed) / double(anisotropies.size());
+  d.singular_area_fraction = double(singular) / double(anisotropies.size());
+  const double p95 = percentile(anisotropies, 0.95), p99 = percentile(anisotropies, 0.99);
+  if (std::isfinite(p95)) d.anisotropy_p95 = p95;
+  if (std::isfinite(p99)) d.anisotropy_p99 = p99;
+  d.area_scale_p05 = percentile(scales, 0.05);
+  d.area_scale_p95 = percentile(scales, 0.95);
+  return d;
 }
 
 std::optional<double> ratio(double numerator, uint64_t numerator_count, double denominator,
@@ -694,14 +728,6 @@ Evaluation evaluate(const Mesh& input_mesh, const PolytileAsset& asset, const Im
                                                     differential[1], tile_size, cube_size);
           set.anisotropy[i] = d.anisotropy;
           set.area_scale[i] = d.area_scale;
-          if (d.sigma2 > 0) {
-            ++out.finite_anisotropy;
-            out.anisotropy_sum += d.anisotropy;
-            out.capped_anisotropy_sum += std::min(d.anisotropy, kAnisotropyCap);
-          } else {
-            ++out.singular;
-          }
-          out.compressed += d.area_scale < kCompressedAreaScale;
         }
         if (triplanar) ++out.mapped;
 
@@ -873,24 +899,18 @@ Evaluation evaluate(const Mesh& input_mesh, const PolytileAsset& asset, const Im
     measures.seam_ratio_tile_edges_matched = matchedRatio(sum.across_faces, sum.same_face_bins);
     measures.seam_ratio_cell_faces_matched = matchedRatio(sum.across_cells, sum.same_cell_bins);
     if (sum.mapped > 0) {
-      DistortionStats d;
-      d.anisotropy_mean = mean(sum.anisotropy_sum, sum.finite_anisotropy);
-      d.anisotropy_capped_mean = mean(sum.capped_anisotropy_sum, sum.finite_anisotropy);
-      d.compressed_area_fraction = double(sum.compressed) / double(sum.mapped);
-      d.singular_area_fraction = double(sum.singular) / double(sum.mapped);
-      std::vector<double> values;
-      values.reserve(size_t(sum.mapped));
-      for (double a : set.anisotropy)
-        if (!std::isnan(a)) values.push_back(a);
-      const double p95 = percentile(values, 0.95), p99 = percentile(values, 0.99);
-      if (std::isfinite(p95)) d.anisotropy_p95 = p95;
-      if (std::isfinite(p99)) d.anisotropy_p99 = p99;
-      values.clear();
-      for (double a : set.area_scale)
-        if (!std::isnan(a)) values.push_back(a);
-      d.area_scale_p05 = percentile(values, 0.05);
-      d.area_scale_p95 = percentile(values, 0.95);
-      measures.distortion = d;
+      measures.distortion =
+          distortionOver(set.anisotropy, set.area_scale, [](size_t) { return true; });
+      const std::vector<uint8_t> thin = thinPartTriangles(tables, mesh, *set.attribute);
+      auto onThinPart = [&](size_t i) { return thin[samples[i].triangle] != 0; };
+      measures.distortion_thin_part_triangles =
+          distortionOver(set.anisotropy, set.area_scale, onThinPart);
+      measures.distortion_other_triangles =
+          distortionOver(set.anisotropy, set.area_scale, [&](size_t i) { return !onThinPart(i); });
+      uint64_t mapped = 0, on_thin_parts = 0;
+      for (size_t i = 0; i < set.anisotropy.size(); ++i)
+        if (!std::isnan(set.anisotropy[i])) ++mapped, on_thin_parts += onThinPart(i);
+      measures.thin_part_triangle_area_fraction = double(on_thin_parts) / double(mapped);
     }
     return measures;
   };
@@ -907,6 +927,18 @@ using Json = nlohmann::ordered_json;
 
 Json optionalJson(const std::optional<double>& value) {
   return value ? Json(*value) : Json(nullptr);
+}
+
+// The distortion keys, in `json` (null where `d` is nullopt).
+void distortionJson(Json& json, const std::optional<DistortionStats>& d) {
+  json["anisotropy_mean"] = d ? Json(d->anisotropy_mean) : Json(nullptr);
+  json["anisotropy_capped_mean"] = d ? Json(d->anisotropy_capped_mean) : Json(nullptr);
+  json["anisotropy_p95"] = d ? optionalJson(d->anisotropy_p95) : Json(nullptr);
+  json["anisotropy_p99"] = d ? optionalJson(d->anisotropy_p99) : Json(nullptr);
+  json["area_scale_p05"] = d ? Json(d->area_scale_p05) : Json(nullptr);
+  json["area_scale_p95"] = d ? Json(d->area_scale_p95) : Json(nullptr);
+  json["compressed_area_fraction"] = d ? Json(d->compressed_area_fraction) : Json(nullptr);
+  json["singular_area_fraction"] = d ? Json(d->singular_area_fraction) : Json(nullptr);
 }
 
 // The keys of one measure set, in `json`.
@@ -940,19 +972,21 @@ void measuresJson(Json& json, const EvaluationMeasures& e, bool tiled) {
     json["continuation_by_crossing"] = nullptr;
     json["continuation_by_side"] = nullptr;
   }
-  const std::optional<DistortionStats>& d = e.distortion;
-  json["anisotropy_mean"] = d ? Json(d->anisotropy_mean) : Json(nullptr);
-  json["anisotropy_capped_mean"] = d ? Json(d->anisotropy_capped_mean) : Json(nullptr);
-  json["anisotropy_p95"] = d ? optionalJson(d->anisotropy_p95) : Json(nullptr);
-  json["anisotropy_p99"] = d ? optionalJson(d->anisotropy_p99) : Json(nullptr);
-  json["area_scale_p05"] = d ? Json(d->area_scale_p05) : Json(nullptr);
-  json["area_scale_p95"] = d ? Json(d->area_scale_p95) : Json(nullptr);
-  json["compressed_area_fraction"] = d ? Json(d->compressed_area_fraction) : Json(nullptr);
-  json["singular_area_fraction"] = d ? Json(d->singular_area_fraction) : Json(nullptr);
+  distortionJson(json, e.distortion);
   json["fallback_area_fraction"] = optionalJson(e.fallback_area_fraction);
   json["rectangular_area_fraction"] = optionalJson(e.rectangular_area_fraction);
   json["nearest_area_fraction"] = optionalJson(e.nearest_area_fraction);
   json["thin_part_blend_area_fraction"] = optionalJson(e.thin_part_blend_area_fraction);
+  json["thin_part_triangle_area_fraction"] = optionalJson(e.thin_part_triangle_area_fraction);
+  for (const auto& [key, part] :
+       {std::pair{"distortion_thin_part_triangles", &e.distortion_thin_part_triangles},
+        std::pair{"distortion_other_triangles", &e.distortion_other_triangles}}) {
+    if (*part) {
+      distortionJson(json[key], *part);
+    } else {
+      json[key] = nullptr;
+    }
+  }
   const PairStats& p = e.pairs;
   Json& pairs = json["pairs"];
   pairs["walked"] = p.walked;

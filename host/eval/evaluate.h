@@ -168,6 +168,15 @@ struct EvaluationMeasures {
   // The same ratio split by ThinPartSide.
   std::array<ContinuationPart, kThinPartSideCount> continuation_by_side{};
   std::optional<DistortionStats> distortion;  // nullopt for triplanar
+  // The distortion split by the triangles the samples lie on: those the renderer draws with the
+  // thin-part blend (thinPartTriangles of the mapped attribute, TriangleCase::ThinPart: next to
+  // a part thinner than a cube, whose two sides share its cells, or, conservatively, with
+  // corner normals more than 90 degrees apart) and the others, with the former's fraction of
+  // the mapped samples. No polycube is thinner than a cube, so about such a part the map takes
+  // the part's rim around a thicker slab; the split tells that stretch from the rest of the
+  // map's. nullopt for triplanar, and a part's stats where it has no mapped sample.
+  std::optional<double> thin_part_triangle_area_fraction;
+  std::optional<DistortionStats> distortion_thin_part_triangles, distortion_other_triangles;
 };
 
 // The measures of the positions used (the base), and with optimized positions also those of
