@@ -978,15 +978,15 @@ void measuresJson(Json& json, const EvaluationMeasures& e, bool tiled) {
   json["nearest_area_fraction"] = optionalJson(e.nearest_area_fraction);
   json["thin_part_blend_area_fraction"] = optionalJson(e.thin_part_blend_area_fraction);
   json["thin_part_triangle_area_fraction"] = optionalJson(e.thin_part_triangle_area_fraction);
-  for (const auto& [key, part] :
-       {std::pair{"distortion_thin_part_triangles", &e.distortion_thin_part_triangles},
-        std::pair{"distortion_other_triangles", &e.distortion_other_triangles}}) {
-    if (*part) {
-      distortionJson(json[key], *part);
+  auto distortionPart = [&](const char* key, const std::optional<DistortionStats>& part) {
+    if (part) {
+      distortionJson(json[key], part);
     } else {
       json[key] = nullptr;
     }
-  }
+  };
+  distortionPart("distortion_thin_part_triangles", e.distortion_thin_part_triangles);
+  distortionPart("distortion_other_triangles", e.distortion_other_triangles);
   const PairStats& p = e.pairs;
   Json& pairs = json["pairs"];
   pairs["walked"] = p.walked;
