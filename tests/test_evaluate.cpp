@@ -33,7 +33,8 @@ struct Built {
   PolytileAsset asset;
 };
 
-Built build(Mesh mesh, const std::string& texture, int resolution, int tile_size, int gutter) {
+Built build(Mesh mesh, const std::string& texture, int resolution, int tile_size, int gutter,
+            bool guard_thin_sheets = true) {
   Built b;
   b.mesh = std::move(mesh);
   b.texture = loadImage(test::sharedAsset("textures/" + texture));
@@ -43,6 +44,7 @@ Built build(Mesh mesh, const std::string& texture, int resolution, int tile_size
   options.tiles.tile_size = tile_size;
   options.tiles.gutter = gutter;
   options.tiles.synthesis.method = Synthesis::Quilt;
+  options.polycube.polycube.guard_thin_sheets = guard_thin_sheets;
   const BuildReport report = runBuildPipeline(b.mesh, b.texture, options, nullptr);
   b.asset = makeAsset(b.mesh, report, options);
   return b;
@@ -347,6 +349,39 @@ TEST(Evaluate, ThinPartsMapThroughTheCellAcrossWithoutSingularities) {
   EXPECT_GT(*e.thin_part_blend_area_fraction, 0.0) << "no thin part seen";
   EXPECT_EQ(e.distortion->singular_area_fraction, 0.0);
   EXPECT_EQ(e.raw->distortion->singular_area_fraction, 0.0);
+}
+
+// A sheet a third of a cube thick, slanted through the grid at 32 cubes (ThinSlantedSheetStays
+// OneSurface in test_polycube.cpp): guarded, its polycube is one slab and the texture keeps
+// within the thin meshes' seam goal at a low distortion; the lace the correction makes
+// unguarded shows seams and stretch (measured with 10^5 samples, crinkle paper: seam ratio 1.12,
+// continuation 1.06, anisotropy mean 1.36, p95 1.82 against 2.00, 1.69, 3.55 and 5.98).
+TEST(Evaluate, ThinSlantedSheetMapsWithoutSeams) {
+  const Mesh plate = test::tiltedPlate(0.3f / 32.0f, 48, 20.0f, 10.0f);
+  EvaluationOptions options;
+  options.samples = 100000;
+  const Built guarded = build(plate, "gimp-crinklepaper.png", 32, 64, 8);
+  const Evaluation e = evaluate(guarded.mesh, guarded.asset, &guarded.texture, options);
+  const Built lace = build(plate, "gimp-crinklepaper.png", 32, 64, 8, false);
+  const Evaluation l = evaluate(lace.mesh, lace.asset, &lace.texture, options);
+  ASSERT_TRUE(e.seam_ratio_tile_edges && e.seam_ratio_tile_edges_continuation && e.distortion);
+  ASSERT_TRUE(l.seam_ratio_tile_edges && l.seam_ratio_tile_edges_continuation && l.distortion);
+  std::printf(
+      "slanted sheet at 32: seam ratio %.3f (continuation %.3f), anisotropy mean %.3f (capped "
+      "%.3f), p95 %.3f, compressed %.5f; unguarded %.3f (%.3f), %.3f (%.3f), %.3f, %.5f\n",
+      *e.seam_ratio_tile_edges, *e.seam_ratio_tile_edges_continuation,
+      e.distortion->anisotropy_mean, e.distortion->anisotropy_capped_mean,
+      e.distortion->anisotropy_p95.value_or(-1), e.distortion->compressed_area_fraction,
+      *l.seam_ratio_tile_edges, *l.seam_ratio_tile_edges_continuation,
+      l.distortion->anisotropy_mean, l.distortion->anisotropy_capped_mean,
+      l.distortion->anisotropy_p95.value_or(-1), l.distortion->compressed_area_fraction);
+  EXPECT_EQ(e.coverage, 1.0);
+  EXPECT_LE(*e.seam_ratio_tile_edges_continuation, 1.25);  // the thin meshes' goal
+  EXPECT_LT(e.distortion->anisotropy_capped_mean, 1.5);
+  EXPECT_LT(*e.distortion->anisotropy_p95, 2.0);
+  // The same measures see the lace.
+  EXPECT_GT(l.distortion->anisotropy_capped_mean, e.distortion->anisotropy_capped_mean + 0.3);
+  EXPECT_GT(*l.seam_ratio_tile_edges, *e.seam_ratio_tile_edges + 0.2);
 }
 
 // The distortion split at the cow's thin parts (ears, horns, legs and tail at 32): the two sets

@@ -109,6 +109,23 @@ TEST(Polycube, TriangleSmallerThanACube) {
   EXPECT_EQ(polycube.surface.faces.size(), 24u);
 }
 
+// A sheet a third of a cube thick, slanted through the grid at 32 cubes: the thinning leaves a
+// staircase of cubes meeting at edges, which the manifold repair alone would join into a lace
+// with handles (Euler characteristic -28); the guarded correction keeps it one surface.
+TEST(Polycube, ThinSlantedSheetStaysOneSurface) {
+  const Mesh mesh = test::tiltedPlate(0.3f / 32.0f, 48, 20.0f, 10.0f);
+  const Grid grid = makeGrid(meshBounds(mesh), {.resolution = 32});
+  const Voxels voxels = voxelizeReference(snapToLattice(mesh, grid), grid);
+  const Polycube guarded = buildPolycube(mesh, grid, voxels);
+  EXPECT_TRUE(guarded.stats.guarded_correction);
+  EXPECT_EQ(guarded.surface.eulerCharacteristic(), 2);
+  EXPECT_EQ(guarded.stats.nonmanifold_vertices, 0u);
+  const Polycube unguarded = buildPolycube(mesh, grid, voxels, {.guard_thin_sheets = false});
+  EXPECT_FALSE(unguarded.stats.guarded_correction);
+  EXPECT_LT(unguarded.surface.eulerCharacteristic(), 0) << "the lace the guard prevents";
+  EXPECT_EQ(unguarded.stats.nonmanifold_vertices, 0u);
+}
+
 struct MeshExpectation {
   int euler;          // 2 - 2 genus for closed manifold meshes
   bool closed;        // counts against the 0.5 % trivial-area bound (else 2 %)
@@ -150,6 +167,8 @@ TEST_P(SharedMeshPolycube, ManifoldCoveringAndCorrected) {
 
   const Polycube polycube = buildPolycube(mesh, grid, voxels);
   expectManifold(polycube, name);
+  // No shared mesh is a slanted sheet the correction would turn into a lace.
+  EXPECT_FALSE(polycube.stats.guarded_correction) << name << " @" << resolution;
   const MeshExpectation& expected = expectations().at(name);
   if (expected.manifold_mesh && resolution >= 32) {
     EXPECT_EQ(polycube.surface.eulerCharacteristic(), expected.euler) << name << " @" << resolution;

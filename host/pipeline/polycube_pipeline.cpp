@@ -89,6 +89,7 @@ std::string polycubeStatsJson(const PolycubeReport& report, const PolycubePipeli
   json["handles_cut"] = stats.handles_cut;
   json["added_by_repair"] = stats.added_by_repair;
   json["trivial_cell_fixes"] = stats.trivial_cell_fixes;
+  json["guarded_correction"] = stats.guarded_correction;
   json["cubes"] = stats.cubes;
   json["surface_faces"] = polycube.surface.faces.size();
   json["surface_edges"] = polycube.surface.edges.size();

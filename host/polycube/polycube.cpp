@@ -443,112 +443,204 @@ PolycubeSurface extractSurface(const Occupancy& occupancy) {
   return surface;
 }
 
+// Per cube, the dominant axis directions of the model's faces there (bit 2 axis + 1 where the
+// normal points down that axis), from points of every triangle at most a quarter cube apart.
+std::vector<uint8_t> modelFaceDirections(const Mesh& mesh, const Grid& grid,
+                                         const Occupancy& shape) {
+  std::vector<uint8_t> directions(shape.solid.size(), 0);
+  for (const glm::uvec3& t : mesh.triangles) {
+    const glm::dvec3 a = grid.toGrid(glm::dvec3(mesh.positions[t.x]));
+    const glm::dvec3 b = grid.toGrid(glm::dvec3(mesh.positions[t.y]));
+    const glm::dvec3 c = grid.toGrid(glm::dvec3(mesh.positions[t.z]));
+    const glm::dvec3 n = glm::cross(b - a, c - a);
+    if (!(glm::length(n) > 0.0)) continue;
+    const glm::dvec3 m = glm::abs(n);
+    const int axis = m.x >= m.y && m.x >= m.z ? 0 : m.y >= m.z ? 1 : 2;
+    const uint8_t bit = uint8_t(1u << (2 * axis + (n[axis] < 0.0 ? 1 : 0)));
+    const double longest = std::max({glm::length(b - a), glm::length(c - b), glm::length(a - c)});
+    const int steps = std::clamp(int(std::ceil(longest / 0.25)), 1, 1 << 12);
+    for (int i = 0; i <= steps; ++i)
+      for (int j = 0; i + j <= steps; ++j) {
+        const glm::dvec3 q = a + (b - a) * (double(i) / steps) + (c - a) * (double(j) / steps);
+        const glm::ivec3 cube(glm::floor(q));
+        if (shape.inside(cube)) directions[shape.index(cube)] |= bit;
+      }
+  }
+  return directions;
+}
+
+// Whether removing `cube` (solid) leaves every one of its eight corners that is manifold now
+// manifold.
+bool removalKeepsCornersManifold(Occupancy& occupancy, glm::ivec3 cube) {
+  uint8_t& bit = occupancy.solid[occupancy.index(cube)];
+  bool before[8];
+  for (int corner = 0; corner < 8; ++corner)
+    before[corner] = isManifoldPattern(occupancy.pattern(cube + cornerOffset(corner)));
+  bit = 0;
+  bool keeps = true;
+  for (int corner = 0; corner < 8 && keeps; ++corner)
+    keeps = !before[corner] || isManifoldPattern(occupancy.pattern(cube + cornerOffset(corner)));
+  bit = 1;
+  return keeps;
+}
+
 Polycube buildPolycube(const Mesh& mesh, const Grid& grid, const Voxels& voxels,
                        const PolycubeOptions& options) {
   Polycube polycube{grid, Occupancy(grid.dims), {}, {}};
-  PolycubeStats& stats = polycube.stats;
   const VoxelBits& touched = voxels.cubes;
   const VoxelBits& cells = voxels.cells;
   if (touched.dims != grid.dims || cells.dims != grid.dims + 1)
     throw std::logic_error("buildPolycube: voxel dims do not match the grid");
 
-  Occupancy occupancy = fillSolid(touched);
-  stats.model_cubes = touched.count();
-  stats.filled_cubes = occupancy.count();
+  const Occupancy filled = fillSolid(touched);
+  PolycubeStats base;
+  base.model_cubes = touched.count();
+  base.filled_cubes = filled.count();
 
   const std::vector<glm::ivec3> model_cubes = touchedCubes(touched);
   std::vector<double> winding_at_cube;  // |w| at the centre of model_cubes[i] (CentreInside)
-  if (options.correction != Correction::None) {
-    std::vector<uint8_t> keep(model_cubes.size(), 1);
-    if (options.correction == Correction::Thesis) {
-      for (size_t i = 0; i < model_cubes.size(); ++i)
-        keep[i] = !thesisRemoves(occupancy, cells, model_cubes[i]);
-    } else {
-      const auto start = std::chrono::steady_clock::now();
-      std::vector<glm::dvec3> centres(model_cubes.size());
-      for (size_t i = 0; i < model_cubes.size(); ++i)
-        centres[i] = grid.toWorld(glm::dvec3(model_cubes[i]) + 0.5);
-      const WindingNumber winding(mesh);
-      winding_at_cube = winding.at(centres, options.threads);
-      for (double& w : winding_at_cube) w = std::abs(w);
-      stats.winding_ms = millisecondsSince(start);
-      for (size_t i = 0; i < model_cubes.size(); ++i) {
-        const double inside = winding_at_cube[i];
-        if (inside >= options.inside_above) keep[i] = 1;
-        else if (inside <= options.outside_below) keep[i] = 0;
-        else keep[i] = !thesisRemoves(occupancy, cells, model_cubes[i]);
-      }
-      if (options.preserve_topology) {
-        // Homotopic thinning: most-outside cubes first, repeated while any goes.
-        std::vector<size_t> order;
-        for (size_t i = 0; i < model_cubes.size(); ++i)
-          if (!keep[i]) order.push_back(i);
-        std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
-          return winding_at_cube[a] < winding_at_cube[b];
-        });
-        // Then cut handles the conservative shell made where the model's parts come within a
-        // cube of each other: a wanted removal that raises the Euler characteristic by one
-        // without splitting the polycube; and thin again after each cut.
-        for (bool changed = true; changed;) {
-          changed = false;
-          for (bool removed_any = true; removed_any;) {
-            removed_any = false;
-            for (size_t& i : order) {
-              if (i == SIZE_MAX || !isSimpleCube(occupancy, model_cubes[i])) continue;
-              occupancy.solid[occupancy.index(model_cubes[i])] = 0;
-              ++stats.removed_by_correction;
-              removed_any = true;
-              i = SIZE_MAX;
-            }
-          }
-          for (size_t& i : order) {
-            if (i == SIZE_MAX) continue;
-            const glm::ivec3 cube = model_cubes[i];
-            if (eulerChangeOnRemoval(occupancy, cube) != 1) continue;
-            occupancy.solid[occupancy.index(cube)] = 0;
-            if (!neighboursStayConnected(occupancy, cube)) {
-              occupancy.solid[occupancy.index(cube)] = 1;
-              continue;
-            }
-            ++stats.removed_by_correction;
-            ++stats.handles_cut;
-            i = SIZE_MAX;
-            changed = true;
-            break;
-          }
-        }
-        std::fill(keep.begin(), keep.end(), 1);  // already applied
-      }
-    }
-    Occupancy corrected = occupancy;
+  if (options.correction == Correction::CentreInside) {
+    const auto start = std::chrono::steady_clock::now();
+    std::vector<glm::dvec3> centres(model_cubes.size());
     for (size_t i = 0; i < model_cubes.size(); ++i)
-      if (!keep[i]) {
-        corrected.solid[corrected.index(model_cubes[i])] = 0;
-        ++stats.removed_by_correction;
-      }
-    occupancy = std::move(corrected);
+      centres[i] = grid.toWorld(glm::dvec3(model_cubes[i]) + 0.5);
+    const WindingNumber winding(mesh);
+    winding_at_cube = winding.at(centres, options.threads);
+    for (double& w : winding_at_cube) w = std::abs(w);
+    base.winding_ms = millisecondsSince(start);
   }
-
   const glm::ivec3 vertex_dims = grid.dims + 1;
-  auto countNonManifold = [&] {
+  auto countNonManifold = [&](const Occupancy& occupancy) {
     uint64_t count = 0;
     for (int z = 0; z < vertex_dims.z; ++z)
       for (int y = 0; y < vertex_dims.y; ++y)
-        for (int x = 0; x < vertex_dims.x; ++x) count += !isManifoldPattern(occupancy.pattern({x, y, z}));
+        for (int x = 0; x < vertex_dims.x; ++x)
+          count += !isManifoldPattern(occupancy.pattern({x, y, z}));
     return count;
   };
-  stats.nonmanifold_before_repair = countNonManifold();
-  if (options.manifold_repair) stats.added_by_repair = repairManifold(occupancy);
-  if (!winding_at_cube.empty()) {
-    for (int round = 0; round < options.trivial_cell_rounds; ++round) {
-      const uint64_t fixes = fixTrivialModelCells(occupancy, cells, model_cubes, winding_at_cube,
-                                                 options.preserve_topology);
-      if (fixes == 0) break;
-      stats.trivial_cell_fixes += fixes;
-      if (options.manifold_repair) stats.added_by_repair += repairManifold(occupancy);
+
+  // The correction, the manifold repair and the trivial cells' fixes. `guarded` (thin sheets,
+  // below): the thinning keeps every cube where the model's faces point both ways along an axis
+  // (both sides of a part thinner than a cube) and removes no cube that would make a manifold
+  // corner non-manifold.
+  auto correct = [&](bool guarded, PolycubeStats& stats) {
+    stats = base;
+    Occupancy occupancy = filled;
+    if (options.correction != Correction::None) {
+      std::vector<uint8_t> keep(model_cubes.size(), 1);
+      if (options.correction == Correction::Thesis) {
+        for (size_t i = 0; i < model_cubes.size(); ++i)
+          keep[i] = !thesisRemoves(occupancy, cells, model_cubes[i]);
+      } else {
+        const std::vector<uint8_t> directions =
+            guarded ? modelFaceDirections(mesh, grid, occupancy) : std::vector<uint8_t>{};
+        auto twoSided = [&](glm::ivec3 cube) {
+          const uint8_t bits = directions[occupancy.index(cube)];
+          return (bits & (bits >> 1) & 0x15) != 0;
+        };
+        for (size_t i = 0; i < model_cubes.size(); ++i) {
+          const double inside = winding_at_cube[i];
+          if (inside >= options.inside_above || (guarded && twoSided(model_cubes[i])))
+            keep[i] = 1;
+          else if (inside <= options.outside_below)
+            keep[i] = 0;
+          else
+            keep[i] = !thesisRemoves(occupancy, cells, model_cubes[i]);
+        }
+        if (options.preserve_topology) {
+          // Homotopic thinning: most-outside cubes first, repeated while any goes.
+          std::vector<size_t> order;
+          for (size_t i = 0; i < model_cubes.size(); ++i)
+            if (!keep[i]) order.push_back(i);
+          std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+            return winding_at_cube[a] < winding_at_cube[b];
+          });
+          auto removable = [&](glm::ivec3 cube) {
+            return !guarded || removalKeepsCornersManifold(occupancy, cube);
+          };
+          // Then cut handles the conservative shell made where the model's parts come within a
+          // cube of each other: a wanted removal that raises the Euler characteristic by one
+          // without splitting the polycube; and thin again after each cut.
+          for (bool changed = true; changed;) {
+            changed = false;
+            for (bool removed_any = true; removed_any;) {
+              removed_any = false;
+              for (size_t& i : order) {
+                if (i == SIZE_MAX || !isSimpleCube(occupancy, model_cubes[i]) ||
+                    !removable(model_cubes[i]))
+                  continue;
+                occupancy.solid[occupancy.index(model_cubes[i])] = 0;
+                ++stats.removed_by_correction;
+                removed_any = true;
+                i = SIZE_MAX;
+              }
+            }
+            for (size_t& i : order) {
+              if (i == SIZE_MAX) continue;
+              const glm::ivec3 cube = model_cubes[i];
+              if (eulerChangeOnRemoval(occupancy, cube) != 1 || !removable(cube)) continue;
+              occupancy.solid[occupancy.index(cube)] = 0;
+              if (!neighboursStayConnected(occupancy, cube)) {
+                occupancy.solid[occupancy.index(cube)] = 1;
+                continue;
+              }
+              ++stats.removed_by_correction;
+              ++stats.handles_cut;
+              i = SIZE_MAX;
+              changed = true;
+              break;
+            }
+          }
+          std::fill(keep.begin(), keep.end(), 1);  // already applied
+        }
+      }
+      for (size_t i = 0; i < model_cubes.size(); ++i)
+        if (!keep[i]) {
+          occupancy.solid[occupancy.index(model_cubes[i])] = 0;
+          ++stats.removed_by_correction;
+        }
+    }
+    stats.nonmanifold_before_repair = countNonManifold(occupancy);
+    if (options.manifold_repair) stats.added_by_repair = repairManifold(occupancy);
+    if (!winding_at_cube.empty()) {
+      for (int round = 0; round < options.trivial_cell_rounds; ++round) {
+        const uint64_t fixes = fixTrivialModelCells(occupancy, cells, model_cubes, winding_at_cube,
+                                                    options.preserve_topology);
+        if (fixes == 0) break;
+        stats.trivial_cell_fixes += fixes;
+        if (options.manifold_repair) stats.added_by_repair += repairManifold(occupancy);
+      }
+    }
+    stats.nonmanifold_vertices =
+        options.manifold_repair ? countNonManifold(occupancy) : stats.nonmanifold_before_repair;
+    return occupancy;
+  };
+  PolycubeStats& stats = polycube.stats;
+  Occupancy occupancy = correct(false, stats);
+  // Thin sheets: on a part thinner than a cube that runs slanted through the grid the thinning
+  // leaves a staircase of cubes meeting at edges, and the manifold repair's additions there join
+  // it into a lace (a plate a third of a cube thick, tilted 20 and 10 degrees, at 32 cubes, with
+  // relax, walnut, 2*10^5 samples: Euler characteristic -28, anisotropy mean 6.46, seam ratio
+  // 1.77). Where the result has fewer handles than the conservative shell repaired alone, the
+  // correction runs again guarded (the plate: 2, 1.35, 1.17). No shared mesh meets the test at 16
+  // to 128 cubes, so their polycubes are as they were.
+  if (options.correction == Correction::CentreInside && options.manifold_repair &&
+      options.guard_thin_sheets) {
+    const int corrected = extractSurface(occupancy).eulerCharacteristic();
+    if (corrected < 2) {
+      Occupancy shell = filled;
+      repairManifold(shell);
+      if (corrected < extractSurface(shell).eulerCharacteristic()) {
+        PolycubeStats guarded_stats;
+        Occupancy guarded = correct(true, guarded_stats);
+        if (extractSurface(guarded).eulerCharacteristic() > corrected) {
+          occupancy = std::move(guarded);
+          stats = guarded_stats;
+          stats.guarded_correction = true;
+        }
+      }
     }
   }
-  stats.nonmanifold_vertices = options.manifold_repair ? countNonManifold() : stats.nonmanifold_before_repair;
   stats.cubes = occupancy.count();
 
   polycube.surface = extractSurface(occupancy);
@@ -586,9 +678,11 @@ uint64_t polycubeMemoryEstimate(const Grid& grid) {
   const uint64_t cubes = grid.cubeCount();
   const glm::u64vec3 v = glm::u64vec3(grid.dims + 1);
   const uint64_t vertices = v.x * v.y * v.z;
-  // bits for both lattices, occupancy twice during correction, fill flags + queue, and the
-  // surface (bounded by a few faces per cube near the surface: estimate by cubes / 4).
-  return (cubes + vertices) / 8 + 3 * cubes + 4 * cubes + (cubes / 4) * 64;
+  // bits for both lattices, occupancy up to four times during correction (the filled shell, the
+  // corrected result and, guarding a thin sheet, the repaired shell and the guarded result) with
+  // the model's face directions, fill flags + queue, and the surface (bounded by a few faces per
+  // cube near the surface: estimate by cubes / 4).
+  return (cubes + vertices) / 8 + 5 * cubes + 4 * cubes + (cubes / 4) * 64;
 }
 
 void writePolycubeObj(const Polycube& polycube, const std::string& path) {

@@ -43,6 +43,10 @@ struct PolycubeOptions {
   // polycube's boundary, then repair again; a few deterministic rounds.
   int trivial_cell_rounds = 4;
   bool manifold_repair = true;  // add cubes until every lattice vertex is manifold
+  // CentreInside: where the corrected polycube has fewer handles (a lower Euler characteristic)
+  // than the conservative shell after the manifold repair alone, the correction runs again
+  // guarded against a part thinner than a cube (buildPolycube).
+  bool guard_thin_sheets = true;
   int threads = 0;              // winding-number queries; 0 = hardware threads
 };
 
@@ -130,6 +134,7 @@ struct PolycubeStats {
   uint64_t unmapped_surface_vertices = 0;    // surface vertices whose cell misses the model
   std::array<uint64_t, kCellClassCount> config_histogram{};  // surface vertices by class
   double winding_ms = 0.0;  // time spent on winding numbers (CentreInside)
+  bool guarded_correction = false;  // the correction ran guarded (guard_thin_sheets)
 };
 
 struct Polycube {

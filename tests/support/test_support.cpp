@@ -4,10 +4,13 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
+#include <map>
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 
 #include <gtest/gtest.h>
 
@@ -72,6 +75,49 @@ Mesh axisAlignedBox(glm::vec3 lo, glm::vec3 hi) {
   for (const auto& q : quads) {
     mesh.triangles.push_back({q[0], q[1], q[2]});
     mesh.triangles.push_back({q[0], q[2], q[3]});
+  }
+  return mesh;
+}
+
+Mesh tiltedPlate(float thickness, int squares, float tilt_x_degrees, float tilt_y_degrees) {
+  Mesh mesh;
+  std::map<std::tuple<int, int, int>, uint32_t> index;  // lattice point -> vertex
+  const int across = std::max(1, int(std::lround(float(squares) * thickness)));
+  const glm::ivec3 steps(squares, squares, across);
+  auto vertex = [&](glm::ivec3 p) {
+    const auto [it, added] =
+        index.emplace(std::tuple(p.x, p.y, p.z), uint32_t(mesh.positions.size()));
+    if (added)
+      mesh.positions.push_back(glm::vec3(p) / glm::vec3(steps) * glm::vec3(1, 1, thickness) -
+                               glm::vec3(0.5f, 0.5f, 0.5f * thickness));
+    return it->second;
+  };
+  // Each face: the axes u, v it spans (u x v outward) and its fixed coordinate.
+  for (int axis = 0; axis < 3; ++axis)
+    for (int side = 0; side < 2; ++side) {
+      int u = (axis + 1) % 3, v = (axis + 2) % 3;
+      if (side == 0) std::swap(u, v);
+      for (int i = 0; i < steps[u]; ++i)
+        for (int j = 0; j < steps[v]; ++j) {
+          glm::ivec3 corner[4];
+          for (int k = 0; k < 4; ++k) {
+            corner[k][axis] = side * steps[axis];
+            corner[k][u] = i + (k == 1 || k == 2);
+            corner[k][v] = j + (k >= 2);
+          }
+          const uint32_t a = vertex(corner[0]), b = vertex(corner[1]), c = vertex(corner[2]),
+                         d = vertex(corner[3]);
+          mesh.triangles.push_back({a, b, c});
+          mesh.triangles.push_back({a, c, d});
+        }
+    }
+  const float cx = std::cos(glm::radians(tilt_x_degrees)),
+              sx = std::sin(glm::radians(tilt_x_degrees));
+  const float cy = std::cos(glm::radians(tilt_y_degrees)),
+              sy = std::sin(glm::radians(tilt_y_degrees));
+  for (glm::vec3& p : mesh.positions) {
+    p = glm::vec3(p.x, cx * p.y - sx * p.z, sx * p.y + cx * p.z);   // about x
+    p = glm::vec3(cy * p.x + sy * p.z, p.y, -sy * p.x + cy * p.z);  // then about y
   }
   return mesh;
 }

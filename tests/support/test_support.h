@@ -27,6 +27,11 @@ std::vector<std::string> sharedMeshNames();
 // A closed box [lo, hi] of 12 outward-facing triangles.
 Mesh axisAlignedBox(glm::vec3 lo, glm::vec3 hi);
 
+// A closed plate 1 x 1 x `thickness`, each face a grid of squares of side about 1 / `squares`
+// (two triangles each, vertices shared), centred on the origin and turned `tilt_x_degrees`
+// about x, then `tilt_y_degrees` about y: a sheet that runs slanted through a voxel grid.
+Mesh tiltedPlate(float thickness, int squares, float tilt_x_degrees, float tilt_y_degrees);
+
 // A fresh, empty directory for a test's outputs (removed and recreated on each call).
 std::filesystem::path scratchDir(std::string_view name);
 
