@@ -443,6 +443,8 @@ PolycubeSurface extractSurface(const Occupancy& occupancy) {
   return surface;
 }
 
+namespace {
+
 // Per cube, the dominant axis directions of the model's faces there (bit 2 axis + 1 where the
 // normal points down that axis), from points of every triangle at most a quarter cube apart.
 std::vector<uint8_t> modelFaceDirections(const Mesh& mesh, const Grid& grid,
@@ -483,6 +485,8 @@ bool removalKeepsCornersManifold(Occupancy& occupancy, glm::ivec3 cube) {
   bit = 1;
   return keeps;
 }
+
+}  // namespace
 
 Polycube buildPolycube(const Mesh& mesh, const Grid& grid, const Voxels& voxels,
                        const PolycubeOptions& options) {
