@@ -621,6 +621,7 @@ Polycube buildPolycube(const Mesh& mesh, const Grid& grid, const Voxels& voxels,
   };
   PolycubeStats& stats = polycube.stats;
   Occupancy occupancy = correct(false, stats);
+  PolycubeSurface surface = extractSurface(occupancy);
   // Thin sheets: on a part thinner than a cube that runs slanted through the grid the thinning
   // leaves a staircase of cubes meeting at edges, and the manifold repair's additions there join
   // it into a lace (a plate a third of a cube thick, tilted 20 and 10 degrees, at 32 cubes, with
@@ -630,15 +631,17 @@ Polycube buildPolycube(const Mesh& mesh, const Grid& grid, const Voxels& voxels,
   // to 128 cubes, so their polycubes are as they were.
   if (options.correction == Correction::CentreInside && options.manifold_repair &&
       options.guard_thin_sheets) {
-    const int corrected = extractSurface(occupancy).eulerCharacteristic();
+    const int64_t corrected = surface.eulerCharacteristic();
     if (corrected < 2) {
       Occupancy shell = filled;
       repairManifold(shell);
       if (corrected < extractSurface(shell).eulerCharacteristic()) {
         PolycubeStats guarded_stats;
         Occupancy guarded = correct(true, guarded_stats);
-        if (extractSurface(guarded).eulerCharacteristic() > corrected) {
+        PolycubeSurface guarded_surface = extractSurface(guarded);
+        if (guarded_surface.eulerCharacteristic() > corrected) {
           occupancy = std::move(guarded);
+          surface = std::move(guarded_surface);
           stats = guarded_stats;
           stats.guarded_correction = true;
         }
@@ -647,7 +650,7 @@ Polycube buildPolycube(const Mesh& mesh, const Grid& grid, const Voxels& voxels,
   }
   stats.cubes = occupancy.count();
 
-  polycube.surface = extractSurface(occupancy);
+  polycube.surface = std::move(surface);
   for (const PolycubeSurface::Vertex& vertex : polycube.surface.vertices) {
     ++stats.config_histogram[size_t(cellConfig(vertex.pattern).cell_class)];
     if (!cells.test(vertex.lattice.x, vertex.lattice.y, vertex.lattice.z)) ++stats.unmapped_surface_vertices;
