@@ -6,10 +6,10 @@
 // filtering and with level 0 only, and the deferred path (G-buffer pass + compute mapping and
 // shading of every covered pixel: the pass's GPU time plus the compute submission's host time,
 // since lavapipe's timestamps do not cover compute work; the timestamps' own figure is reported
-// beside it), against forward plain and triplanar and, like for like, against the baselines' own
-// deferred path (the same G-buffer pass, each shade right after one of its own, + a compute
-// shade with their lookup, Renderer::shadeGBuffer; ratios frame by frame); the summary lines
-// give the ratios.
+// beside it), against forward plain and triplanar frames taken beside it and, like for like,
+// against the baselines' own deferred path (the same G-buffer pass, each shade right after one
+// of its own, + a compute shade with their lookup, Renderer::shadeGBuffer); all ratios frame by
+// frame. The summary lines give the ratios.
 #include <algorithm>
 #include <cstdio>
 #include <string>
@@ -87,21 +87,33 @@ double medianRatio(const std::vector<double>& a, const std::vector<double>& b) {
 // its tables and textures there (measured on spot: polytile's shade 3.05 ms right after the
 // pass, 2.39 ms after two other shades; triplanar's 2.80 and 2.13). A path's frame is its pass's
 // GPU time plus its shade's submission host time (submit to fence: lavapipe's timestamps do
-// not cover compute work). The paths take turns in an order rotated frame by frame, and their
-// ratios are taken frame by frame (neighbouring moments of the machine), as the forward
-// frames' are. kDeferredFrames frames after one warm-up.
+// not cover compute work). The paths, with a forward plain and a forward triplanar frame beside
+// them (the renderer keeps both passes' targets), take turns in an order rotated frame by
+// frame, and the deferred frame's ratios to each are taken frame by frame (neighbouring moments
+// of the machine), as the forward frames' are. kDeferredFrames frames after one warm-up.
 constexpr int kDeferredFrames = 10;
 struct DeferredFrames {
-  std::vector<double> plain, triplanar, polytile;       // frame times, milliseconds
+  std::vector<double> plain, triplanar, polytile;        // deferred frame times, milliseconds
+  std::vector<double> forward_plain, forward_triplanar;  // the forward frames beside them
   std::vector<double> gbuffer, shade, shade_timestamp;  // polytile's parts
 };
 DeferredFrames interleavedDeferredMs(Renderer& renderer, GpuPolycellMapper& mapper, bool mipmaps) {
   RenderOptions options = forwardOptions(ShadingMode::Plain, mipmaps, 1);
   DeferredFrames frames;
+  constexpr int kPaths = 5;
   for (int frame = 0; frame <= kDeferredFrames; ++frame) {
-    double plain = 0, triplanar = 0, polytile = 0;
-    for (int turn = 0; turn < 3; ++turn) {
-      const int path = (frame + turn) % 3;  // 0 plain, 1 triplanar, 2 polytile
+    double plain = 0, triplanar = 0, polytile = 0, forward_plain = 0, forward_triplanar = 0;
+    for (int turn = 0; turn < kPaths; ++turn) {
+      // Deferred 0 plain, 1 triplanar, 2 polytile; forward 3 plain, 4 triplanar.
+      const int path = (frame + turn) % kPaths;
+      if (path >= 3) {
+        const RenderResult result = renderer.render(
+            forwardOptions(path == 3 ? ShadingMode::Plain : ShadingMode::Triplanar, mipmaps, 1));
+        if (result.gpu_frame_ms.size() != 1)
+          throw Error("the device's queue has no timestamps; GPU frame times cannot be measured");
+        (path == 3 ? forward_plain : forward_triplanar) = result.gpu_frame_ms.front();
+        continue;
+      }
       options.mode = ShadingMode::Plain;
       const GBuffer gbuffer = renderer.renderGBuffer(options);
       if (gbuffer.gpu_ms <= 0)
@@ -129,6 +141,8 @@ DeferredFrames interleavedDeferredMs(Renderer& renderer, GpuPolycellMapper& mapp
     frames.plain.push_back(plain);
     frames.triplanar.push_back(triplanar);
     frames.polytile.push_back(polytile);
+    frames.forward_plain.push_back(forward_plain);
+    frames.forward_triplanar.push_back(forward_triplanar);
   }
   return frames;
 }
@@ -163,8 +177,8 @@ void compareModes(benchmark::State& state, Renderer& renderer, GpuPolycellMapper
     ratio.push_back(medianRatio(forward[1], forward[0]));
     polytile_plain.push_back(medianRatio(forward[2], forward[0]));
     polytile_triplanar.push_back(medianRatio(forward[2], forward[1]));
-    deferred_plain.push_back(deferred.back() / plain.back());
-    deferred_triplanar.push_back(deferred.back() / triplanar.back());
+    deferred_plain.push_back(medianRatio(frames.polytile, frames.forward_plain));
+    deferred_triplanar.push_back(medianRatio(frames.polytile, frames.forward_triplanar));
     baseline_plain.push_back(median(frames.plain));
     baseline_triplanar.push_back(median(frames.triplanar));
     like_plain.push_back(medianRatio(frames.polytile, frames.plain));

@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <limits>
 #include <memory>
@@ -20,6 +21,7 @@
 #include "render/render_reference.h"
 #include "render/render_setup.h"
 #include "support/test_support.h"
+#include "vk/buffer.h"
 #include "vk/context.h"
 
 namespace polytile {
@@ -515,6 +517,35 @@ TEST_F(Render, DeferredShadeReusesItsBuffersAcrossViews) {
   size_t covered = 0;
   for (const glm::vec4& colour : small_first) covered += colour.a == 1.0f;
   EXPECT_GT(covered, size_t(small.width * small.height / 10));
+}
+
+// recordRender's image stays valid until a call with another size or sample count: a G-buffer
+// pass in between keeps it (the renderer holds a set of targets per pass), so the frame recorded
+// before it can still be copied out after it, and reads as render() draws it.
+TEST_F(Render, RecordedImageOutlivesAGBufferPass) {
+  Renderer& renderer = bunnyRenderer();
+  const RenderOptions options = smallOptions(ShadingMode::Triplanar, true);
+  gpu::Context& context = test::sharedContext();
+  VkImage image = VK_NULL_HANDLE;
+  context.submitAndWait([&](VkCommandBuffer command_buffer) {
+    image = renderer.recordRender(command_buffer, options);
+  });
+  ASSERT_NE(image, VK_NULL_HANDLE);
+  const GBuffer gbuffer = renderer.renderGBuffer(options);
+  EXPECT_GT(std::count(gbuffer.coverage.begin(), gbuffer.coverage.end(), uint8_t(1)), 0);
+  const VkDeviceSize bytes = VkDeviceSize(kWidth) * kHeight * 4;
+  gpu::Buffer readback(context, bytes, gpu::MemoryDomain::Readback,
+                       VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+  context.submitAndWait([&](VkCommandBuffer command_buffer) {
+    VkBufferImageCopy region{};
+    region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+    region.imageExtent = {uint32_t(kWidth), uint32_t(kHeight), 1};
+    vkCmdCopyImageToBuffer(command_buffer, image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
+                           readback.get(), 1, &region);
+  });
+  std::vector<uint8_t> recorded(bytes);
+  std::memcpy(recorded.data(), readback.mapped(), bytes);
+  EXPECT_EQ(recorded, renderer.render(options).image.rgba);
 }
 
 // The baselines' deferred path (the like-for-like comparison of the polytile deferred path's

@@ -103,7 +103,8 @@ struct GBuffer {
 // GPU resources for drawing one mesh with one texture: vertex buffers with area-weighted
 // normals, the texture with its mip chain (built on the host in linear light), pipelines
 // (built on first use per mode and sample count, through the context's pipeline cache) and
-// the last size's render targets. Keep one for repeated renders (viewer, benchmarks);
+// the last size's render targets (a set for forward renders, one for G-buffer passes). Keep
+// one for repeated renders (viewer, benchmarks);
 // renderMesh and renderGBuffer are the one-shot forms. Must not outlive `context`; not
 // thread-safe (neither is the Context).
 class Renderer {

@@ -197,7 +197,6 @@ gpu::UniqueRenderPass createRenderPass(VkDevice device, Pass pass, VkSampleCount
 // The images one pass draws into at one size, the framebuffer over them, and the host buffer
 // they are read back into.
 struct Targets {
-  Pass pass = Pass::Forward;
   uint32_t width = 0, height = 0;
   VkSampleCountFlagBits samples = VK_SAMPLE_COUNT_1_BIT;
   std::vector<gpu::DeviceImage> colour;  // Forward: [colour] or [colour, resolve]; G-buffer
@@ -245,7 +244,12 @@ struct Renderer::Impl {
   std::map<std::tuple<Pass, ShadingMode, VkSampleCountFlagBits, bool, TriangleCase, bool, bool>,
            gpu::UniquePipeline>
       pipelines;
-  std::unique_ptr<Targets> targets;
+  // One set per pass (Pass::Forward, Pass::GBuffer), each remade only for another size or
+  // sample count: a renderer that draws both (a deferred frame beside forward ones) keeps both
+  // rather than making the other's afresh, whose first touch inside the pass costs more than
+  // the pass (on a CPU device, the G-buffer pass of spot at 1280x720 after a forward frame:
+  // 38.5 ms against 10.7 ms after another G-buffer pass).
+  std::unique_ptr<Targets> targets[2];
   // The baselines' deferred shade (shadeGBuffer, shaders/shade_baseline.comp.glsl), a pass per
   // mode (plain, triplanar) and lighting (unlit, lit) with the renderer's set as set 0, built on
   // first use.
@@ -583,12 +587,11 @@ VkPipeline Renderer::Impl::pipeline(Pass pass, ShadingMode mode, VkSampleCountFl
 
 Targets& Renderer::Impl::ensureTargets(Pass pass, uint32_t width, uint32_t height,
                                        VkSampleCountFlagBits samples) {
-  if (targets && targets->pass == pass && targets->width == width && targets->height == height &&
-      targets->samples == samples)
-    return *targets;
-  targets.reset();  // free the old size's memory first
+  std::unique_ptr<Targets>& kept = targets[size_t(pass)];
+  if (kept && kept->width == width && kept->height == height && kept->samples == samples)
+    return *kept;
+  kept.reset();  // free the old size's memory first
   auto made = std::make_unique<Targets>();
-  made->pass = pass;
   made->width = width;
   made->height = height;
   made->samples = samples;
@@ -654,8 +657,8 @@ Targets& Renderer::Impl::ensureTargets(Pass pass, uint32_t width, uint32_t heigh
   }
   made->readback =
       gpu::Buffer(context, offset, gpu::MemoryDomain::Readback, VK_BUFFER_USAGE_TRANSFER_DST_BIT);
-  targets = std::move(made);
-  return *targets;
+  kept = std::move(made);
+  return *kept;
 }
 
 void Renderer::Impl::writeUniforms(const RenderOptions& options) {
@@ -676,7 +679,7 @@ void Renderer::Impl::writeUniforms(const RenderOptions& options) {
 void Renderer::Impl::recordPass(VkCommandBuffer command_buffer, Pass pass,
                                 const CasePipelines& case_pipelines, VkDescriptorSet set,
                                 std::span<const VkClearValue> clear_values, bool polycell_set) {
-  const Targets& target = *targets;
+  const Targets& target = *targets[size_t(pass)];
   timer.begin(command_buffer);
   auto begin = gpu::makeInfo<VkRenderPassBeginInfo>(VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO);
   begin.renderPass = renderPass(pass, target.samples);
@@ -726,7 +729,7 @@ std::vector<double> Renderer::Impl::draw(Pass pass, const CasePipelines& case_pi
                                          VkDescriptorSet set,
                                          std::span<const VkClearValue> clear_values, int frames,
                                          bool polycell_set) {
-  Targets& target = *targets;
+  Targets& target = *targets[size_t(pass)];
   std::vector<double> frame_ms;
   for (int frame = 0; frame < frames; ++frame) {
     const bool read_back = frame == frames - 1;
@@ -901,7 +904,8 @@ RenderResult Renderer::render(const RenderOptions& options) {
                                     options.frames, frame.polycell_set);
   result.image = {options.width, options.height,
                   std::vector<uint8_t>(size_t(options.width) * size_t(options.height) * 4)};
-  std::memcpy(result.image.rgba.data(), impl_->targets->readback.mapped(), result.image.rgba.size());
+  std::memcpy(result.image.rgba.data(), impl_->targets[size_t(Pass::Forward)]->readback.mapped(),
+              result.image.rgba.size());
   return result;
 }
 
@@ -909,7 +913,7 @@ VkImage Renderer::recordRender(VkCommandBuffer command_buffer, const RenderOptio
   const Impl::ForwardFrame frame = impl_->prepareForward(options, "recordRender");
   impl_->recordPass(command_buffer, Pass::Forward, frame.pipelines, frame.set,
                     std::span(frame.clear_values, frame.clear_count), frame.polycell_set);
-  return impl_->targets->colour.back().image();
+  return impl_->targets[size_t(Pass::Forward)]->colour.back().image();
 }
 
 std::optional<double> Renderer::lastGpuFrameMs() { return impl_->timer.milliseconds(); }
