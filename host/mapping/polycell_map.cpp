@@ -543,6 +543,32 @@ ThinPartBlend mapPointBlend(const PolycellTables& tables, const glm::dvec3& obje
 
 namespace {
 
+// blendThrough(...).dominant() without the blend where the point's own cell decides alone
+// (*own_only, when given, says so): most points of a surface, which then skip the blend's two
+// mappings' worth of initialization and copies (the coordinate optimization's most frequent
+// calls).
+PolycellPoint dominantThrough(const PolycellTables& tables, const glm::dvec3& object_position,
+                              const glm::dvec3& normal, MapDetail detail,
+                              bool* own_only = nullptr) {
+  const gpu::PolytileUniforms& u = tables.uniforms;
+  const glm::dvec3 g = (object_position - glm::dvec3(u.origin)) * double(u.origin.w);
+  const glm::dvec3 rounded = glm::floor(g + 0.5);
+  if (own_only) *own_only = true;
+  if (!(glm::all(glm::greaterThanEqual(rounded, glm::dvec3(0.0))) &&
+        glm::all(glm::lessThan(rounded, glm::dvec3(glm::ivec3(u.lattice))))))
+    return {};
+  PolycellPoint own = mapThroughCell(tables, g, glm::ivec3(rounded), false, detail);
+  const double length = glm::length(normal);
+  if (!own.mapped() || !(length > 0.0) || !acrossTest(own, g, normal, length).looks_across)
+    return own;
+  if (own_only) *own_only = false;
+  return blendThrough(tables, object_position, normal, detail).dominant();
+}
+
+}  // namespace
+
+namespace {
+
 // The lattice vertices whose cells a triangle's points may map through: its box of mapped
 // positions in grid units, and the vertices nearest to any point of it.
 class TriangleCells {
@@ -682,7 +708,7 @@ std::vector<TriangleCase> triangleCases(const PolycellTables& tables, const Mesh
 
 PolycellPoint mapPoint(const PolycellTables& tables, const glm::dvec3& object_position,
                        const glm::dvec3& normal) {
-  return blendThrough(tables, object_position, normal, MapDetail::Full).dominant();
+  return dominantThrough(tables, object_position, normal, MapDetail::Full);
 }
 
 void mapPointJacobians(const PolycellTables& tables, std::span<const glm::dvec3> object_positions,
@@ -707,20 +733,19 @@ void mapPointJacobians(const PolycellTables& tables, std::span<const glm::dvec3>
       jacobians[i] = jacobians[0];
       continue;
     }
-    const ThinPartBlend blend =
-        blendThrough(tables, object_positions[i], normal, MapDetail::Jacobian);
-    const PolycellPoint& point = blend.dominant();
+    bool own_only = false;
+    const PolycellPoint point =
+        dominantThrough(tables, object_positions[i], normal, MapDetail::Jacobian, &own_only);
     jacobians[i] = {point.kind, point.face_jacobian};
-    const PolycellPoint& own = blend.own;
-    if (i == 0 && own.kind == PolycellKind::Direct && own.cell_class == CellClass::Flat4b &&
-        staysWith(own, object_positions[0]))
-      flat = own;
+    if (i == 0 && own_only && point.kind == PolycellKind::Direct &&
+        point.cell_class == CellClass::Flat4b && staysWith(point, object_positions[0]))
+      flat = point;
   }
 }
 
 PolycellPoint mapSurfacePoint(const PolycellTables& tables, const glm::dvec3& object_position,
                               const glm::dvec3& normal) {
-  return blendThrough(tables, object_position, normal, MapDetail::Surface).dominant();
+  return dominantThrough(tables, object_position, normal, MapDetail::Surface);
 }
 
 }  // namespace polytile
