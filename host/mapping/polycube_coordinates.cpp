@@ -793,13 +793,25 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
       std::fill(moved_vertex.begin(), moved_vertex.end(), uint8_t(0));
       auto repairVertex = [&](uint32_t v) {
         // The rendered cost of v's triangles, or a partial sum once that reaches `bound`.
+        // Its triangles are tried dearest first (by their cost where v starts): a position is
+        // given up once the partial sum reaches `bound`, which the dearest reach soonest. A sum
+        // of them all is taken in corner order, so the costs compared are those of the corners'
+        // own order.
+        const uint32_t corner_count = first[v + 1] - first[v];
+        std::vector<double> triangle_cost(corner_count);
+        std::vector<uint32_t> dearest_first(corner_count);
         auto localCost = [&](double bound, bool* mark, double* worst = nullptr) {
-          double sum = 0.0;
-          for (uint32_t k = first[v]; k < first[v + 1] && sum < bound; ++k) {
+          double partial = 0.0;
+          for (const uint32_t i : dearest_first) {
+            if (!(partial < bound)) return partial;
             bool triangle_mark = false;
-            sum += renderedCost(corners[k] / 3, mark ? &triangle_mark : nullptr, worst);
+            triangle_cost[i] =
+                renderedCost(corners[first[v] + i] / 3, mark ? &triangle_mark : nullptr, worst);
+            partial += triangle_cost[i];
             if (mark) *mark = *mark || triangle_mark;
           }
+          double sum = 0.0;
+          for (const double cost : triangle_cost) sum += cost;
           return sum;
         };
         // The neighbours, each once, in the order of v's corners.
@@ -830,7 +842,11 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
         // at 32 and 64 (medians of seeds 1-3), with relax every goal met on the same 20 pairs,
         // mean compressed area 0.062% -> 0.066%; with full on the same 24, 0.023% -> 0.027%.
         double start_worst = 0.0;
+        for (uint32_t i = 0; i < corner_count; ++i) dearest_first[i] = i;
         double best = localCost(std::numeric_limits<double>::infinity(), nullptr, &start_worst);
+        std::stable_sort(dearest_first.begin(), dearest_first.end(), [&](uint32_t a, uint32_t b) {
+          return triangle_cost[a] > triangle_cost[b];
+        });
         const double worst_bound = std::max(start_worst, kRepairAnisotropy);
         glm::dvec3 best_image = start, best_facelet = start_facelet;
         int8_t best_axis = start_axis;
