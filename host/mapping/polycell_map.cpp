@@ -492,24 +492,43 @@ AcrossTest acrossTest(const PolycellPoint& own, const glm::dvec3& g, const glm::
   return test;
 }
 
-ThinPartBlend blendThrough(const PolycellTables& tables, const glm::dvec3& object_position,
-                           const glm::dvec3& normal, MapDetail detail) {
+// The point of grid position g mapped through its own cell (the lattice vertex nearest g), and
+// the test that says whether the cell across a thin part weighs in; `mapped` false outside the
+// lattice or where the own cell does not map g.
+struct OwnMapping {
+  PolycellPoint own;
+  glm::dvec3 g{0.0};
+  double normal_length = 0.0;
+  AcrossTest test;  // computed only where own is mapped and the normal is not zero
+};
+
+OwnMapping mapOwn(const PolycellTables& tables, const glm::dvec3& object_position,
+                  const glm::dvec3& normal, MapDetail detail) {
   const gpu::PolytileUniforms& u = tables.uniforms;
-  ThinPartBlend blend;
-  const glm::dvec3 g = (object_position - glm::dvec3(u.origin)) * double(u.origin.w);
-  const glm::dvec3 rounded = glm::floor(g + 0.5);
+  OwnMapping result;
+  result.g = (object_position - glm::dvec3(u.origin)) * double(u.origin.w);
+  const glm::dvec3 rounded = glm::floor(result.g + 0.5);
   if (!(glm::all(glm::greaterThanEqual(rounded, glm::dvec3(0.0))) &&
         glm::all(glm::lessThan(rounded, glm::dvec3(glm::ivec3(u.lattice))))))
-    return blend;
-  blend.own = mapThroughCell(tables, g, glm::ivec3(rounded), false, detail);
-  const double length = glm::length(normal);
-  if (!blend.own.mapped() || !(length > 0.0)) return blend;
-  const AcrossTest test = acrossTest(blend.own, g, normal, length);
-  const double away = test.away, towards_across = test.towards_across;
+    return result;
+  result.own = mapThroughCell(tables, result.g, glm::ivec3(rounded), false, detail);
+  result.normal_length = glm::length(normal);
+  if (result.own.mapped() && result.normal_length > 0.0)
+    result.test = acrossTest(result.own, result.g, normal, result.normal_length);
+  return result;
+}
+
+// The blend of `own` (mapOwn's, its test looking across) with the cell across the face's plane.
+ThinPartBlend blendAcross(const PolycellTables& tables, OwnMapping own_mapping,
+                          const glm::dvec3& normal, MapDetail detail) {
+  ThinPartBlend blend;
+  blend.own = std::move(own_mapping.own);
+  const glm::dvec3& g = own_mapping.g;
+  const double length = own_mapping.normal_length;
+  const double away = own_mapping.test.away, towards_across = own_mapping.test.towards_across;
   const int axis = blend.own.facelet_axis;
   const double band = double(gpu::kPolytileSlabBand);
-  blend.slab_band = test.in_band;
-  if (!test.looks_across) return blend;
+  blend.slab_band = own_mapping.test.in_band;
   // The cell across the face's plane, on the far side from the face found.
   glm::ivec3 across = blend.own.cell;
   across[axis] += blend.own.facelet_normal[axis] > 0.0 ? -1 : 1;
@@ -534,38 +553,34 @@ ThinPartBlend blendThrough(const PolycellTables& tables, const glm::dvec3& objec
   return blend;
 }
 
+ThinPartBlend blendThrough(const PolycellTables& tables, const glm::dvec3& object_position,
+                           const glm::dvec3& normal, MapDetail detail) {
+  OwnMapping own = mapOwn(tables, object_position, normal, detail);
+  if (own.test.looks_across) return blendAcross(tables, std::move(own), normal, detail);
+  ThinPartBlend blend;
+  blend.own = std::move(own.own);
+  blend.slab_band = own.test.in_band;
+  return blend;
+}
+
+// blendThrough(...).dominant() without a blend where the point's own cell decides alone (then
+// *own_only, when given, is set): most points of a surface, which skip the blend's two mappings'
+// worth of initialization and copies (the coordinate optimization's most frequent calls).
+PolycellPoint dominantThrough(const PolycellTables& tables, const glm::dvec3& object_position,
+                              const glm::dvec3& normal, MapDetail detail,
+                              bool* own_only = nullptr) {
+  OwnMapping own = mapOwn(tables, object_position, normal, detail);
+  if (own_only) *own_only = !own.test.looks_across;
+  if (!own.test.looks_across) return std::move(own.own);
+  return blendAcross(tables, std::move(own), normal, detail).dominant();
+}
+
 }  // namespace
 
 ThinPartBlend mapPointBlend(const PolycellTables& tables, const glm::dvec3& object_position,
                             const glm::dvec3& normal) {
   return blendThrough(tables, object_position, normal, MapDetail::Full);
 }
-
-namespace {
-
-// blendThrough(...).dominant() without the blend where the point's own cell decides alone
-// (*own_only, when given, says so): most points of a surface, which then skip the blend's two
-// mappings' worth of initialization and copies (the coordinate optimization's most frequent
-// calls).
-PolycellPoint dominantThrough(const PolycellTables& tables, const glm::dvec3& object_position,
-                              const glm::dvec3& normal, MapDetail detail,
-                              bool* own_only = nullptr) {
-  const gpu::PolytileUniforms& u = tables.uniforms;
-  const glm::dvec3 g = (object_position - glm::dvec3(u.origin)) * double(u.origin.w);
-  const glm::dvec3 rounded = glm::floor(g + 0.5);
-  if (own_only) *own_only = true;
-  if (!(glm::all(glm::greaterThanEqual(rounded, glm::dvec3(0.0))) &&
-        glm::all(glm::lessThan(rounded, glm::dvec3(glm::ivec3(u.lattice))))))
-    return {};
-  PolycellPoint own = mapThroughCell(tables, g, glm::ivec3(rounded), false, detail);
-  const double length = glm::length(normal);
-  if (!own.mapped() || !(length > 0.0) || !acrossTest(own, g, normal, length).looks_across)
-    return own;
-  if (own_only) *own_only = false;
-  return blendThrough(tables, object_position, normal, detail).dominant();
-}
-
-}  // namespace
 
 namespace {
 

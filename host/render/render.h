@@ -104,9 +104,8 @@ struct GBuffer {
 // normals, the texture with its mip chain (built on the host in linear light), pipelines
 // (built on first use per mode and sample count, through the context's pipeline cache) and
 // the last size's render targets (a set for forward renders, one for G-buffer passes). Keep
-// one for repeated renders (viewer, benchmarks);
-// renderMesh and renderGBuffer are the one-shot forms. Must not outlive `context`; not
-// thread-safe (neither is the Context).
+// one for repeated renders (viewer, benchmarks); renderMesh and renderGBuffer are the one-shot
+// forms. Must not outlive `context`; not thread-safe (neither is the Context).
 class Renderer {
  public:
   // Throws polytile::Error when the mesh fails validateMesh or the texture is malformed
