@@ -493,8 +493,8 @@ AcrossTest acrossTest(const PolycellPoint& own, const glm::dvec3& g, const glm::
 }
 
 // The point of grid position g mapped through its own cell (the lattice vertex nearest g), and
-// the test that says whether the cell across a thin part weighs in; `mapped` false outside the
-// lattice or where the own cell does not map g.
+// the test that says whether the cell across a thin part weighs in; `own` is unmapped outside
+// the lattice or where the own cell does not map g.
 struct OwnMapping {
   PolycellPoint own;
   glm::dvec3 g{0.0};

@@ -247,8 +247,8 @@ struct Renderer::Impl {
   // One set per pass (Pass::Forward, Pass::GBuffer), each remade only for another size or
   // sample count: a renderer that draws both (a deferred frame beside forward ones) keeps both
   // rather than making the other's afresh, whose first touch inside the pass costs more than
-  // the pass (on a CPU device, the G-buffer pass of spot at 1280x720 after a forward frame:
-  // 38.5 ms against 10.7 ms after another G-buffer pass).
+  // the pass (on a CPU device, the G-buffer pass of spot at 1280x720 after a forward frame took
+  // 2.75x a forward triplanar frame when it made its targets afresh, 0.755x with them kept).
   std::unique_ptr<Targets> targets[2];
   // The baselines' deferred shade (shadeGBuffer, shaders/shade_baseline.comp.glsl), a pass per
   // mode (plain, triplanar) and lighting (unlit, lit) with the renderer's set as set 0, built on
