@@ -48,6 +48,7 @@ struct PolytileMapping {
   vec2 tile_uv;      // stored tile coordinates, gutter excluded
   vec2 duv_dx;       // d tile_uv / d screen x and y (zero without derivatives)
   vec2 duv_dy;
+  float footprint;   // max(|duv_dx|^2, |duv_dy|^2): the filter's footprint, squared
   int facelet_axis;  // the face's axis and outward normal
   vec3 facelet_normal;
   bool slab_across;  // the cell across the face's plane can map to the opposite face
@@ -81,6 +82,7 @@ PolytileMapping polytileMapThroughCell(vec3 g, ivec3 v, bool outside, vec3 dpdx,
   m.tile_uv = vec2(0.0);
   m.duv_dx = vec2(0.0);
   m.duv_dy = vec2(0.0);
+  m.footprint = 0.0;
   m.facelet_axis = 0;
   m.facelet_normal = vec3(0.0);
   m.slab_across = false;
@@ -169,6 +171,7 @@ PolytileMapping polytileMapThroughCell(vec3 g, ivec3 v, bool outside, vec3 dpdx,
   m.tile_uv = clamp(0.5 + frame_sign * vec2(from_centre[axis_u], from_centre[axis_v]), 0.0, 1.0);
   m.duv_dx = frame_sign * vec2(projection.dpoint_x[axis_u], projection.dpoint_x[axis_v]);
   m.duv_dy = frame_sign * vec2(projection.dpoint_y[axis_u], projection.dpoint_y[axis_v]);
+  m.footprint = projection.step_squared;  // the tile axes span the facelet's plane
 
   // The face's own frame (faceFrame in host/wang/edge_colouring.cpp; a shader that reads only
   // the tile drops it): side faces have v = up, top and bottom u = the axis after up.
@@ -215,39 +218,30 @@ float polytileAcrossWeight(float away, float facing) {
          smoothstep(kPolytileAcrossLow, kPolytileAcrossHigh, facing);
 }
 
-// Texture coordinate inside the stored tile image (gutters included), pinned to the circle of
-// kPolytileCornerRadius texels around a tile corner within it.
-vec2 polytileStoredTexcoord(vec2 tile_uv) {
+// The tile array coordinate (xy, layer) of stored tile coordinates: inside the tile's slot
+// (gutters included; one slot a layer unless the layers are atlases, uniforms.offsets2.w),
+// pinned to the circle of kPolytileCornerRadius texels around a tile corner within it. One
+// division (a CPU device divides lane by lane): the slot's row and layer come from reciprocals,
+// exact while tile indices stay below 2^20 (the +0.5 keeps a product's rounding inside its
+// floor's interval).
+vec3 polytileTexcoord(uint tile, vec2 tile_uv) {
   const float t = float(polytile_uniforms.tiles.x);
   const float g = float(polytile_uniforms.tiles.y);
+  const float columns = float(max(polytile_uniforms.offsets2.w, 1u));
+  const float inverse_layer_texels = 1.0 / ((t + 2.0 * g) * columns);  // of a layer side
+  const float inverse_columns = (t + 2.0 * g) * inverse_layer_texels;
   vec2 texels = tile_uv * t;
   const vec2 corner = floor(tile_uv + 0.5) * t;
   const vec2 from_corner = texels - corner;
-  const float distance_to_corner = length(from_corner);
-  if (distance_to_corner > 0.0 && distance_to_corner < kPolytileCornerRadius)
-    texels = corner + from_corner * (kPolytileCornerRadius / distance_to_corner);
-  return (vec2(g) + texels) / (t + 2.0 * g);
-}
-
-// Where stored tile `tile` is in the tile array: xy offset and scale of its atlas slot in the
-// layer, z the layer.
-// In float, exactly (tile indices are far below 2^24): a CPU device divides integer vectors
-// lane by lane.
-vec4 polytileSlot(uint tile, out float layer) {
-  const float columns = float(max(polytile_uniforms.offsets2.w, 1u));
-  const float per_layer = columns * columns;
+  const float squared_distance = dot(from_corner, from_corner);
+  if (squared_distance > 0.0 && squared_distance < kPolytileCornerRadius * kPolytileCornerRadius)
+    texels = corner + from_corner * (kPolytileCornerRadius * inversesqrt(squared_distance));
   const float index = float(tile);
-  layer = floor((index + 0.5) / per_layer);
-  const float slot = index - layer * per_layer;
-  const float row = floor((slot + 0.5) / columns);
-  return vec4(slot - row * columns, row, 1.0 / columns, 0.0);
-}
-
-// The tile array coordinate (xy, layer) of stored tile coordinates.
-vec3 polytileTexcoord(uint tile, vec2 tile_uv) {
-  float layer;
-  const vec4 slot = polytileSlot(tile, layer);
-  return vec3((slot.xy + polytileStoredTexcoord(tile_uv)) * slot.z, layer);
+  const float layer = floor((index + 0.5) * (inverse_columns * inverse_columns));
+  const float slot = index - layer * (columns * columns);
+  const float row = floor((slot + 0.5) * inverse_columns);
+  const vec2 slot_origin = vec2(slot - row * columns, row) * (t + 2.0 * g);
+  return vec3((slot_origin + g + texels) * inverse_layer_texels, layer);
 }
 
 #ifndef POLYTILE_NO_TILES
@@ -260,8 +254,7 @@ vec4 polytileSample(PolytileMapping m) {
   if (m.kind == kPolytileUnmapped) return vec4(1.0, 0.0, 1.0, 1.0);
   const float texels_per_tile = float(polytile_uniforms.tiles.x);
   // log2 rho = log2(rho^2) / 2: no square roots.
-  const float rho_squared = max(dot(m.duv_dx, m.duv_dx), dot(m.duv_dy, m.duv_dy)) *
-                            (texels_per_tile * texels_per_tile);
+  const float rho_squared = m.footprint * (texels_per_tile * texels_per_tile);
   const float coarsest = float(polytile_uniforms.tiles.z - 1);
   const float level = min(0.5 * log2(max(rho_squared, 1e-30)), coarsest);
   return textureLod(polytile_tiles, polytileTexcoord(m.tile, m.tile_uv), level);
@@ -319,7 +312,7 @@ vec4 polytileTextureBlend(vec3 position, vec3 normal, vec3 dpdx, vec3 dpdy, bool
       if (weight >= 0.5) dominant = m;
     }
     PolytileMapping sampled = m;
-    if (level0) sampled.duv_dx = sampled.duv_dy = vec2(0.0);
+    if (level0) sampled.footprint = 0.0;
     const vec4 colour = polytileSample(sampled);
     if (pass == 1) return mix(own_colour, colour, weight);
     own_colour = colour;

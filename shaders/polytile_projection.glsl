@@ -27,6 +27,7 @@ struct PolytileProjection {
                   // a projection (empty, full, non-manifold)
   vec3 dpoint_x;  // d point / d q applied to the tangents tx and ty; zero if !valid
   vec3 dpoint_y;
+  float step_squared;  // max(|dpoint_x|^2, |dpoint_y|^2); 0 if !valid
 };
 
 // Tolerance of the "on a plane" decisions (inside the cell, on a facelet edge); the double
@@ -50,7 +51,7 @@ struct PolytileDirection {
 };
 
 PolytileProjection polytileInvalidProjection(vec3 q) {
-  return PolytileProjection(q, -1, -1, false, vec3(0.0), vec3(0.0));
+  return PolytileProjection(q, -1, -1, false, vec3(0.0), vec3(0.0), 0.0);
 }
 
 // The solid octants of the canonical frame (cell_config.cpp, canonicalPattern()).
@@ -216,6 +217,8 @@ PolytileProjection polytileCrossSurface(uint pattern, vec3 q, PolytileDirection 
   result.dpoint_y = ty + d.v * (-(ty[k] + mu * d.dvy[k]) / vk) + mu * d.dvy;
   result.dpoint_x[k] = 0.0;  // P_k is 0 identically
   result.dpoint_y[k] = 0.0;
+  result.step_squared =
+      max(dot(result.dpoint_x, result.dpoint_x), dot(result.dpoint_y, result.dpoint_y));
   return result;
 }
 
@@ -252,6 +255,8 @@ PolytileProjection polytileProjectInCell(uint configWord, vec3 q, vec3 tx, vec3 
     result.dpoint_x[axis] = 0.0;
     result.dpoint_y = ty;
     result.dpoint_y[axis] = 0.0;
+    result.step_squared =
+        max(dot(result.dpoint_x, result.dpoint_x), dot(result.dpoint_y, result.dpoint_y));
     result.axis = axis;
     result.octant = int(codes[2] >> 2u) << axis;
     for (int j = 0; j < 2; ++j) {
@@ -276,10 +281,21 @@ PolytileProjection polytileProjectInCell(uint configWord, vec3 q, vec3 tx, vec3 
     }
   }
   const uvec3 sorted_codes = uvec3(codes[index.x], codes[index.y], codes[index.z]);
-  mat3 R = mat3(0.0);  // M P: column j is e_row, signed
-  for (int j = 0; j < 3; ++j) R[j][sorted_codes[j] & 3u] = (sorted_codes[j] & 4u) != 0u ? -1.0 : 1.0;
-  const mat3 to_sorted = transpose(R);
-  const vec3 s = to_sorted * q, sx = to_sorted * tx, sy = to_sorted * ty;
+  // M P: column j is e_row, signed, built from selects (a write at a per-lane index costs a CPU
+  // device more); into the sorted frame by selects too, not by a matrix product.
+  mat3 R;
+  for (int j = 0; j < 3; ++j)
+    R[j] = mix(vec3(0.0), vec3((sorted_codes[j] & 4u) != 0u ? -1.0 : 1.0),
+               equal(uvec3(sorted_codes[j] & 3u), uvec3(0u, 1u, 2u)));
+  // s = (M P)^T q: the chamber's order of the canonical coordinates; the tangents likewise.
+  const vec3 s = vec3(canonical[index.x], canonical[index.y], canonical[index.z]);
+  vec3 sx, sy;
+  for (int j = 0; j < 3; ++j) {
+    const uint row = sorted_codes[j] & 3u;
+    const float sign_j = (sorted_codes[j] & 4u) != 0u ? -1.0 : 1.0;
+    sx[j] = sign_j * tx[row];
+    sy[j] = sign_j * ty[row];
+  }
 
   const PolytileDirection d = polytileCanonicalDirection(cell_class, s, sx, sy);
   if (!d.ok || all(equal(d.v, vec3(0.0)))) return polytileInvalidProjection(q);
@@ -290,6 +306,7 @@ PolytileProjection polytileProjectInCell(uint configWord, vec3 q, vec3 tx, vec3 
   result.point = R * sorted.point;
   result.dpoint_x = R * sorted.dpoint_x;
   result.dpoint_y = R * sorted.dpoint_y;
+  result.step_squared = sorted.step_squared;  // R is an isometry
   result.axis = int(sorted_codes[sorted.axis] & 3u);
   // Sorted octant bit j (the sign on axis j) lands on row sorted_codes[j] & 3, flipped if
   // negative.

@@ -81,7 +81,7 @@ void main() {
   } else {
     m = polytileMap(polytile_position, dFdxFine(polytile_position), dFdyFine(polytile_position));
     PolytileMapping sampled = m;
-    if (kLevel0) sampled.duv_dx = sampled.duv_dy = vec2(0.0);
+    if (kLevel0) sampled.footprint = 0.0;
     texel = polytileSample(sampled);
   }
   // The real surface's footprint, for the distortion view (outside the branches below, which

@@ -45,7 +45,7 @@ void main() {
     albedo = polytileTextureBlend(p, normal, dx, dy, shade.mip0 != 0u, dominant).rgb;
   } else {
     PolytileMapping m = polytileMap(p, dx, dy);
-    if (shade.mip0 != 0u) m.duv_dx = m.duv_dy = vec2(0.0);
+    if (shade.mip0 != 0u) m.footprint = 0.0;
     albedo = polytileSample(m).rgb;
   }
   const float length_n = length(normal);

@@ -177,7 +177,7 @@ std::vector<TriangleCase> triangleCases(const PolycellTables& tables, const Mesh
 
 // Texture coordinate in the stored tile image (gutters included) of stored tile coordinates,
 // pinned to the circle of gpu::kPolytileCornerRadius texels around a tile corner within it
-// (polytileStoredTexcoord).
+// (the corner pin of polytileTexcoord).
 inline glm::dvec2 storedTexcoord(const gpu::PolytileUniforms& uniforms, const glm::dvec2& tile_uv) {
   const double t = uniforms.tiles.x, g = uniforms.tiles.y;
   glm::dvec2 texels = tile_uv * t;
