@@ -27,22 +27,24 @@ glm::dmat3 fromRows(const glm::dvec3& r0, const glm::dvec3& r1, const glm::dvec3
 // Lines meeting the cell edges {x = 1/2, y = 1/2} and {y = -1/2, z = -1/2} (a two-line
 // congruence), as a polynomial direction pointing towards the first edge. Used for L5 (piece
 // x >= y) and Tripod6a (chamber x >= y >= z); see docs/projections.md.
-Direction edgePairDirection(const glm::dvec3& q) {
+Direction edgePairDirection(const glm::dvec3& q, bool derivatives) {
   const double x = q.x, y = q.y, z = q.z;
   Direction d;
   d.v = {(0.5 - x) * (0.5 + y), (0.5 - y) * (0.5 + y), (0.5 + z) * (0.5 - y)};
-  d.jv = fromRows({-(0.5 + y), 0.5 - x, 0.0}, {0.0, -2.0 * y, 0.0}, {0.0, -(0.5 + z), 0.5 - y});
+  if (derivatives)
+    d.jv = fromRows({-(0.5 + y), 0.5 - x, 0.0}, {0.0, -2.0 * y, 0.0}, {0.0, -(0.5 + z), 0.5 - y});
   d.ok = true;
   return d;
 }
 
 // Direction computed in permuted coordinates (sorted[m] = q[index[m]]), mapped back.
-Direction permuteBack(const Direction& sorted, const int index[3]) {
+Direction permuteBack(const Direction& sorted, const int index[3], bool derivatives) {
   Direction d;
   d.ok = sorted.ok;
   for (int m = 0; m < 3; ++m) {
     d.v[index[m]] = sorted.v[m];
-    for (int n = 0; n < 3; ++n) d.jv[index[n]][index[m]] = sorted.jv[n][m];
+    if (derivatives)
+      for (int n = 0; n < 3; ++n) d.jv[index[n]][index[m]] = sorted.jv[n][m];
   }
   return d;
 }
@@ -70,18 +72,21 @@ Direction flatDirection() {  // orthographic onto z = 0
   return d;
 }
 
-Direction lDirection(const glm::dvec3& q) {  // two pieces, mirror images across x = y
-  if (q.x >= q.y) return edgePairDirection(q);
+// L5: two pieces, mirror images across x = y.
+Direction lDirection(const glm::dvec3& q, bool derivatives) {
+  if (q.x >= q.y) return edgePairDirection(q, derivatives);
   const int index[3] = {1, 0, 2};
-  return permuteBack(edgePairDirection({q.y, q.x, q.z}), index);
+  return permuteBack(edgePairDirection({q.y, q.x, q.z}, derivatives), index, derivatives);
 }
 
-Direction tripodDirection(const glm::dvec3& q) {  // six chambers of the coordinate order
+// Tripod6a: six chambers of the coordinate order.
+Direction tripodDirection(const glm::dvec3& q, bool derivatives) {
   int index[3] = {0, 1, 2};
   if (q[index[0]] < q[index[1]]) std::swap(index[0], index[1]);
   if (q[index[1]] < q[index[2]]) std::swap(index[1], index[2]);
   if (q[index[0]] < q[index[1]]) std::swap(index[0], index[1]);
-  return permuteBack(edgePairDirection({q[index[0]], q[index[1]], q[index[2]]}), index);
+  return permuteBack(edgePairDirection({q[index[0]], q[index[1]], q[index[2]]}, derivatives), index,
+                     derivatives);
 }
 
 // v / |v| and, with `derivatives`, its Jacobian; false when v = 0 (q on the congruence's own
@@ -130,15 +135,16 @@ Direction stairDirection(const glm::dvec3& q, bool derivatives) {
   return d;
 }
 
-// Without `derivatives` the direction's Jacobian may be left zero (only the Stair6b blend's is
-// worth skipping).
+// Without `derivatives` the direction's Jacobian may be left zero.
 Direction canonicalDirection(CellClass cell_class, const glm::dvec3& q, bool derivatives) {
   switch (cell_class) {
     case CellClass::Corner3: return cornerDirection(q);
     case CellClass::Edge4a: return edgeDirection(q);
     case CellClass::Flat4b: return flatDirection();
-    case CellClass::L5: return lDirection(q);
-    case CellClass::Tripod6a: return tripodDirection(q);
+    case CellClass::L5:
+      return lDirection(q, derivatives);
+    case CellClass::Tripod6a:
+      return tripodDirection(q, derivatives);
     case CellClass::Stair6b:
       return stairDirection(q, derivatives);
     default: return {};
@@ -148,14 +154,26 @@ Direction canonicalDirection(CellClass cell_class, const glm::dvec3& q, bool der
 // Where the line q + mu v meets a facelet of `pattern`: of the (at most three) points where it
 // meets the planes q[k] = 0, the one inside the cell whose two adjacent octants are one solid,
 // one empty. Each class's line meets the surface exactly once inside the cell, so at most one
-// candidate qualifies (several only where they coincide, on a facelet edge).
+// candidate qualifies (several only where they coincide, on a facelet edge: then the nearest,
+// of equally near ones the lowest axis). The candidates are tried nearest first, so the first
+// that qualifies is the one.
 CellProjection crossSurface(uint8_t pattern, const glm::dvec3& q, const Direction& d,
                             bool derivatives) {
   CellProjection result;
-  double best_mu = 0.0;
+  double mus[3] = {0.0, 0.0, 0.0};
+  int order[3], candidates = 0;
   for (int k = 0; k < 3; ++k) {
     if (d.v[k] == 0.0) continue;
-    const double mu = -q[k] / d.v[k];
+    mus[k] = -q[k] / d.v[k];
+    // Insertion by |mu|, after the equally near ones (lower axes).
+    int at = candidates++;
+    for (; at > 0 && std::fabs(mus[order[at - 1]]) > std::fabs(mus[k]); --at)
+      order[at] = order[at - 1];
+    order[at] = k;
+  }
+  for (int c = 0; c < candidates; ++c) {
+    const int k = order[c];
+    const double mu = mus[k];
     glm::dvec3 point = q + mu * d.v;
     point[k] = 0.0;
     bool inside = true;
@@ -178,19 +196,19 @@ CellProjection crossSurface(uint8_t pattern, const glm::dvec3& q, const Directio
       if (subset == 0) break;
     }
     if (solid_octant < 0) continue;
-    if (result.valid && std::fabs(mu) >= best_mu) continue;
-    best_mu = std::fabs(mu);
     result.valid = true;
     result.axis = k;
     result.octant = solid_octant;
     result.point = glm::clamp(point, glm::dvec3(-0.5), glm::dvec3(0.5));
-    if (!derivatives) continue;
-    // P = q + mu(q) v(q) with mu = -q_k / v_k: dP/dq = I + v (grad mu)^T + mu dv/dq.
-    glm::dvec3 grad_mu(0.0);
-    for (int j = 0; j < 3; ++j)
-      grad_mu[j] = (j == k ? -1.0 / d.v[k] : 0.0) + q[k] * d.jv[j][k] / (d.v[k] * d.v[k]);
-    result.jacobian = glm::dmat3(1.0) + glm::outerProduct(d.v, grad_mu) + mu * d.jv;
-    for (int j = 0; j < 3; ++j) result.jacobian[j][k] = 0.0;  // exactly: P_k is 0 identically
+    if (derivatives) {
+      // P = q + mu(q) v(q) with mu = -q_k / v_k: dP/dq = I + v (grad mu)^T + mu dv/dq.
+      glm::dvec3 grad_mu(0.0);
+      for (int j = 0; j < 3; ++j)
+        grad_mu[j] = (j == k ? -1.0 / d.v[k] : 0.0) + q[k] * d.jv[j][k] / (d.v[k] * d.v[k]);
+      result.jacobian = glm::dmat3(1.0) + glm::outerProduct(d.v, grad_mu) + mu * d.jv;
+      for (int j = 0; j < 3; ++j) result.jacobian[j][k] = 0.0;  // exactly: P_k is 0 identically
+    }
+    break;
   }
   return result;
 }

@@ -435,22 +435,30 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
   const Direction direction = Direction(2 * axis + ((octant >> axis) & 1));
   const FaceFrame frame = faceFrame(direction, u.lattice.w);
   const glm::dvec3 cube = glm::dvec3(target - 1 + glm::ivec3(octant & 1, (octant >> 1) & 1, (octant >> 2) & 1));
-  auto along = [&](const glm::ivec3& e, glm::dvec3& row) {
-    for (int a = 0; a < 3; ++a) {
-      if (e[a] == 0) continue;
-      row = glm::dvec3(0.0);
-      row[a] = double(e[a]);
-      return e[a] > 0 ? result.surface[a] - cube[a] : cube[a] + 1.0 - result.surface[a];
-    }
-    return 0.0;
+  // The frame's axes are signed unit vectors: e = sign * e_axis.
+  struct Along {
+    int axis = 0;
+    double sign = 0.0;
   };
-  glm::dvec3 row_u(0.0), row_v(0.0);
-  const glm::dvec2 face_uv(along(frame.u, row_u), along(frame.v, row_v));
-  // d face_uv / d object = rows (u, v) . J . dq/dg / s.
-  const glm::dmat3 chain = projection.jacobian * dq_dg * inverse_size;
+  auto along = [](const glm::ivec3& e) {
+    for (int a = 0; a < 3; ++a)
+      if (e[a] != 0) return Along{a, double(e[a])};
+    return Along{};
+  };
+  const Along along_u = along(frame.u), along_v = along(frame.v);
+  auto coordinate = [&](const Along& e) {
+    return e.sign > 0.0 ? result.surface[e.axis] - cube[e.axis]
+                        : cube[e.axis] + 1.0 - result.surface[e.axis];
+  };
+  const glm::dvec2 face_uv(coordinate(along_u), coordinate(along_v));
+  // d face_uv / d object = rows (u, v) . J . dq/dg / s, dq/dg diagonal: row u of column c is
+  // sign_u J[c][axis_u] dq/dg[c][c] / s.
   for (int c = 0; c < 3; ++c) {
-    result.face_jacobian[c][0] = glm::dot(row_u, chain[c]);
-    result.face_jacobian[c][1] = glm::dot(row_v, chain[c]);
+    const double scale = dq_dg[c][c];
+    result.face_jacobian[c][0] =
+        along_u.sign * (projection.jacobian[c][along_u.axis] * scale * inverse_size);
+    result.face_jacobian[c][1] =
+        along_v.sign * (projection.jacobian[c][along_v.axis] * scale * inverse_size);
   }
 
   result.kind = mapped_kind;
