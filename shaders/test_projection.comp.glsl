@@ -15,7 +15,7 @@ struct ProjectionInput {
 struct ProjectionOutput {
   vec4 point;   // xyz; w = 0
   ivec4 info;   // octant, axis, valid (0 / 1), 0
-  vec4 jacobian[3];  // columns; w = 0
+  vec4 jacobian[3];  // columns; w of 0 and 2: step_squared of the calls with tangents x, y and z, 0
 };
 
 layout(std430, set = 0, binding = 0) readonly buffer Inputs {
@@ -35,7 +35,8 @@ void main() {
       polytileProjectInCell(inputs[i].config, inputs[i].q, vec3(0.0, 0.0, 1.0), vec3(0.0));
   outputs[i].point = vec4(p.point, 0.0);
   outputs[i].info = ivec4(p.octant, p.axis, p.valid ? 1 : 0, 0);
-  outputs[i].jacobian[0] = vec4(p.dpoint_x, 0.0);
+  // w: the longer step's squared length (step_squared) of each call.
+  outputs[i].jacobian[0] = vec4(p.dpoint_x, p.step_squared);
   outputs[i].jacobian[1] = vec4(p.dpoint_y, 0.0);
-  outputs[i].jacobian[2] = vec4(pz.dpoint_x, 0.0);
+  outputs[i].jacobian[2] = vec4(pz.dpoint_x, pz.step_squared);
 }

@@ -37,7 +37,7 @@ struct ProjectionInput {
 struct ProjectionOutput {
   glm::vec4 point;
   glm::ivec4 info;  // octant, axis, valid, 0
-  glm::vec4 jacobian[3];
+  glm::vec4 jacobian[3];  // w of 0 and 2: step_squared along (x, y) and along z
 };
 static_assert(sizeof(ProjectionInput) == 16 && offsetof(ProjectionInput, config) == 12);
 static_assert(sizeof(ProjectionOutput) == 80 && offsetof(ProjectionOutput, info) == 16 &&
@@ -245,6 +245,13 @@ TEST(CellProjectionGpu, MatchesCpuReferenceForEveryManifoldPattern) {
       for (int r = 0; r < 3; ++r)
         jacobian_error =
             std::max(jacobian_error, std::fabs(double(out.jacobian[j][r]) - cpu.jacobian[j][r]));
+    // The filter's footprint: the longer of the two steps' squared lengths, as a length.
+    const double step_xy = std::sqrt(std::max(glm::dot(cpu.jacobian[0], cpu.jacobian[0]),
+                                              glm::dot(cpu.jacobian[1], cpu.jacobian[1])));
+    const double step_z = glm::length(cpu.jacobian[2]);
+    jacobian_error =
+        std::max({jacobian_error, std::fabs(std::sqrt(double(out.jacobian[0].w)) - step_xy),
+                  std::fabs(std::sqrt(double(out.jacobian[2].w)) - step_z)});
     jacobian_error /= std::max(1.0, norm);
     cls.max_jacobian_error = std::max(cls.max_jacobian_error, jacobian_error);
     max_jacobian_error = std::max(max_jacobian_error, jacobian_error);

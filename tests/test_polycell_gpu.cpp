@@ -1,5 +1,6 @@
 // The runtime include on the GPU (shaders/polytile.glsl through map_points.comp) against the
 // CPU reference mapper: same face and kind, the 2D point within 1e-4 of a tile, on real meshes.
+#include <algorithm>
 #include <cstdio>
 #include <map>
 #include <random>
@@ -103,6 +104,49 @@ TEST_P(PolycellGpu, AgreesWithTheCpuReference) {
   RecordProperty("worst_tile_uv_error", std::to_string(worst));
   std::printf("%s_%d: %zu compared, %zu mapped, %zu ambiguous, %zu near singular sets, worst tile_uv error %.3g\n",
               name.c_str(), resolution, compared, mapped, ambiguous, singular, worst);
+}
+
+// Past the array layers the tiles go into atlases (host/runtime/tile_packing.h), which the
+// include finds by the tile's slot: a cap of 3 layers packs spot's tiles 2 x 2 or more to a layer,
+// and every point reads the texels it reads with one tile a layer.
+TEST(PolycellGpuAtlas, AtlasSlotsReadTheTexelsOfTheirTiles) {
+  const Mesh mesh = test::loadSharedMesh("spot");
+  const Image texture = loadImage(test::sharedAsset("textures/gimp-brick.png"));
+  const PolytileAsset asset = test::buildTestAsset(mesh, texture, 16);
+  ASSERT_GT(asset.tile_count, 3u * 3u) << "too few tiles to need more than 2 x 2 a layer";
+  const PolycellTables tables = buildPolycellTables(asset, &mesh);
+  std::vector<glm::vec3> points;
+  for (const SurfaceSample& sample : sampleSurface(mesh, 20000, 8))
+    points.push_back(glm::vec3(sample.position));
+
+  gpu::Context& context = test::sharedContext();
+  PolycellResources layered(context, tables, asset);
+  PolycellResources packed(context, tables, asset,
+                           VK_SHADER_STAGE_FRAGMENT_BIT | VK_SHADER_STAGE_COMPUTE_BIT, 3);
+  const std::vector<GpuPolycellPoint> one_a_layer = GpuPolycellMapper(context, layered).map(points);
+  const std::vector<GpuPolycellPoint> atlas = GpuPolycellMapper(context, packed).map(points);
+  ASSERT_EQ(one_a_layer.size(), points.size());
+  ASSERT_EQ(atlas.size(), points.size());
+  size_t mapped = 0;
+  std::vector<bool> tile_seen(asset.tile_count, false);
+  float worst = 0.0f;
+  for (size_t i = 0; i < points.size(); ++i) {
+    const GpuPolycellPoint &a = one_a_layer[i], &b = atlas[i];
+    ASSERT_EQ(a.kind, b.kind) << "point " << i;
+    if (a.kind == PolycellKind::Unmapped) continue;
+    ++mapped;
+    ASSERT_EQ(a.tile, b.tile) << "point " << i;
+    tile_seen[a.tile] = true;
+    // The same texels, weighed by coordinates rounded in a layer of another size.
+    const float difference = glm::length(glm::vec3(a.colour) - glm::vec3(b.colour));
+    worst = std::max(worst, difference);
+    EXPECT_LT(difference, 2e-3f) << "point " << i << " tile " << a.tile;
+  }
+  EXPECT_GT(mapped, points.size() * 99 / 100);
+  // Tiles beyond the first layer's slots and in later rows are read.
+  EXPECT_GT(std::count(tile_seen.begin(), tile_seen.end(), true), 9);
+  std::printf("atlas: %u tiles, %zu mapped points, worst colour difference %.2g\n",
+              asset.tile_count, mapped, worst);
 }
 
 INSTANTIATE_TEST_SUITE_P(SharedMeshes, PolycellGpu,

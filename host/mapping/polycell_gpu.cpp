@@ -29,7 +29,8 @@ struct PolycellResources::Impl {
 };
 
 PolycellResources::PolycellResources(gpu::Context& context, const PolycellTables& tables,
-                                     const PolytileAsset& asset, VkShaderStageFlags stages)
+                                     const PolytileAsset& asset, VkShaderStageFlags stages,
+                                     uint32_t max_array_layers)
     : impl_(std::make_unique<Impl>()) {
   impl_->device = context.device();
   impl_->stages = stages;
@@ -41,8 +42,10 @@ PolycellResources::PolycellResources(gpu::Context& context, const PolycellTables
   VkCommandPool raw_pool = VK_NULL_HANDLE;
   VK_CHECK(vkCreateCommandPool(context.device(), &pool_info, nullptr, &raw_pool));
   const gpu::UniqueCommandPool pool(context.device(), raw_pool);
-  impl_->objects = uploadPolytileTables(tables, asset, {context.physicalDevice(), context.device(), context.queue(), raw_pool},
-                                        stages);
+  impl_->objects = uploadPolytileTables(
+      tables, asset,
+      {context.physicalDevice(), context.device(), context.queue(), raw_pool, max_array_layers},
+      stages);
 }
 
 PolycellResources::~PolycellResources() = default;

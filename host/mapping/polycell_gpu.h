@@ -27,9 +27,11 @@ class PolycellResources {
   // Uploads `tables` and the asset's tiles. `stages` may use the set. Throws polytile::Error
   // when the device's limits (texel buffer elements, array layers, image size) cannot hold
   // them, naming the limit; VulkanError when the device fails.
+  // `max_array_layers` caps the tile array's layers as PolytileUploadTarget's does (0: none).
   PolycellResources(gpu::Context& context, const PolycellTables& tables, const PolytileAsset& asset,
                     VkShaderStageFlags stages = VK_SHADER_STAGE_FRAGMENT_BIT |
-                                                VK_SHADER_STAGE_COMPUTE_BIT);
+                                                VK_SHADER_STAGE_COMPUTE_BIT,
+                    uint32_t max_array_layers = 0);
   ~PolycellResources();
   PolycellResources(const PolycellResources&) = delete;
   PolycellResources& operator=(const PolycellResources&) = delete;

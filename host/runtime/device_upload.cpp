@@ -1,5 +1,6 @@
 #include "runtime/device_upload.h"
 
+#include <algorithm>
 #include <cstring>
 #include <limits>
 #include <string>
@@ -81,7 +82,9 @@ void upload(const PolytileAsset& asset, const PolycellTables& tables,
   const VkDevice device = target.device;
   VkPhysicalDeviceProperties properties;
   vkGetPhysicalDeviceProperties(target.physical_device, &properties);
-  const VkPhysicalDeviceLimits& limits = properties.limits;
+  VkPhysicalDeviceLimits limits = properties.limits;
+  if (target.max_array_layers > 0)
+    limits.maxImageArrayLayers = std::min(limits.maxImageArrayLayers, target.max_array_layers);
   const uint64_t table_bytes = uint64_t(tables.words.size()) * 4;
   checkTableLimits(tables.words.size(), limits, properties.deviceName);
   const TileArrayPlan plan = planTileArray(asset, limits, properties.deviceName);

@@ -27,6 +27,9 @@ struct PolytileUploadTarget {
   VkDevice device = VK_NULL_HANDLE;
   VkQueue queue = VK_NULL_HANDLE;
   VkCommandPool command_pool = VK_NULL_HANDLE;
+  // At most this many array layers for the tiles (0: the device's maxImageArrayLayers); past
+  // the cap they are packed into atlases, as past the device's limit (uniforms.offsets2.w).
+  uint32_t max_array_layers = 0;
 };
 
 // Every handle uploadPolytileAsset made; the caller owns them all. `set` is written with the
