@@ -281,13 +281,8 @@ PolytileProjection polytileProjectInCell(uint configWord, vec3 q, vec3 tx, vec3 
     }
   }
   const uvec3 sorted_codes = uvec3(codes[index.x], codes[index.y], codes[index.z]);
-  // M P: column j is e_row, signed, built from selects (a write at a per-lane index costs a CPU
-  // device more); into the sorted frame by selects too, not by a matrix product.
-  mat3 R;
-  for (int j = 0; j < 3; ++j)
-    R[j] = mix(vec3(0.0), vec3((sorted_codes[j] & 4u) != 0u ? -1.0 : 1.0),
-               equal(uvec3(sorted_codes[j] & 3u), uvec3(0u, 1u, 2u)));
-  // s = (M P)^T q: the chamber's order of the canonical coordinates; the tangents likewise.
+  // s = (M P)^T q: the chamber's order of the canonical coordinates; the tangents likewise, by
+  // selects rather than a matrix product (a CPU device runs selects cheaper).
   const vec3 s = vec3(canonical[index.x], canonical[index.y], canonical[index.z]);
   vec3 sx, sy;
   for (int j = 0; j < 3; ++j) {
@@ -301,6 +296,12 @@ PolytileProjection polytileProjectInCell(uint configWord, vec3 q, vec3 tx, vec3 
   if (!d.ok || all(equal(d.v, vec3(0.0)))) return polytileInvalidProjection(q);
   const PolytileProjection sorted = polytileCrossSurface(polytileCanonicalPattern(cell_class), s, d, sx, sy);
   if (!sorted.valid) return polytileInvalidProjection(q);
+  // Back to the cell by M P: column j is e_row, signed, built from selects (a write at a
+  // per-lane index costs a CPU device more).
+  mat3 R;
+  for (int j = 0; j < 3; ++j)
+    R[j] = mix(vec3(0.0), vec3((sorted_codes[j] & 4u) != 0u ? -1.0 : 1.0),
+               equal(uvec3(sorted_codes[j] & 3u), uvec3(0u, 1u, 2u)));
   PolytileProjection result;
   result.valid = true;
   result.point = R * sorted.point;

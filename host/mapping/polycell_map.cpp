@@ -372,18 +372,18 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
   result.target = target;
   result.cell_class = cellConfig(pattern).cell_class;
 
-  // Cell-local coordinates of the target and d q / d g.
+  // Cell-local coordinates of the target and d q / d g (diagonal).
   glm::dvec3 q = g - glm::dvec3(target);
-  glm::dmat3 dq_dg(1.0);
+  glm::dvec3 dq_dg(1.0);
   if (kind == gpu::kPolytileKindRectangular) {
     // The two cells as one box, squeezed along the merge axis onto the target cell.
     const int axis = int((record[0] >> gpu::kPolytileMergeAxisShift) & 3u);
     const double side = ((record[0] >> gpu::kPolytileMergeSideBit) & 1u) ? 1.0 : -1.0;
     q[axis] = (q[axis] + 0.5 * side) * 0.5;
-    dq_dg[axis][axis] = 0.5;
+    dq_dg[axis] = 0.5;
   } else if (kind == gpu::kPolytileKindNearest) {
     for (int axis = 0; axis < 3; ++axis)
-      if (std::fabs(q[axis]) > 0.5) dq_dg[axis][axis] = 0.0;
+      if (std::fabs(q[axis]) > 0.5) dq_dg[axis] = 0.0;
   } else if (outside) {
     // The cell across a thin part: g mirrored through the cell face it lies beyond, so that a
     // face of another axis there still sees it move (clamped onto the cell face, the mapping
@@ -392,7 +392,7 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
     for (int axis = 0; axis < 3; ++axis)
       if (std::fabs(q[axis]) > 0.5) {
         q[axis] = (q[axis] > 0.0 ? 1.0 : -1.0) * (1.0 - std::fabs(q[axis]));
-        dq_dg[axis][axis] = -1.0;
+        dq_dg[axis] = -1.0;
       }
   }
   q = glm::clamp(q, glm::dvec3(-0.5), glm::dvec3(0.5));
@@ -451,14 +451,13 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
                         : cube[e.axis] + 1.0 - result.surface[e.axis];
   };
   const glm::dvec2 face_uv(coordinate(along_u), coordinate(along_v));
-  // d face_uv / d object = rows (u, v) . J . dq/dg / s, dq/dg diagonal: row u of column c is
-  // sign_u J[c][axis_u] dq/dg[c][c] / s.
+  // d face_uv / d object = rows (u, v) . J . dq/dg / s: row u of column c is
+  // sign_u J[c][axis_u] dq/dg[c] / s.
   for (int c = 0; c < 3; ++c) {
-    const double scale = dq_dg[c][c];
     result.face_jacobian[c][0] =
-        along_u.sign * (projection.jacobian[c][along_u.axis] * scale * inverse_size);
+        along_u.sign * (projection.jacobian[c][along_u.axis] * dq_dg[c] * inverse_size);
     result.face_jacobian[c][1] =
-        along_v.sign * (projection.jacobian[c][along_v.axis] * scale * inverse_size);
+        along_v.sign * (projection.jacobian[c][along_v.axis] * dq_dg[c] * inverse_size);
   }
 
   result.kind = mapped_kind;
