@@ -431,11 +431,9 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
     result.rotation = face_word >> gpu::kPolytileRotationShift;
   }
 
-  // Face coordinates in the face's frame, origin at its corner of smallest u and v.
+  // The face's frame; its axes are signed unit vectors: e = sign * e_axis.
   const Direction direction = Direction(2 * axis + ((octant >> axis) & 1));
   const FaceFrame frame = faceFrame(direction, u.lattice.w);
-  const glm::dvec3 cube = glm::dvec3(target - 1 + glm::ivec3(octant & 1, (octant >> 1) & 1, (octant >> 2) & 1));
-  // The frame's axes are signed unit vectors: e = sign * e_axis.
   struct Along {
     int axis = 0;
     double sign = 0.0;
@@ -446,11 +444,6 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
     return Along{};
   };
   const Along along_u = along(frame.u), along_v = along(frame.v);
-  auto coordinate = [&](const Along& e) {
-    return e.sign > 0.0 ? result.surface[e.axis] - cube[e.axis]
-                        : cube[e.axis] + 1.0 - result.surface[e.axis];
-  };
-  const glm::dvec2 face_uv(coordinate(along_u), coordinate(along_v));
   // d face_uv / d object = rows (u, v) . J . dq/dg / s: row u of column c is
   // sign_u J[c][axis_u] dq/dg[c] / s.
   for (int c = 0; c < 3; ++c) {
@@ -463,6 +456,14 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
   result.kind = mapped_kind;
   if (detail == MapDetail::Jacobian) return result;
 
+  // Face coordinates in the face's frame, origin at its corner of smallest u and v.
+  const glm::dvec3 cube =
+      glm::dvec3(target - 1 + glm::ivec3(octant & 1, (octant >> 1) & 1, (octant >> 2) & 1));
+  auto coordinate = [&](const Along& e) {
+    return e.sign > 0.0 ? result.surface[e.axis] - cube[e.axis]
+                        : cube[e.axis] + 1.0 - result.surface[e.axis];
+  };
+  const glm::dvec2 face_uv(coordinate(along_u), coordinate(along_v));
   // Stored tile coordinates: turn counter-clockwise `rotation` times about the centre.
   result.face_uv = glm::clamp(face_uv, 0.0, 1.0);
   glm::dvec2 t = result.face_uv;
