@@ -158,6 +158,20 @@ TEST(Asset, PolycubePositionsAreChecked) {
   EXPECT_NE(errorOf(resealed(cut)).find("truncated"), std::string::npos) << errorOf(resealed(cut));
 }
 
+// The up axis picks the face frames the mapper indexes by it: one other than x, y or z is refused
+// (a sealed file, so the checksum passes).
+TEST(Asset, AnUpAxisOutOfRangeIsRefused) {
+  PolytileAsset asset = parseAsset(assetBytes(), "memory");
+  for (const int bad : {3, -1}) {
+    asset.parameters.up_axis = bad;
+    const std::string error = errorOf(serializeAsset(asset));
+    EXPECT_NE(error.find("up axis " + std::to_string(bad) + " out of range"), std::string::npos)
+        << error;
+  }
+  asset.parameters.up_axis = 2;
+  EXPECT_EQ(errorOf(serializeAsset(asset)), "");
+}
+
 // Version 2 (positions, no subdivision fields) still loads, its positions of the mesh itself.
 TEST(Asset, VersionTwoStillLoads) {
   const size_t vertices = test::loadSharedMesh("sphere").positions.size();

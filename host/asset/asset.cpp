@@ -177,6 +177,8 @@ PolytileAsset parseAsset(const std::vector<uint8_t>& bytes, const std::string& w
   p.samples = r.get<int32_t>();
   p.samples_per_axis = r.get<int32_t>();
   p.up_axis = r.get<int32_t>();
+  if (p.up_axis < 0 || p.up_axis > 2)
+    r.fail("up axis " + std::to_string(p.up_axis) + " out of range");
   p.synthesis = r.getString();
   p.gradient_normalized = r.get<uint8_t>() != 0;
   p.seed = r.get<uint64_t>();

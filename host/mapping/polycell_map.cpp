@@ -1,6 +1,7 @@
 #include "mapping/polycell_map.h"
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 #include <deque>
@@ -351,6 +352,35 @@ const uint32_t* recordOf(const PolycellTables& tables, const glm::ivec3& v) {
   return &w[u.offsets.w + record_index * gpu::kPolytileRecordWords];
 }
 
+// A signed unit axis: e = sign * e_axis.
+struct Along {
+  int axis = 0;
+  double sign = 0.0;
+};
+// The axes of a face frame (faceFrame) as signed unit axes.
+struct FaceAxes {
+  Along u, v;
+};
+// faceFrame(direction, up_axis)'s axes, made once for every direction and up axis: the mapper
+// reads them for every point it maps with derivatives.
+const FaceAxes& faceAxes(Direction direction, int up_axis) {
+  static const std::array<std::array<FaceAxes, 6>, 3> table = [] {
+    std::array<std::array<FaceAxes, 6>, 3> made{};
+    auto along = [](const glm::ivec3& e) {
+      for (int a = 0; a < 3; ++a)
+        if (e[a] != 0) return Along{a, double(e[a])};
+      return Along{};
+    };
+    for (int up = 0; up < 3; ++up)
+      for (int d = 0; d < 6; ++d) {
+        const FaceFrame frame = faceFrame(Direction(d), up);
+        made[size_t(up)][size_t(d)] = {along(frame.u), along(frame.v)};
+      }
+    return made;
+  }();
+  return table[size_t(up_axis)][size_t(direction)];
+}
+
 // The mapping of grid point g through the record of lattice vertex v (normally round(g)). With
 // `outside` (the cell across a thin part), g may lie in a neighbouring cell: it is mirrored
 // through their shared face into v's. `detail` says what beyond the surface point and its facelet
@@ -432,18 +462,8 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
   }
 
   // The face's frame; its axes are signed unit vectors: e = sign * e_axis.
-  const Direction direction = Direction(2 * axis + ((octant >> axis) & 1));
-  const FaceFrame frame = faceFrame(direction, u.lattice.w);
-  struct Along {
-    int axis = 0;
-    double sign = 0.0;
-  };
-  auto along = [](const glm::ivec3& e) {
-    for (int a = 0; a < 3; ++a)
-      if (e[a] != 0) return Along{a, double(e[a])};
-    return Along{};
-  };
-  const Along along_u = along(frame.u), along_v = along(frame.v);
+  const FaceAxes& frame = faceAxes(Direction(2 * axis + ((octant >> axis) & 1)), u.lattice.w);
+  const Along along_u = frame.u, along_v = frame.v;
   // d face_uv / d object = rows (u, v) . J . dq/dg / s: row u of column c is
   // sign_u J[c][axis_u] dq/dg[c] / s.
   for (int c = 0; c < 3; ++c) {
