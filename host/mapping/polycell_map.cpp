@@ -533,13 +533,16 @@ struct OwnMapping {
 OwnMapping mapOwn(const PolycellTables& tables, const glm::dvec3& object_position,
                   const glm::dvec3& normal, MapDetail detail) {
   const gpu::PolytileUniforms& u = tables.uniforms;
-  OwnMapping result;
-  result.g = (object_position - glm::dvec3(u.origin)) * double(u.origin.w);
-  const glm::dvec3 rounded = glm::floor(result.g + 0.5);
-  if (!(glm::all(glm::greaterThanEqual(rounded, glm::dvec3(0.0))) &&
-        glm::all(glm::lessThan(rounded, glm::dvec3(glm::ivec3(u.lattice))))))
-    return result;
-  result.own = mapThroughCell(tables, result.g, glm::ivec3(rounded), false, detail);
+  const glm::dvec3 g = (object_position - glm::dvec3(u.origin)) * double(u.origin.w);
+  const glm::dvec3 rounded = glm::floor(g + 0.5);
+  const bool inside = glm::all(glm::greaterThanEqual(rounded, glm::dvec3(0.0))) &&
+                      glm::all(glm::lessThan(rounded, glm::dvec3(glm::ivec3(u.lattice))));
+  // The mapping made in place, and one object returned (the coordinate optimization's most
+  // frequent call: a copy of the result was a tenth of it).
+  OwnMapping result{
+      inside ? mapThroughCell(tables, g, glm::ivec3(rounded), false, detail) : PolycellPoint{}, g,
+      0.0, AcrossTest{}};
+  if (!inside) return result;
   result.normal_length = glm::length(normal);
   if (result.own.mapped() && result.normal_length > 0.0)
     result.test = acrossTest(result.own, result.g, normal, result.normal_length);
