@@ -537,8 +537,8 @@ OwnMapping mapOwn(const PolycellTables& tables, const glm::dvec3& object_positio
   const glm::dvec3 rounded = glm::floor(g + 0.5);
   const bool inside = glm::all(glm::greaterThanEqual(rounded, glm::dvec3(0.0))) &&
                       glm::all(glm::lessThan(rounded, glm::dvec3(glm::ivec3(u.lattice))));
-  // The mapping made in place, and one object returned (the coordinate optimization's most
-  // frequent call: a copy of the result was a tenth of it).
+  // The mapping made in place and one object returned: this is the coordinate optimization's
+  // most frequent call, where copying the mapped point took 2% of its instructions.
   OwnMapping result{
       inside ? mapThroughCell(tables, g, glm::ivec3(rounded), false, detail) : PolycellPoint{}, g,
       0.0, AcrossTest{}};

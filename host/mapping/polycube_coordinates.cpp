@@ -709,13 +709,16 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
       if (mark) *mark = *mark || marksTriangle(squared, det);
       return std::min(anisotropy + kRepairCompressionWeight * compression, kRepairCostCap);
     };
-    // Where triangle t's three images lie in one facelet (one unit square of a face plane)
-    // facing the side its normals face, the cell projection leaves the images' plane as it is,
-    // so the rendered map is the triangle's own Jacobian in the face's frame at every point:
-    // its squared norm and |determinant| (in face_uv), known without mapping a point. nullopt
-    // where that does not hold. Checked against mapping the points, with full on spot and the
-    // teapot at 32 and the cow at 64: the same marks on every such triangle (57-62% of them),
-    // the same coordinates, the repair in 0.5-0.7x its time.
+    // Where triangle t's three images lie in one facelet (one unit square of a face plane), or
+    // in two side by side with a corner in each (so the triangle lies in them), facing the side
+    // its normals face, the cell projection leaves the images' plane as it is, so the rendered
+    // map is the triangle's own Jacobian in the face's frame at every point: its squared norm
+    // and |determinant| (in face_uv), known without mapping a point. nullopt where that does not
+    // hold. Checked against mapping the points, with full on spot and the teapot at 32 and the
+    // cow at 64 (one facelet): the same marks on every such triangle (57-62% of them), the same
+    // coordinates, the repair in 0.5-0.7x its time; over two facelets, F J at the refinement's
+    // points agrees to 1e-6 (150k points on the teapot, spot, the cow, the penguin and
+    // plane_holes at 32), the repair on the teapot at 32 in 0.9x the time one facelet took.
     auto inOneFacelet = [&](size_t t) -> std::optional<std::pair<double, double>> {
       const glm::uvec3 tri = mesh.triangles[t];
       const int axis = plane_axis[tri.x];
@@ -724,13 +727,17 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
         return std::nullopt;
       const glm::dvec3 normal = normals[tri.x] + normals[tri.y] + normals[tri.z];
       if (!(glm::dot(normal, facelet[tri.x]) > 0.0)) return std::nullopt;
-      const glm::dvec3 g0 = (image[tri.x] - origin) / cube_size;
-      for (int c = 1; c < 3; ++c) {
+      const double plane = (image[tri.x][axis] - origin[axis]) / cube_size;
+      const int lower = axis == 0 ? 1 : 0, higher = axis == 2 ? 1 : 2;
+      glm::dvec2 box_low(std::numeric_limits<double>::infinity()), box_high(-box_low);
+      for (int c = 0; c < 3; ++c) {
         const glm::dvec3 g = (image[tri[c]] - origin) / cube_size;
-        if (std::abs(g[axis] - g0[axis]) > 1e-9) return std::nullopt;
-        for (int a = 0; a < 3; ++a)
-          if (a != axis && std::floor(g[a]) != std::floor(g0[a])) return std::nullopt;
+        if (std::abs(g[axis] - plane) > 1e-9) return std::nullopt;
+        const glm::dvec2 in_plane(std::floor(g[lower]), std::floor(g[higher]));
+        box_low = glm::min(box_low, in_plane);
+        box_high = glm::max(box_high, in_plane);
       }
+      if ((box_high.x - box_low.x) + (box_high.y - box_low.y) > 1.0) return std::nullopt;
       // Its columns lie in the face plane: the singular values of F J are those of J / cube.
       const glm::dmat2x3 j = jacobian(t) / cube_size;
       return std::pair(glm::dot(j[0], j[0]) + glm::dot(j[1], j[1]),
