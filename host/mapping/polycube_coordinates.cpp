@@ -683,7 +683,7 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   // then tries a few positions (below), mapped through its cell, and takes the one whose
   // triangles' rendered cost is lowest, or the first that leaves none of them marked. The first
   // pass marks from the last refinement sweep's points (or, without one, maps kRepairPoints
-  // points of every triangle but those in one facelet: inOneFacelet); later passes map again
+  // points of every triangle but those in one facelet or two: onOnePlane); later passes map again
   // only the triangles around vertices that moved. Measured with full on the cow at 64 (21
   // points in every triangle): the points over an anisotropy of 20, 0.10% of the area, carried
   // 0.22 of the mean of 1.51; repaired, 0.013% of the area and 0.007 of 1.29. Marking from an
@@ -716,10 +716,11 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
     // and |determinant| (in face_uv), known without mapping a point. nullopt where that does not
     // hold. Checked against mapping the points, with full on spot and the teapot at 32 and the
     // cow at 64 (one facelet): the same marks on every such triangle (57-62% of them), the same
-    // coordinates, the repair in 0.5-0.7x its time; over two facelets, F J at the refinement's
-    // points agrees to 1e-6 (150k points on the teapot, spot, the cow, the penguin and
-    // plane_holes at 32), the repair on the teapot at 32 in 0.9x the time one facelet took.
-    auto inOneFacelet = [&](size_t t) -> std::optional<std::pair<double, double>> {
+    // coordinates, the repair in 0.5-0.7x its time. Over two facelets F J at the refinement's
+    // points agreed to 1e-6 where the normals face the plane squarely (150k points on the
+    // teapot, spot, the cow, the penguin and plane_holes at 32), and the coordinates are the
+    // same; relax on the teapot at 32 takes 1.3% fewer instructions.
+    auto onOnePlane = [&](size_t t) -> std::optional<std::pair<double, double>> {
       const glm::uvec3 tri = mesh.triangles[t];
       const int axis = plane_axis[tri.x];
       if (axis < 0 || plane_axis[tri.y] != axis || plane_axis[tri.z] != axis ||
@@ -750,7 +751,7 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
       const TriangleFrame& f = frames[t];
       if (mark) *mark = false;
       if (!(f.area > 0.0)) return 0.0;
-      if (const auto flat = inOneFacelet(t)) {
+      if (const auto flat = onOnePlane(t)) {
         const double cost = pointCost(flat->first, flat->second, mark);
         if (worst) *worst = std::max(*worst, cost);
         return f.area * cost;
