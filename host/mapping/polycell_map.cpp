@@ -463,14 +463,13 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
 
   // The face's frame; its axes are signed unit vectors: e = sign * e_axis.
   const FaceAxes& frame = faceAxes(Direction(2 * axis + ((octant >> axis) & 1)), u.lattice.w);
-  const Along along_u = frame.u, along_v = frame.v;
   // d face_uv / d object = rows (u, v) . J . dq/dg / s: row u of column c is
   // sign_u J[c][axis_u] dq/dg[c] / s.
   for (int c = 0; c < 3; ++c) {
     result.face_jacobian[c][0] =
-        along_u.sign * (projection.jacobian[c][along_u.axis] * dq_dg[c] * inverse_size);
+        frame.u.sign * (projection.jacobian[c][frame.u.axis] * dq_dg[c] * inverse_size);
     result.face_jacobian[c][1] =
-        along_v.sign * (projection.jacobian[c][along_v.axis] * dq_dg[c] * inverse_size);
+        frame.v.sign * (projection.jacobian[c][frame.v.axis] * dq_dg[c] * inverse_size);
   }
 
   result.kind = mapped_kind;
@@ -483,7 +482,7 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
     return e.sign > 0.0 ? result.surface[e.axis] - cube[e.axis]
                         : cube[e.axis] + 1.0 - result.surface[e.axis];
   };
-  const glm::dvec2 face_uv(coordinate(along_u), coordinate(along_v));
+  const glm::dvec2 face_uv(coordinate(frame.u), coordinate(frame.v));
   // Stored tile coordinates: turn counter-clockwise `rotation` times about the centre.
   result.face_uv = glm::clamp(face_uv, 0.0, 1.0);
   glm::dvec2 t = result.face_uv;
