@@ -217,5 +217,60 @@ TEST(MeshSubdivisionLimits, StopsAtTheTriangleBudgetAndRefusesNonPositiveEdges) 
   EXPECT_LE(longestEdge(subdivided), 0.4);
 }
 
+// Barycentric coordinates of p in triangle t of `mesh`, and p's distance to its plane.
+std::pair<glm::dvec3, double> barycentric(const Mesh& mesh, const glm::uvec3& t,
+                                          const glm::dvec3& p) {
+  const glm::dvec3 a(mesh.positions[t.x]), b(mesh.positions[t.y]), c(mesh.positions[t.z]);
+  const glm::dvec3 n = glm::cross(b - a, c - a);
+  const double area2 = glm::dot(n, n);
+  const double u = glm::dot(glm::cross(c - p, a - p), n) / area2;  // weight of b
+  const double w = glm::dot(glm::cross(a - p, b - p), n) / area2;  // weight of c
+  return {glm::dvec3(1.0 - u - w, u, w), std::fabs(glm::dot(p - a, n)) / std::sqrt(area2)};
+}
+
+// Each triangle of a subdivision lies in the input triangle its origin names, and values of one
+// subdivision carry over to another: the positions of a coarser one, interpolated at a finer
+// one's vertices, give those vertices (linear values carry over exactly).
+TEST_P(MeshSubdivision, OriginsLocateEveryTriangleAndValuesCarryOver) {
+  const Mesh mesh = test::loadSharedMesh(GetParam());
+  const Bounds bounds = meshBounds(mesh);
+  const double extent = std::max({bounds.extent().x, bounds.extent().y, bounds.extent().z});
+  SubdivisionOptions options;
+  options.max_edge = 0.6 * extent / 32.0;
+  SubdividedMesh coarse, fine;
+  coarse.mesh = subdivideMesh(mesh, options, nullptr, &coarse.origins);
+  options.max_edge = 0.3 * extent / 32.0;
+  fine.mesh = subdivideMesh(mesh, options, nullptr, &fine.origins);
+  EXPECT_EQ(fine.mesh.triangles, subdivideMesh(mesh, options).triangles)
+      << "origins change nothing";
+  ASSERT_EQ(fine.origins.size(), fine.mesh.triangles.size());
+  const double tolerance = 1e-5 * extent;
+  size_t outside = 0;
+  for (size_t t = 0; t < fine.mesh.triangles.size(); ++t) {
+    const glm::uvec3 input = mesh.triangles[fine.origins[t]];
+    if (degenerate(input)) continue;
+    for (int c = 0; c < 3; ++c) {
+      const auto [lambda, distance] =
+          barycentric(mesh, input, glm::dvec3(fine.mesh.positions[fine.mesh.triangles[t][c]]));
+      outside += distance > tolerance || std::min({lambda.x, lambda.y, lambda.z}) < -1e-4;
+    }
+  }
+  EXPECT_EQ(outside, 0u) << "corners outside their origin triangle";
+
+  const std::vector<glm::vec3> carried =
+      valuesAtSubdivision(mesh, coarse, coarse.mesh.positions, fine);
+  ASSERT_EQ(carried.size(), fine.mesh.positions.size());
+  double worst = 0.0;
+  for (size_t v = 0; v < carried.size(); ++v)
+    worst = std::max(worst, double(glm::length(carried[v] - fine.mesh.positions[v])));
+  EXPECT_LT(worst, tolerance) << "positions carry over exactly";
+  const std::vector<glm::vec3>& values = coarse.mesh.positions;
+  EXPECT_THROW(valuesAtSubdivision(mesh, coarse, std::span(values).first(values.size() - 1), fine),
+               Error);
+  SubdividedMesh unlabelled = fine;
+  unlabelled.origins.pop_back();
+  EXPECT_THROW(valuesAtSubdivision(mesh, coarse, values, unlabelled), Error);
+}
+
 }  // namespace
 }  // namespace polytile

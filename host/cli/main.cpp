@@ -115,7 +115,7 @@ void addBuildOptions(CLI::App& command, BuildCommand& options, bool texture_requ
   command
       .add_option("--optimize", options.optimize,
                   "polycube coordinates per mesh vertex: relax (low distortion), full (lower "
-                  "still, on the mesh subdivided finer: some 10x the time) or none (map the raw "
+                  "still, on the mesh subdivided finer: some 8x the time) or none (map the raw "
                   "positions)")
       ->check(CLI::IsMember({"none", "relax", "full"}));
   command.add_option("--subdivide", options.subdivide,
@@ -261,6 +261,9 @@ int runBuild(const PolycubeCommand& polycube, const BuildCommand& command,
     if (report.subdivision_edge > 0)
       std::cout << " (the mesh subdivided to edges of at most " << report.subdivision_edge
                 << " cubes)";
+    if (report.coarse_vertices > 0)
+      std::cout << ", relaxed first on " << report.coarse_vertices << " vertices (edges of "
+                << kFullCoarseEdgeFactor * report.subdivision_edge << ")";
     std::cout << ", " << report.subdivision_ms + report.coordinates.milliseconds << " ms\n";
   }
   return 0;

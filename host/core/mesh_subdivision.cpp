@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -103,12 +104,19 @@ bool hasLongCurvedEdge(const Mesh& mesh, double max_squared) {
 
 }  // namespace
 
-Mesh subdivideMesh(const Mesh& mesh, const SubdivisionOptions& options, SubdivisionStats* stats) {
+Mesh subdivideMesh(const Mesh& mesh, const SubdivisionOptions& options, SubdivisionStats* stats,
+                   std::vector<uint32_t>* origins) {
   if (!(options.max_edge > 0.0))
     throw Error("subdivision edge length must be positive, not " +
                 std::to_string(options.max_edge));
   SubdivisionStats local;
   Mesh current = mesh;
+  // Each triangle's input triangle, kept beside the triangles as they split.
+  std::vector<uint32_t> origin;
+  if (origins) {
+    origin.resize(mesh.triangles.size());
+    for (size_t t = 0; t < origin.size(); ++t) origin[t] = uint32_t(t);
+  }
   const double max_squared = options.max_edge * options.max_edge;
   while (hasLongCurvedEdge(current, max_squared)) {
     const EdgeTable table = edgeTable(current);
@@ -147,6 +155,8 @@ Mesh subdivideMesh(const Mesh& mesh, const SubdivisionOptions& options, Subdivis
     }
     if (next.positions.size() > UINT32_MAX) throw Error("subdivision: too many vertices");
     next.triangles.reserve(next_triangles);
+    std::vector<uint32_t> next_origin;
+    if (origins) next_origin.reserve(next_triangles);
     for (size_t t = 0; t < triangles; ++t) {
       const glm::uvec3 tri = current.triangles[t];
       const uint32_t* sides = &table.side_edge[3 * t];
@@ -191,12 +201,78 @@ Mesh subdivideMesh(const Mesh& mesh, const SubdivisionOptions& options, Subdivis
         next.triangles.push_back({a, m, opposite});
         next.triangles.push_back({m, b, opposite});
       }
+      if (origins) next_origin.resize(next.triangles.size(), origin[t]);
     }
     current = std::move(next);
+    origin.swap(next_origin);
     ++local.passes;
   }
   if (stats) *stats = local;
+  if (origins) *origins = std::move(origin);
   return current;
+}
+
+std::vector<glm::vec3> valuesAtSubdivision(const Mesh& input, const SubdividedMesh& from,
+                                           std::span<const glm::vec3> values,
+                                           const SubdividedMesh& to) {
+  const size_t input_vertices = input.positions.size(), input_triangles = input.triangles.size();
+  if (values.size() != from.mesh.positions.size() ||
+      from.origins.size() != from.mesh.triangles.size() ||
+      to.origins.size() != to.mesh.triangles.size() ||
+      from.mesh.positions.size() < input_vertices || to.mesh.positions.size() < input_vertices)
+    throw Error("valuesAtSubdivision: the subdivisions do not fit their values or the input mesh");
+  for (const uint32_t origin : from.origins)
+    if (origin >= input_triangles)
+      throw Error("valuesAtSubdivision: a triangle origin out of range");
+  for (const uint32_t origin : to.origins)
+    if (origin >= input_triangles)
+      throw Error("valuesAtSubdivision: a triangle origin out of range");
+  std::vector<glm::vec3> result(to.mesh.positions);
+  std::vector<uint8_t> done(result.size(), 0);
+  for (size_t v = 0; v < input_vertices; ++v) result[v] = values[v], done[v] = 1;
+  // `from`'s triangles by input triangle (a counting sort).
+  std::vector<uint32_t> begin(input_triangles + 1, 0), by_origin(from.origins.size());
+  for (const uint32_t origin : from.origins) ++begin[origin + 1];
+  for (size_t t = 0; t < input_triangles; ++t) begin[t + 1] += begin[t];
+  {
+    std::vector<uint32_t> fill(begin.begin(), begin.end() - 1);
+    for (size_t t = 0; t < from.origins.size(); ++t)
+      by_origin[fill[from.origins[t]]++] = uint32_t(t);
+  }
+  const Mesh& coarse = from.mesh;
+  for (size_t f = 0; f < to.mesh.triangles.size(); ++f) {
+    const uint32_t origin = to.origins[f];
+    for (int corner = 0; corner < 3; ++corner) {
+      const uint32_t v = to.mesh.triangles[f][corner];
+      if (done[v]) continue;
+      const glm::dvec3 p(to.mesh.positions[v]);
+      double deepest = -std::numeric_limits<double>::infinity();
+      glm::dvec3 weights(0.0);
+      uint32_t in = UINT32_MAX;
+      for (uint32_t i = begin[origin]; i < begin[origin + 1]; ++i) {
+        const glm::uvec3 c = coarse.triangles[by_origin[i]];
+        const glm::dvec3 a(coarse.positions[c.x]);
+        const glm::dvec3 e1 = glm::dvec3(coarse.positions[c.y]) - a;
+        const glm::dvec3 e2 = glm::dvec3(coarse.positions[c.z]) - a, d = p - a;
+        // Barycentric coordinates in the triangle's plane (the input triangle's).
+        const double g11 = glm::dot(e1, e1), g12 = glm::dot(e1, e2), g22 = glm::dot(e2, e2);
+        const double det = g11 * g22 - g12 * g12;
+        if (!(det > 0.0)) continue;
+        const double d1 = glm::dot(d, e1), d2 = glm::dot(d, e2);
+        const double u = (g22 * d1 - g12 * d2) / det, w = (g11 * d2 - g12 * d1) / det;
+        const glm::dvec3 lambda(1.0 - u - w, u, w);
+        const double depth = std::min({lambda.x, lambda.y, lambda.z});
+        if (depth > deepest) deepest = depth, weights = lambda, in = by_origin[i];
+      }
+      if (in == UINT32_MAX) continue;
+      const glm::uvec3 c = coarse.triangles[in];
+      result[v] =
+          glm::vec3(weights.x * glm::dvec3(values[c.x]) + weights.y * glm::dvec3(values[c.y]) +
+                    weights.z * glm::dvec3(values[c.z]));
+      done[v] = 1;
+    }
+  }
+  return result;
 }
 
 }  // namespace polytile

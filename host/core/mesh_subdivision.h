@@ -4,6 +4,9 @@
 // interpolated linearly, so a triangle that spans several cubes cannot follow the polycube
 // surface under it; on the subdivided mesh every triangle is a fraction of a cube.
 #include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
 
 #include "core/mesh.h"
 
@@ -29,8 +32,26 @@ struct SubdivisionStats {
 // triangles all lie in axis planes (x, y or z constant) stay long: the polycube face under such a
 // triangle is parallel to it, so coordinates interpolated across it stay on that face. Triangles
 // with repeated indices are kept as they are. Deterministic: the result depends on the input alone.
+// `origins`, if given, receives for each triangle of the result the input triangle it lies in.
 // Throws polytile::Error for max_edge <= 0.
 Mesh subdivideMesh(const Mesh& mesh, const SubdivisionOptions& options,
-                   SubdivisionStats* stats = nullptr);
+                   SubdivisionStats* stats = nullptr, std::vector<uint32_t>* origins = nullptr);
+
+// A subdivision of `input` with its triangles' origins (subdivideMesh's `origins`).
+struct SubdividedMesh {
+  Mesh mesh;
+  std::vector<uint32_t> origins;
+};
+
+// Per-vertex values of one subdivision of `input` (`from`, `values`: one per vertex) at the
+// vertices of another (`to`): the input's own vertices, first in both, take theirs as they
+// are; any other vertex lies in a triangle of `from` over the input triangle it lies in, and
+// takes the values of that triangle's corners weighed by its barycentric coordinates there
+// (the triangle it lies deepest in). Linear values (the positions themselves) carry over
+// exactly, up to rounding. A vertex in no triangle keeps its own position. Throws
+// polytile::Error where the sizes do not fit `input`.
+std::vector<glm::vec3> valuesAtSubdivision(const Mesh& input, const SubdividedMesh& from,
+                                           std::span<const glm::vec3> values,
+                                           const SubdividedMesh& to);
 
 }  // namespace polytile

@@ -218,7 +218,8 @@ void validate(const PolycubeCoordinatesOptions& options) {
 // ranges).
 std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& tables,
                                        const PolycubeCoordinatesOptions& options,
-                                       PolycubeCoordinatesStats* stats) {
+                                       PolycubeCoordinatesStats* stats,
+                                       std::span<const glm::vec3> initial) {
   const glm::dvec3 origin(tables.uniforms.origin);
   const double cube_size = 1.0 / double(tables.uniforms.origin.w);
   auto toObject = [&](const glm::dvec3& g) { return origin + g * cube_size; };
@@ -236,7 +237,9 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   team.run(count, [&](size_t begin, size_t end) {
     for (size_t v = begin; v < end; ++v) {
       const glm::dvec3 position(mesh.positions[v]);
-      const PolycellPoint point = mapSurfacePoint(tables, position, normals[v]);
+      PolycellPoint point;
+      if (!initial.empty()) point = mapSurfacePoint(tables, glm::dvec3(initial[v]), normals[v]);
+      if (point.kind != PolycellKind::Direct) point = mapSurfacePoint(tables, position, normals[v]);
       mapped[v] = point.mapped();
       image[v] = point.mapped() ? toObject(point.surface) : position;
       facelet[v] = point.mapped() ? point.facelet_normal : normals[v];
@@ -1056,9 +1059,13 @@ std::vector<uint32_t> mortonOrder(const Mesh& mesh) {
 
 std::vector<glm::vec3> optimizePolycubeCoordinates(const Mesh& mesh, const PolycellTables& tables,
                                                    const PolycubeCoordinatesOptions& options,
-                                                   PolycubeCoordinatesStats* stats) {
-  const auto start = std::chrono::steady_clock::now();
+                                                   PolycubeCoordinatesStats* stats,
+                                                   std::span<const glm::vec3> start) {
+  const auto clock_start = std::chrono::steady_clock::now();
   validate(options);
+  if (!start.empty() && start.size() != mesh.positions.size())
+    throw Error("polycube coordinates: " + std::to_string(start.size()) + " start positions for " +
+                std::to_string(mesh.positions.size()) + " vertices");
   // The work runs on a copy renumbered in Morton order: neighbours near in memory, and index
   // ranges that are compact patches (the parallel blocks). Triangles follow their lowest
   // vertex. The result does not depend on the thread count, only on this order.
@@ -1089,13 +1096,22 @@ std::vector<glm::vec3> optimizePolycubeCoordinates(const Mesh& mesh, const Polyc
     for (size_t i = 0; i < triangles.size(); ++i) triangles[i] = sorted.triangles[by_lowest[i]];
     sorted.triangles.swap(triangles);
   }
-  const std::vector<glm::vec3> sorted_positions = optimizeOrdered(sorted, tables, options, stats);
+  // A welded vertex starts where the first of its vertices does.
+  std::vector<glm::vec3> sorted_start;
+  if (!start.empty()) {
+    sorted_start.resize(order.size());
+    for (size_t v = mesh.positions.size(); v-- > 0;)
+      sorted_start[renumber[unique_index[v]]] = start[v];
+  }
+  const std::vector<glm::vec3> sorted_positions =
+      optimizeOrdered(sorted, tables, options, stats, sorted_start);
   std::vector<glm::vec3> positions(mesh.positions.size());
   for (size_t v = 0; v < mesh.positions.size(); ++v)
     positions[v] = sorted_positions[renumber[unique_index[v]]];
   if (stats)
     stats->milliseconds =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - clock_start)
+            .count();
   return positions;
 }
 

@@ -4,6 +4,7 @@
 // back onto the surface by the cell projection, so the texture follows a smooth map of the
 // mesh onto the polycube rather than the raw positions' staircase projection.
 #include <cstdint>
+#include <span>
 #include <string_view>
 #include <vector>
 
@@ -21,7 +22,8 @@ enum class Optimization {
           // pass of the repair of near collapses (kRelaxIterations, kRelaxRefinementSweeps,
           // kRelaxRepairPasses)
   Full,   // on the mesh subdivided finer: more of both, then the repair of near collapses
-          // (kFullRepairPasses; lower distortion, some 10x the time)
+          // (kFullRepairPasses; lower distortion, some 8x the time), the relaxation first on the
+          // mesh subdivided coarser (kFullCoarseIterations, then kFullIterations)
 };
 std::string_view optimizationName(Optimization optimization);  // "none", "relax", "full"
 // Throws polytile::Error listing the names for anything else.
@@ -71,6 +73,18 @@ inline constexpr int kFullRefinementSweeps = 8;
 // passes at 12 meet the goals on the same pairs of the hardest 8 with a larger compressed area
 // (teapot at 64: 0.088% against 0.076%).
 inline constexpr int kFullRepairPasses = 3;
+// Optimization::Full's relaxation on two levels (runCoordinateStage): kFullCoarseIterations on
+// the mesh subdivided to edges of twice kFullSubdivisionEdge, their coordinates interpolated at
+// the finer mesh's vertices, there kFullIterations. On the finer mesh alone a sweep moves a
+// distortion across a few of its short edges, so the large-scale part of it settles slowly;
+// the coarser mesh has about a quarter of the vertices and twice the reach a sweep. Measured
+// over the shared meshes at 32 and 64 (medians of seeds 1-3), against 15 iterations on the
+// finer mesh alone: every goal met on 21 pairs against 20 (plane_holes at 64), the mean of the
+// anisotropy means 1.256 -> 1.229, mean p95 1.620 -> 1.577, mean compressed area 0.030% ->
+// 0.032%, in 0.89x the instructions on the teapot at 32; on seed 1, 10 + 5 iterations: 21
+// pairs, 1.243, 1.589 in 0.83x; 10 + 3: 20 pairs, 1.246 in 0.78x.
+inline constexpr int kFullCoarseIterations = 20;
+inline constexpr int kFullIterations = 5;
 // Optimization::Relax's iterations and refinement sweeps, on the mesh subdivided to about half
 // a cube (kRelaxSubdivisionEdge). Measured without the repair, on edges of half a cube, with
 // relax over the shared meshes at 32 and 64 (medians of seeds 1-3): 10 + 2 meet every goal on
@@ -115,8 +129,11 @@ struct PolycubeCoordinatesStats {
 // triangle the blend would collapse). Vertices at one position (patches the mesh does not weld)
 // move as one. Deterministic, and the same on any number of threads. Memory O(vertices +
 // triangles). Throws polytile::Error for options out of range.
+// `start`, if not empty (one per vertex), replaces the raw positions as what the start projects
+// through the cells: a coarser level's coordinates carried over (see runCoordinateStage).
 std::vector<glm::vec3> optimizePolycubeCoordinates(const Mesh& mesh, const PolycellTables& tables,
                                                    const PolycubeCoordinatesOptions& options = {},
-                                                   PolycubeCoordinatesStats* stats = nullptr);
+                                                   PolycubeCoordinatesStats* stats = nullptr,
+                                                   std::span<const glm::vec3> start = {});
 
 }  // namespace polytile

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <map>
 
 #include <nlohmann/json.hpp>
@@ -51,24 +52,55 @@ BuildReport runBuildPipeline(const Mesh& mesh, const Image& texture, const Build
 void runCoordinateStage(const Mesh& mesh, const BuildOptions& options, BuildReport& report) {
   report.subdivision_edge = subdivisionEdgeFor(options);
   report.subdivision_ms = 0.0;
+  report.coarse_vertices = 0;
+  const double cube_size = report.polycube.polycube.grid.cube_size;
+  SubdividedMesh fine;
   if (report.subdivision_edge > 0.0) {
     const auto start = std::chrono::steady_clock::now();
     SubdivisionOptions subdivision;
-    subdivision.max_edge = report.subdivision_edge * report.polycube.polycube.grid.cube_size;
-    report.mapped_mesh = subdivideMesh(mesh, subdivision);
+    subdivision.max_edge = report.subdivision_edge * cube_size;
+    fine.mesh = subdivideMesh(mesh, subdivision, nullptr, &fine.origins);
     report.subdivision_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   } else {
-    report.mapped_mesh = mesh;
+    fine.mesh = mesh;
   }
   report.polycube_positions.clear();
   report.coordinates = {};
   if (options.optimization != Optimization::None) {
-    const Mesh& mapped = report.mapped_mesh;
-    report.polycube_positions = optimizePolycubeCoordinates(
-        mapped, polycubeTables(report.polycube.polycube, mapped),
-        coordinatesOptionsFor(options.optimization, options.coordinates), &report.coordinates);
+    const PolycellTables tables = polycubeTables(report.polycube.polycube, fine.mesh);
+    const auto start = std::chrono::steady_clock::now();
+    PolycubeCoordinatesOptions coordinates =
+        coordinatesOptionsFor(options.optimization, options.coordinates);
+    // Full on two levels where it maps a subdivision: first the relaxation alone on the mesh
+    // subdivided to edges kFullCoarseEdgeFactor times as long, whose coordinates, interpolated
+    // at the finer mesh's vertices, are where that one's relaxation starts.
+    std::vector<glm::vec3> coarse_start;
+    if (options.optimization == Optimization::Full && report.subdivision_edge > 0.0) {
+      SubdividedMesh coarse;
+      SubdivisionOptions subdivision;
+      subdivision.max_edge = kFullCoarseEdgeFactor * report.subdivision_edge * cube_size;
+      coarse.mesh = subdivideMesh(mesh, subdivision, nullptr, &coarse.origins);
+      PolycubeCoordinatesOptions relaxation = coordinates;
+      relaxation.iterations = kFullCoarseIterations;
+      relaxation.refinement_sweeps = 0;
+      relaxation.repair_passes = 0;
+      // No blend towards the raw positions: the finer level blends.
+      relaxation.fine_edge = std::numeric_limits<double>::max() / 4;
+      relaxation.coarse_edge = std::numeric_limits<double>::max() / 2;
+      const std::vector<glm::vec3> coarse_positions =
+          optimizePolycubeCoordinates(coarse.mesh, tables, relaxation);
+      coarse_start = valuesAtSubdivision(mesh, coarse, coarse_positions, fine);
+      coordinates.iterations = kFullIterations;
+      report.coarse_vertices = coarse.mesh.positions.size();
+    }
+    report.polycube_positions = optimizePolycubeCoordinates(fine.mesh, tables, coordinates,
+                                                            &report.coordinates, coarse_start);
+    // With the coarser level's subdivision, relaxation and interpolation.
+    report.coordinates.milliseconds =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   }
+  report.mapped_mesh = std::move(fine.mesh);
 }
 
 PolytileAsset makeAsset(const Mesh& mesh, const BuildReport& report, const BuildOptions& options) {
@@ -176,6 +208,7 @@ std::string buildStatsJson(const BuildReport& report, const BuildOptions& option
   json["optimization_iterations"] = report.coordinates.iterations;
   json["optimization_refinement_sweeps"] = report.coordinates.refinement_sweeps;
   json["optimization_repaired_vertices"] = report.coordinates.repaired_vertices;
+  json["optimization_coarse_vertices"] = report.coarse_vertices;
   json["subdivision_edge"] = report.subdivision_edge;
   json["mapped_vertices"] = report.mapped_mesh.positions.size();
   json["mapped_triangles"] = report.mapped_mesh.triangles.size();

@@ -27,6 +27,9 @@ struct BuildOptions {
 // Optimization::Full maps the mesh subdivided to edges of at most this many cubes: a linear
 // attribute across a triangle can follow the polycube surface only within about a cube.
 inline constexpr double kFullSubdivisionEdge = 0.3;
+// Optimization::Full relaxes first on the mesh subdivided to edges this many times as long
+// (kFullCoarseIterations there, then kFullIterations on the finer one: runCoordinateStage).
+inline constexpr double kFullCoarseEdgeFactor = 2.0;
 // Optimization::Relax maps the mesh subdivided to edges of at most 0.55 cubes: a triangle
 // across a polycube edge then bends over it within the half cube or so its attribute can
 // follow. Measured with relax over the shared meshes at 32 and 64 (medians of seeds 1-3):
@@ -52,6 +55,8 @@ struct BuildReport {
   Mesh mapped_mesh;
   double subdivision_edge = 0.0;  // cubes
   double subdivision_ms = 0.0;
+  // Vertices of the coarser level Optimization::Full relaxes first (0: none).
+  size_t coarse_vertices = 0;
 };
 
 // The polycell lookup tables of a polycube alone (no tiles: every face reads tile 0), with the
@@ -67,7 +72,9 @@ BuildReport runBuildPipeline(const Mesh& mesh, const Image& texture, const Build
 
 // The polycube coordinates of report.polycube for `mesh` with options.optimization (and its
 // subdivision, subdivisionEdgeFor): sets mapped_mesh, subdivision_edge, subdivision_ms,
-// polycube_positions and coordinates. Another optimization of a finished build runs this alone.
+// polycube_positions, coordinates (its time that of both levels, the lookup tables' not) and
+// coarse_vertices. Optimization::Full on a subdivision runs on two levels (kFullCoarseEdgeFactor).
+// Another optimization of a finished build runs this alone.
 void runCoordinateStage(const Mesh& mesh, const BuildOptions& options, BuildReport& report);
 
 // The asset of a finished build (copies the tiles' texels into per-level arrays).
