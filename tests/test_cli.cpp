@@ -209,10 +209,11 @@ TEST(Cli, BuildWritesAnAssetAndStats) {
   EXPECT_TRUE(fs::exists(dir / "tiles" / "tile_0000.png"));
   std::ifstream json(stats);
   const std::string text((std::istreambuf_iterator<char>(json)), std::istreambuf_iterator<char>());
-  for (const char* key : {"\"surface_faces\"", "\"distinct_tiles\"", "\"tile_size\": 48",
-                          "\"gutter\": 8", "\"samples_per_axis\": 2", "\"synthesis\": \"quilt\"",
-                          "\"seed\": 1", "\"mean_seam_cost\"", "\"tile_synthesis\"",
-                          "\"optimization\": \"relax\"", "\"optimization_refinement_sweeps\": 1"})
+  for (const char* key :
+       {"\"surface_faces\"", "\"distinct_tiles\"", "\"tile_size\": 48", "\"gutter\": 8",
+        "\"samples_per_axis\": 2", "\"synthesis\": \"quilt\"", "\"seed\": 1", "\"mean_seam_cost\"",
+        "\"tile_synthesis\"", "\"optimization\": \"relax\"",
+        "\"optimization_refinement_sweeps\": 1", "\"optimization_coarse_vertices\": 0"})
     EXPECT_NE(text.find(key), std::string::npos) << key;
 }
 
@@ -317,6 +318,11 @@ TEST(Cli, BadTexturesAndTileSizesFailCleanly) {
   expectBuildFailure(dir, writeFile(dir, "truncated.png", bytes.substr(0, bytes.size() / 3)),
                      "truncated.png");
   expectBuildFailure(dir, brick, "96x96", "--tile-size 128");
+  // The message names the largest tile that fits: the gutter kept, else a smaller one.
+  expectBuildFailure(dir, brick, "needs samples of 144x144; --tile-size 80 fits it",
+                     "--tile-size 128");
+  expectBuildFailure(dir, brick, "--tile-size 64 --gutter 16 fits it",
+                     "--tile-size 128 --gutter 32");
   expectBuildFailure(dir, brick, "multiple", "--tile-size 36");
   expectBuildFailure(dir, brick, "0", "--tile-size 0");
   expectBuildFailure(dir, brick, "-8", "--tile-size -8");

@@ -29,18 +29,42 @@ double subdivisionEdgeFor(const BuildOptions& options) {
   return options.optimization == Optimization::Full ? kFullSubdivisionEdge : kRelaxSubdivisionEdge;
 }
 
+namespace {
+
+// The largest tile (size, gutter) whose samples fit in a side of `side` pixels: the gutter
+// given, else the largest power of two below it that leaves a tile (validateTileGeometry's rules:
+// a multiple of the gutter, even, at least 4 gutters); (0, 0) where none fits.
+std::pair<int, int> largestFittingTile(int side, int gutter) {
+  for (int g = gutter; g >= 1; g /= 2) {
+    int tile = (side - 2 * g) / g * g;
+    if (tile % 2 != 0) tile -= g;
+    if (tile >= 4 * g) return {tile, g};
+  }
+  return {0, 0};
+}
+
+}  // namespace
+
 BuildReport runBuildPipeline(const Mesh& mesh, const Image& texture, const BuildOptions& options,
                              gpu::Context* context,
                              const std::function<void(size_t done, size_t total)>& progress) {
   // Check the texture against the tile geometry before the polycube's work.
   validateTileGeometry(options.tiles.tile_size, options.tiles.gutter);
   const int needed = options.tiles.tile_size + 2 * options.tiles.gutter;
-  if (texture.width < needed || texture.height < needed)
+  if (texture.width < needed || texture.height < needed) {
+    const auto [tile, gutter] =
+        largestFittingTile(std::min(texture.width, texture.height), options.tiles.gutter);
+    std::string fits = "; no tile fits it";
+    if (tile > 0)
+      fits = "; --tile-size " + std::to_string(tile) +
+             (gutter != options.tiles.gutter ? " --gutter " + std::to_string(gutter) : "") +
+             " fits it";
     throw Error("the texture is " + std::to_string(texture.width) + "x" +
                 std::to_string(texture.height) + " pixels; a " +
                 std::to_string(options.tiles.tile_size) + "-texel tile with a " +
                 std::to_string(options.tiles.gutter) + "-texel gutter needs samples of " +
-                std::to_string(needed) + "x" + std::to_string(needed));
+                std::to_string(needed) + "x" + std::to_string(needed) + fits);
+  }
   BuildReport report;
   report.polycube = runPolycubePipeline(mesh, options.polycube, context);
   report.tiles = buildTileSet(report.polycube.polycube.surface, texture, options.tiles,
