@@ -59,11 +59,10 @@ BuildReport runBuildPipeline(const Mesh& mesh, const Image& texture, const Build
       fits = "; --tile-size " + std::to_string(tile) +
              (gutter != options.tiles.gutter ? " --gutter " + std::to_string(gutter) : "") +
              " fits it";
-    throw Error("the texture is " + std::to_string(texture.width) + "x" +
-                std::to_string(texture.height) + " pixels; a " +
-                std::to_string(options.tiles.tile_size) + "-texel tile with a " +
-                std::to_string(options.tiles.gutter) + "-texel gutter needs samples of " +
-                std::to_string(needed) + "x" + std::to_string(needed) + fits);
+    throw Error(
+        "the texture is " + std::to_string(texture.width) + "x" + std::to_string(texture.height) +
+        " pixels; " + tileGeometryText(options.tiles.tile_size, options.tiles.gutter) +
+        " needs samples of " + std::to_string(needed) + "x" + std::to_string(needed) + fits);
   }
   BuildReport report;
   report.polycube = runPolycubePipeline(mesh, options.polycube, context);

@@ -39,11 +39,6 @@ int log2Exact(int v) {
   return l;
 }
 
-std::string tileText(int tile_size, int gutter) {
-  return "a " + std::to_string(tile_size) + "-texel tile with a" + (gutter == 8 ? "n " : " ") +
-         std::to_string(gutter) + "-texel gutter";
-}
-
 TileGeometry checkedGeometry(const TileSynthesisOptions& options) {
   validateTileGeometry(options.tile_size, options.gutter);
   if (options.band < 0 || options.band > options.tile_size / 2)
@@ -63,7 +58,7 @@ void checkInputs(std::span<const DiamondSample> samples, std::span<const TileKey
     if (samples[s].size != n || samples[s].rgba.size() != size_t(n) * n * 4)
       throw Error("sample " + std::to_string(s) + " is " + std::to_string(samples[s].size) +
                   " texels a side (" + std::to_string(samples[s].rgba.size()) + " bytes), but " +
-                  tileText(tile_size, gutter) + " needs " + std::to_string(n) + "x" +
+                  tileGeometryText(tile_size, gutter) + " needs " + std::to_string(n) + "x" +
                   std::to_string(n) + " samples");
   for (const TileKey& key : keys)
     for (const TileSlot& slot : key.sides) {
@@ -316,6 +311,16 @@ void validateTileGeometry(int tile_size, int gutter) {
                 std::to_string(4 * gutter) + ") so the seams fit between the edge strips");
 }
 
+std::string tileGeometryText(int tile_size, int gutter) {
+  // "an" where the number is said with a vowel first: eight..., eleven, eighteen.
+  auto counted = [](int n) {
+    const std::string digits = std::to_string(n);
+    const bool vowel = digits[0] == '8' || n == 11 || n == 18;
+    return std::string(vowel ? "an " : "a ") + digits;
+  };
+  return counted(tile_size) + "-texel tile with " + counted(gutter) + "-texel gutter";
+}
+
 int defaultSeamBand(int tile_size) {
   return std::clamp(tile_size / 8, 2, kMaxDefaultBand);
 }
@@ -344,8 +349,8 @@ std::vector<DiamondSample> pickSamples(const Image& image, const SampleOptions& 
   const int n = options.tile_size + 2 * options.gutter;
   if (image.width < n || image.height < n)
     throw Error("texture is " + std::to_string(image.width) + "x" + std::to_string(image.height) +
-                " pixels; " + tileText(options.tile_size, options.gutter) + " needs samples of " +
-                std::to_string(n) + "x" + std::to_string(n));
+                " pixels; " + tileGeometryText(options.tile_size, options.gutter) +
+                " needs samples of " + std::to_string(n) + "x" + std::to_string(n));
   if (image.rgba.size() != size_t(image.width) * size_t(image.height) * 4)
     throw Error("texture data holds " + std::to_string(image.rgba.size()) + " bytes, not " +
                 std::to_string(image.width) + "x" + std::to_string(image.height) + " RGBA pixels");

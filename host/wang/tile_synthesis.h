@@ -28,6 +28,7 @@
 #include <cstdint>
 #include <functional>
 #include <span>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -55,6 +56,8 @@ struct DiamondSample {
 // Throws polytile::Error naming the numbers unless 1 <= G, G is a power of two, T is a
 // multiple of G, T is even, T >= 4G and T <= 1024 (so the seams fit between the strips).
 void validateTileGeometry(int tile_size, int gutter);
+// "a 64-texel tile with an 8-texel gutter", for messages.
+std::string tileGeometryText(int tile_size, int gutter);
 
 // options.pool_size samples at seeded random positions, spread out (best of several
 // candidates) and distinct while the image has room. Deterministic for a given image and
