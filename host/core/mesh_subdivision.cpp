@@ -1,6 +1,7 @@
 #include "core/mesh_subdivision.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -221,12 +222,10 @@ std::vector<glm::vec3> valuesAtSubdivision(const Mesh& input, const SubdividedMe
       to.origins.size() != to.mesh.triangles.size() ||
       from.mesh.positions.size() < input_vertices || to.mesh.positions.size() < input_vertices)
     throw Error("valuesAtSubdivision: the subdivisions do not fit their values or the input mesh");
-  for (const uint32_t origin : from.origins)
-    if (origin >= input_triangles)
-      throw Error("valuesAtSubdivision: a triangle origin out of range");
-  for (const uint32_t origin : to.origins)
-    if (origin >= input_triangles)
-      throw Error("valuesAtSubdivision: a triangle origin out of range");
+  for (const std::vector<uint32_t>* origins : {&from.origins, &to.origins})
+    for (const uint32_t origin : *origins)
+      if (origin >= input_triangles)
+        throw Error("valuesAtSubdivision: a triangle origin out of range");
   std::vector<glm::vec3> result(to.mesh.positions);
   std::vector<uint8_t> done(result.size(), 0);
   for (size_t v = 0; v < input_vertices; ++v) result[v] = values[v], done[v] = 1;
@@ -239,36 +238,100 @@ std::vector<glm::vec3> valuesAtSubdivision(const Mesh& input, const SubdividedMe
     for (size_t t = 0; t < from.origins.size(); ++t)
       by_origin[fill[from.origins[t]]++] = uint32_t(t);
   }
-  const Mesh& coarse = from.mesh;
+  const Mesh& from_mesh = from.mesh;
+  // (u, w) of p in the frame of corners a, a + e1, a + e2 (in their plane): p's barycentric
+  // coordinates there are (1 - u - w, u, w).
+  struct Frame {
+    glm::dvec3 a, e1, e2;
+    double g11, g12, g22, det;
+  };
+  auto frameOf = [](const Mesh& mesh, const glm::uvec3& c) {
+    Frame f;
+    f.a = glm::dvec3(mesh.positions[c.x]);
+    f.e1 = glm::dvec3(mesh.positions[c.y]) - f.a;
+    f.e2 = glm::dvec3(mesh.positions[c.z]) - f.a;
+    f.g11 = glm::dot(f.e1, f.e1), f.g12 = glm::dot(f.e1, f.e2), f.g22 = glm::dot(f.e2, f.e2);
+    f.det = f.g11 * f.g22 - f.g12 * f.g12;
+    return f;
+  };
+  auto coordinates = [](const Frame& f, const glm::dvec3& p) {
+    const glm::dvec3 d = p - f.a;
+    const double d1 = glm::dot(d, f.e1), d2 = glm::dot(d, f.e2);
+    return glm::dvec2((f.g22 * d1 - f.g12 * d2) / f.det, (f.g11 * d2 - f.g12 * d1) / f.det);
+  };
+  auto depth = [](const glm::dvec2& uw) { return std::min({1.0 - uw.x - uw.y, uw.x, uw.y}); };
+  // Per input triangle with many `from` triangles, a grid over its (u, w) square listing the
+  // triangles whose (u, w) boxes meet each cell: a point is looked for among its cell's only
+  // (the triangle it lies in meets that cell), which finds the triangle the whole list would.
+  constexpr uint32_t kGridFrom = 16;
+  struct Grid {
+    int size = 0;
+    std::vector<uint32_t> begin, items;
+  };
+  std::vector<Grid> grids(input_triangles);
+  auto gridOf = [&](uint32_t origin) -> const Grid& {
+    Grid& grid = grids[origin];
+    const uint32_t count = begin[origin + 1] - begin[origin];
+    if (grid.size > 0 || count <= kGridFrom) return grid;
+    const Frame input_frame = frameOf(input, input.triangles[origin]);
+    grid.size = int(std::ceil(std::sqrt(double(count))));
+    const int n = grid.size;
+    std::vector<glm::ivec4> boxes(count);  // cells from (x, y) to (z, w), inclusive
+    auto cell = [&](double x) { return std::clamp(int(std::floor(x * n)), 0, n - 1); };
+    for (uint32_t i = 0; i < count; ++i) {
+      const glm::uvec3 c = from_mesh.triangles[by_origin[begin[origin] + i]];
+      glm::dvec2 low(std::numeric_limits<double>::infinity()), high(-low);
+      for (int k = 0; k < 3; ++k) {
+        const glm::dvec2 uw = coordinates(input_frame, glm::dvec3(from_mesh.positions[c[k]]));
+        low = glm::min(low, uw), high = glm::max(high, uw);
+      }
+      constexpr double kMargin = 1e-9;  // rounding of the coordinates
+      boxes[i] = glm::ivec4(cell(low.x - kMargin), cell(low.y - kMargin), cell(high.x + kMargin),
+                            cell(high.y + kMargin));
+    }
+    grid.begin.assign(size_t(n) * n + 1, 0);
+    for (const glm::ivec4& b : boxes)
+      for (int y = b.y; y <= b.w; ++y)
+        for (int x = b.x; x <= b.z; ++x) ++grid.begin[size_t(y) * n + x + 1];
+    for (size_t k = 0; k + 1 < grid.begin.size(); ++k) grid.begin[k + 1] += grid.begin[k];
+    grid.items.resize(grid.begin.back());
+    std::vector<uint32_t> fill(grid.begin.begin(), grid.begin.end() - 1);
+    for (uint32_t i = 0; i < count; ++i)
+      for (int y = boxes[i].y; y <= boxes[i].w; ++y)
+        for (int x = boxes[i].x; x <= boxes[i].z; ++x)
+          grid.items[fill[size_t(y) * n + x]++] = by_origin[begin[origin] + i];
+    return grid;
+  };
   for (size_t f = 0; f < to.mesh.triangles.size(); ++f) {
     const uint32_t origin = to.origins[f];
     for (int corner = 0; corner < 3; ++corner) {
       const uint32_t v = to.mesh.triangles[f][corner];
       if (done[v]) continue;
       const glm::dvec3 p(to.mesh.positions[v]);
+      std::span<const uint32_t> candidates(by_origin.data() + begin[origin],
+                                           begin[origin + 1] - begin[origin]);
+      if (const Grid& grid = gridOf(origin); grid.size > 0) {
+        const glm::dvec2 uw = coordinates(frameOf(input, input.triangles[origin]), p);
+        const int n = grid.size;
+        const size_t k = size_t(std::clamp(int(std::floor(uw.y * n)), 0, n - 1)) * n +
+                         size_t(std::clamp(int(std::floor(uw.x * n)), 0, n - 1));
+        candidates =
+            std::span(grid.items.data() + grid.begin[k], grid.begin[k + 1] - grid.begin[k]);
+      }
       double deepest = -std::numeric_limits<double>::infinity();
-      glm::dvec3 weights(0.0);
+      glm::dvec2 weights(0.0);
       uint32_t in = UINT32_MAX;
-      for (uint32_t i = begin[origin]; i < begin[origin + 1]; ++i) {
-        const glm::uvec3 c = coarse.triangles[by_origin[i]];
-        const glm::dvec3 a(coarse.positions[c.x]);
-        const glm::dvec3 e1 = glm::dvec3(coarse.positions[c.y]) - a;
-        const glm::dvec3 e2 = glm::dvec3(coarse.positions[c.z]) - a, d = p - a;
-        // Barycentric coordinates in the triangle's plane (the input triangle's).
-        const double g11 = glm::dot(e1, e1), g12 = glm::dot(e1, e2), g22 = glm::dot(e2, e2);
-        const double det = g11 * g22 - g12 * g12;
-        if (!(det > 0.0)) continue;
-        const double d1 = glm::dot(d, e1), d2 = glm::dot(d, e2);
-        const double u = (g22 * d1 - g12 * d2) / det, w = (g11 * d2 - g12 * d1) / det;
-        const glm::dvec3 lambda(1.0 - u - w, u, w);
-        const double depth = std::min({lambda.x, lambda.y, lambda.z});
-        if (depth > deepest) deepest = depth, weights = lambda, in = by_origin[i];
+      for (const uint32_t t : candidates) {
+        const Frame frame = frameOf(from_mesh, from_mesh.triangles[t]);
+        if (!(frame.det > 0.0)) continue;
+        const glm::dvec2 uw = coordinates(frame, p);
+        if (depth(uw) > deepest) deepest = depth(uw), weights = uw, in = t;
       }
       if (in == UINT32_MAX) continue;
-      const glm::uvec3 c = coarse.triangles[in];
+      const glm::uvec3 c = from_mesh.triangles[in];
       result[v] =
-          glm::vec3(weights.x * glm::dvec3(values[c.x]) + weights.y * glm::dvec3(values[c.y]) +
-                    weights.z * glm::dvec3(values[c.z]));
+          glm::vec3((1.0 - weights.x - weights.y) * glm::dvec3(values[c.x]) +
+                    weights.x * glm::dvec3(values[c.y]) + weights.y * glm::dvec3(values[c.z]));
       done[v] = 1;
     }
   }
