@@ -262,8 +262,8 @@ int runBuild(const PolycubeCommand& polycube, const BuildCommand& command,
       std::cout << " (the mesh subdivided to edges of at most " << report.subdivision_edge
                 << " cubes)";
     if (report.coarse_vertices > 0)
-      std::cout << ", relaxed first on " << report.coarse_vertices << " vertices (edges of "
-                << kFullCoarseEdgeFactor * report.subdivision_edge << ")";
+      std::cout << ", relaxed first on " << report.coarse_vertices << " (edges of at most "
+                << kFullCoarseEdgeFactor * report.subdivision_edge << " cubes)";
     std::cout << ", " << report.subdivision_ms + report.coordinates.milliseconds << " ms\n";
   }
   return 0;
