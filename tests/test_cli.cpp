@@ -262,6 +262,10 @@ TEST(Cli, AFullBuildMapsItsSubdivisionEverywhere) {
                          std::istreambuf_iterator<char>());
   EXPECT_NE(text.find("\"subdivision_edge\": 0.3"), std::string::npos) << text;
   EXPECT_EQ(text.find("\"mapped_vertices\": 642,"), std::string::npos) << "subdivided: " << text;
+  // Relaxed first on the mesh subdivided to edges of 0.6 cubes (kFullCoarseEdgeFactor).
+  EXPECT_NE(built.output.find("relaxed first on "), std::string::npos) << built.output;
+  EXPECT_NE(built.output.find("(edges of at most 0.6 cubes)"), std::string::npos) << built.output;
+  EXPECT_EQ(text.find("\"optimization_coarse_vertices\": 0,"), std::string::npos) << text;
 
   const fs::path picture = dir / "full.png", render_stats = dir / "render.json";
   const RunResult rendered = runCli("render --mesh '" + mesh + "' --asset '" + asset.string() +
