@@ -272,5 +272,26 @@ TEST_P(MeshSubdivision, OriginsLocateEveryTriangleAndValuesCarryOver) {
   EXPECT_THROW(valuesAtSubdivision(mesh, coarse, values, unlabelled), Error);
 }
 
+// Big triangles split into many pieces (looked up through a grid), a sliver and a degenerate
+// triangle: the positions carry over from a coarser subdivision to a finer one all the same.
+TEST(MeshSubdivisionLimits, ValuesCarryOverBigSliverAndDegenerateTriangles) {
+  Mesh mesh;
+  mesh.positions = {{0, 0, 0}, {10, 0, 0}, {0, 10, 1}, {10, 10, 3}, {5, 1e-6f, 0}};
+  mesh.triangles = {{0, 1, 2}, {1, 3, 2}, {0, 4, 1}, {0, 0, 3}};
+  SubdividedMesh coarse, fine;
+  SubdivisionOptions options;
+  options.max_edge = 1.0;
+  coarse.mesh = subdivideMesh(mesh, options, nullptr, &coarse.origins);
+  options.max_edge = 0.5;
+  fine.mesh = subdivideMesh(mesh, options, nullptr, &fine.origins);
+  ASSERT_GT(coarse.mesh.triangles.size(), 200u);
+  const std::vector<glm::vec3> carried =
+      valuesAtSubdivision(mesh, coarse, coarse.mesh.positions, fine);
+  double worst = 0.0;
+  for (size_t v = 0; v < carried.size(); ++v)
+    worst = std::max(worst, double(glm::length(carried[v] - fine.mesh.positions[v])));
+  EXPECT_LT(worst, 1e-4);
+}
+
 }  // namespace
 }  // namespace polytile

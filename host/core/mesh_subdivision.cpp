@@ -265,19 +265,28 @@ std::vector<glm::vec3> valuesAtSubdivision(const Mesh& input, const SubdividedMe
   // (the triangle it lies in meets that cell), which finds the triangle the whole list would.
   constexpr uint32_t kGridFrom = 16;
   struct Grid {
-    int size = 0;
+    bool made = false;
+    int size = 0;  // cells a side; 0: none (few triangles, or a degenerate input triangle)
     std::vector<uint32_t> begin, items;
+  };
+  // The cell of coordinate x in [0, 1) over n cells, clamped (the conversion happens in range;
+  // NaN goes to 0).
+  auto cellOf = [](double x, int n) {
+    const double c = std::floor(x * double(n));
+    return c >= 0.0 ? (c < double(n - 1) ? int(c) : n - 1) : 0;
   };
   std::vector<Grid> grids(input_triangles);
   auto gridOf = [&](uint32_t origin) -> const Grid& {
     Grid& grid = grids[origin];
+    if (grid.made) return grid;
+    grid.made = true;
     const uint32_t count = begin[origin + 1] - begin[origin];
-    if (grid.size > 0 || count <= kGridFrom) return grid;
     const Frame input_frame = frameOf(input, input.triangles[origin]);
+    if (count <= kGridFrom || !(input_frame.det > 0.0)) return grid;
     grid.size = int(std::ceil(std::sqrt(double(count))));
     const int n = grid.size;
     std::vector<glm::ivec4> boxes(count);  // cells from (x, y) to (z, w), inclusive
-    auto cell = [&](double x) { return std::clamp(int(std::floor(x * n)), 0, n - 1); };
+    auto cell = [&](double x) { return cellOf(x, n); };
     for (uint32_t i = 0; i < count; ++i) {
       const glm::uvec3 c = from_mesh.triangles[by_origin[begin[origin] + i]];
       glm::dvec2 low(std::numeric_limits<double>::infinity()), high(-low);
@@ -313,8 +322,7 @@ std::vector<glm::vec3> valuesAtSubdivision(const Mesh& input, const SubdividedMe
       if (const Grid& grid = gridOf(origin); grid.size > 0) {
         const glm::dvec2 uw = coordinates(frameOf(input, input.triangles[origin]), p);
         const int n = grid.size;
-        const size_t k = size_t(std::clamp(int(std::floor(uw.y * n)), 0, n - 1)) * n +
-                         size_t(std::clamp(int(std::floor(uw.x * n)), 0, n - 1));
+        const size_t k = size_t(cellOf(uw.y, n)) * size_t(n) + size_t(cellOf(uw.x, n));
         candidates =
             std::span(grid.items.data() + grid.begin[k], grid.begin[k + 1] - grid.begin[k]);
       }
