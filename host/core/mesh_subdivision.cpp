@@ -267,6 +267,7 @@ std::vector<glm::vec3> valuesAtSubdivision(const Mesh& input, const SubdividedMe
   struct Grid {
     bool made = false;
     int size = 0;  // cells a side; 0: none (few triangles, or a degenerate input triangle)
+    Frame frame;   // the input triangle's
     std::vector<uint32_t> begin, items;
   };
   // The cell of coordinate x in [0, 1) over n cells, clamped (the conversion happens in range;
@@ -281,7 +282,8 @@ std::vector<glm::vec3> valuesAtSubdivision(const Mesh& input, const SubdividedMe
     if (grid.made) return grid;
     grid.made = true;
     const uint32_t count = begin[origin + 1] - begin[origin];
-    const Frame input_frame = frameOf(input, input.triangles[origin]);
+    grid.frame = frameOf(input, input.triangles[origin]);
+    const Frame& input_frame = grid.frame;
     if (count <= kGridFrom || !(input_frame.det > 0.0)) return grid;
     grid.size = int(std::ceil(std::sqrt(double(count))));
     const int n = grid.size;
@@ -320,7 +322,7 @@ std::vector<glm::vec3> valuesAtSubdivision(const Mesh& input, const SubdividedMe
       std::span<const uint32_t> candidates(by_origin.data() + begin[origin],
                                            begin[origin + 1] - begin[origin]);
       if (const Grid& grid = gridOf(origin); grid.size > 0) {
-        const glm::dvec2 uw = coordinates(frameOf(input, input.triangles[origin]), p);
+        const glm::dvec2 uw = coordinates(grid.frame, p);
         const int n = grid.size;
         const size_t k = size_t(cellOf(uw.y, n)) * size_t(n) + size_t(cellOf(uw.x, n));
         candidates =

@@ -29,22 +29,6 @@ double subdivisionEdgeFor(const BuildOptions& options) {
   return options.optimization == Optimization::Full ? kFullSubdivisionEdge : kRelaxSubdivisionEdge;
 }
 
-namespace {
-
-// The largest tile (size, gutter) whose samples fit in a side of `side` pixels: the gutter
-// given, else the largest power of two below it that leaves a tile (validateTileGeometry's rules:
-// a multiple of the gutter, even, at least 4 gutters); (0, 0) where none fits.
-std::pair<int, int> largestFittingTile(int side, int gutter) {
-  for (int g = gutter; g >= 1; g /= 2) {
-    int tile = (side - 2 * g) / g * g;
-    if (tile % 2 != 0) tile -= g;
-    if (tile >= 4 * g) return {tile, g};
-  }
-  return {0, 0};
-}
-
-}  // namespace
-
 BuildReport runBuildPipeline(const Mesh& mesh, const Image& texture, const BuildOptions& options,
                              gpu::Context* context,
                              const std::function<void(size_t done, size_t total)>& progress) {
@@ -53,7 +37,7 @@ BuildReport runBuildPipeline(const Mesh& mesh, const Image& texture, const Build
   const int needed = options.tiles.tile_size + 2 * options.tiles.gutter;
   if (texture.width < needed || texture.height < needed) {
     const auto [tile, gutter] =
-        largestFittingTile(std::min(texture.width, texture.height), options.tiles.gutter);
+        largestTileGeometry(std::min(texture.width, texture.height), options.tiles.gutter);
     std::string fits = "; no tile fits it";
     if (tile > 0)
       fits = "; --tile-size " + std::to_string(tile) +

@@ -311,6 +311,16 @@ void validateTileGeometry(int tile_size, int gutter) {
                 std::to_string(4 * gutter) + ") so the seams fit between the edge strips");
 }
 
+std::pair<int, int> largestTileGeometry(int side, int gutter) {
+  for (int g = gutter; g >= 1; g /= 2) {
+    // The largest multiple of g that leaves room for the gutters, made even.
+    int tile = std::min((side - 2 * g) / g * g, kMaxTileSize / g * g);
+    if (tile % 2 != 0) tile -= g;
+    if (tile >= 4 * g) return {tile, g};
+  }
+  return {0, 0};
+}
+
 std::string tileGeometryText(int tile_size, int gutter) {
   // "an" where the number is said with a vowel first: eight..., eleven, eighteen.
   auto counted = [](int n) {

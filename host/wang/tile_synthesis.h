@@ -30,6 +30,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -56,6 +57,10 @@ struct DiamondSample {
 // Throws polytile::Error naming the numbers unless 1 <= G, G is a power of two, T is a
 // multiple of G, T is even, T >= 4G and T <= 1024 (so the seams fit between the strips).
 void validateTileGeometry(int tile_size, int gutter);
+// The largest (tile size, gutter) validateTileGeometry accepts whose samples (T + 2G a side)
+// fit in `side` pixels: with `gutter`, else with the largest power of two below it that leaves
+// a tile; (0, 0) where none does. For messages about a texture too small for its tiles.
+std::pair<int, int> largestTileGeometry(int side, int gutter);
 // "a 64-texel tile with an 8-texel gutter", for messages.
 std::string tileGeometryText(int tile_size, int gutter);
 
