@@ -1,6 +1,7 @@
 // Optimized polycube coordinates: every vertex ends on the polycube surface, the result is
 // deterministic, and the map's distortion drops against raw positions on real meshes.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <string>
 
@@ -330,9 +331,11 @@ TEST(PolycubeCoordinates, FullRepairsNearCollapses) {
 // --optimize relax ends with one pass of the repair, its triangles marked by the refinement
 // sweep's points. On the teapot at 32 (thin spout and handle) it takes the compressed area and
 // the mean down where the sweep leaves near collapses, at a p95 within 1% (measured: mean 1.390
-// -> 1.312, p95 1.738 -> 1.745, compressed 0.12% -> 0.05%); without the sweep the repair marks
-// by mapping the points, and takes them down as far (1.651 -> 1.340, 1.805 -> 1.820, 0.21% ->
-// 0.08%). The same on any thread count.
+// -> 1.295, p95 1.738 -> 1.741, compressed 0.12% -> 0.02%): the mean to the goal's 1.3, which
+// the positions in a vertex's ring alone leave it above (1.312, compressed 0.05%; the steps
+// along the axes take the rest). Without the sweep the repair marks by mapping the points, and
+// takes them down as far (1.651 -> 1.312, 1.805 -> 1.816, 0.21% -> 0.03%). The same on any
+// thread count.
 TEST(PolycubeCoordinates, RelaxRepairsNearCollapses) {
   const Scene scene("teapot", 32);
   const Subdivided subdivided(scene, kRelaxSubdivisionEdge);
@@ -346,6 +349,10 @@ TEST(PolycubeCoordinates, RelaxRepairsNearCollapses) {
         repairEffect(subdivided.mesh, subdivided.tables, relax, scene.asset.grid.cube_size);
     EXPECT_GT(effect.moved, 20u);
     expectRepairGains(effect, 1.01);
+    EXPECT_LE(effect.after.compressed, 0.25 * effect.before.compressed);
+    if (sweeps > 0) {
+      EXPECT_LE(effect.after.anisotropy_mean, 1.3);
+    }
   }
 }
 
@@ -532,6 +539,9 @@ TEST(PolycubeCoordinatesOptions, OutOfRangeIsRefusedWithTheValue) {
   options = {};
   options.repair_passes = -1;
   refused(options, "repair passes must be in [0, 100], not -1");
+  options = {};
+  options.repair_step_cost = std::nan("");
+  refused(options, "repair step cost must be >= 0");
   options = {};
   options.refinement_max_step = 0.0;
   refused(options, "refinement step bound must be positive");

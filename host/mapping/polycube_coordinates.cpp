@@ -40,7 +40,10 @@ Optimization parseOptimization(std::string_view name) {
 
 PolycubeCoordinatesOptions coordinatesOptionsFor(Optimization optimization,
                                                  PolycubeCoordinatesOptions options) {
-  if (optimization == Optimization::Relax) options.iterations = kRelaxIterations;
+  if (optimization == Optimization::Relax) {
+    options.iterations = kRelaxIterations;
+    options.repair_step_cost = kRelaxRepairStepCost;
+  }
   options.refinement_sweeps = optimization == Optimization::Full    ? kFullRefinementSweeps
                               : optimization == Optimization::Relax ? kRelaxRefinementSweeps
                                                                     : 0;
@@ -78,7 +81,10 @@ constexpr double kRepairCompression = 0.25;
 constexpr double kRepairCostCap = 1e3;
 constexpr double kRepairCompressionWeight = 12.0;
 constexpr double kRepairGain = 0.999;
-constexpr size_t kRepairRing = 32;  // neighbours a vertex tries (the first; valences are ~6)
+constexpr size_t kRepairRing = 32;  // neighbours whose mean a vertex tries (the first; valences ~6)
+// The steps (cubes) along each axis, both ways, that a vertex tries where the positions its
+// ring gives leave it unsettled (PolycubeCoordinatesOptions::repair_step_cost).
+constexpr double kRepairSteps[3] = {0.1, 0.25, 0.5};
 
 // 0 .. count - 1 ordered by key(i) in [0, buckets), ties by index (a counting sort); `begin`,
 // if given, receives each bucket's first position (buckets + 1 entries).
@@ -208,6 +214,8 @@ void validate(const PolycubeCoordinatesOptions& options) {
                 std::to_string(options.refinement_max_step));
   if (options.repair_passes < 0 || options.repair_passes > 100)
     throw Error("repair passes must be in [0, 100], not " + std::to_string(options.repair_passes));
+  if (!(options.repair_step_cost >= 0.0))
+    throw Error("repair step cost must be >= 0, not " + std::to_string(options.repair_step_cost));
   if (options.threads < 0)
     throw Error("relaxation threads must be >= 0, not " + std::to_string(options.threads));
   if (!(options.min_scale > 0.0 && options.min_scale <= 1.0 && options.max_scale >= 1.0))
@@ -839,10 +847,11 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
         for (size_t i = 0; i < neighbours; ++i) mean += image[ring[i]];
         mean /= double(neighbours);
         // The candidates: the mean of the neighbours' images, half and a quarter of the way
-        // there, half the way to each neighbour, and the vertex's own cell projection (where the
-        // relaxation began). Measured on the cow and the teapot at 64, each kind is the best
-        // for some vertices: the mean and the steps towards it for about 6 in 10, the
-        // neighbours for 3 in 10, the cell projection for 1 in 10.
+        // there, and the vertex's own cell projection (where the relaxation began); then, where
+        // none of these settles it, steps along the axes (below). Measured on the cow and the
+        // teapot at 64, each of the first kinds is the best for some vertices: the mean and the
+        // steps towards it for about 6 in 10, the cell projection for 1 in 10 (and half the way to
+        // a neighbour, tried before the steps were, for 3 in 10: the steps do as well without).
         const glm::dvec3 start = image[v], start_facelet = facelet[v];
         const int8_t start_axis = plane_axis[v];
         // A position is taken only where no point of v's triangles then costs more than the
@@ -875,8 +884,24 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
         tryAt(mean);
         tryAt(0.5 * (start + mean));
         tryAt(0.75 * start + 0.25 * mean);
-        for (size_t i = 0; i < neighbours; ++i) tryAt(0.5 * (start + image[ring[i]]));
         tryAt(glm::dvec3(mesh.positions[v]));
+        // A fold over a corner or a stair step of the polycube can need the vertex further from
+        // its neighbours than any of them lies, or off their side: where no candidate above has
+        // settled it and a point of its triangles cost more than options.repair_step_cost where
+        // it started, it tries steps along the axes, shortest first. Measured over the shared
+        // meshes at 32 and 64 (medians of seeds 1-3), against the candidates above and half the
+        // way to each neighbour, without the steps: relax (from a cost of 30) meets every goal on
+        // 17 pairs against 16 (the teapot at 32: 1.321 -> 1.294), the mean of the anisotropy
+        // means 1.305 -> 1.290 (the cow at 32 1.532 -> 1.472), mean compressed area 0.076% ->
+        // 0.034%, mean p95 1.743 -> 1.734, in 0.98x the instructions on the teapot at 32; full
+        // (from 10) on the same 21 pairs, 1.229 -> 1.218 (the penguin at 32 1.393 -> 1.322),
+        // 0.032% -> 0.011%, 1.577 -> 1.568, in 1.01x. With the neighbours' midpoints kept, the
+        // same pairs and much the same figures (relax from 10: 1.287 against 1.288) in 1.05x.
+        if (!settled && start_worst > options.repair_step_cost)
+          for (const double step : kRepairSteps)
+            for (int axis = 0; axis < 3; ++axis)
+              for (const double sign : {1.0, -1.0})
+                tryAt(start + sign * step * cube_size * kAxisVector[axis]);
         image[v] = best_image, facelet[v] = best_facelet, plane_axis[v] = best_axis;
         if (best_image != start) moved_vertex[v] = 1, ever_moved[v] = 1;
       };
@@ -900,9 +925,12 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
         by_colour[colour[v]].push_back(uint32_t(v));
       }
       for (int c = 0; c < kRepairColours; ++c)
-        team.run(by_colour[c].size(), [&](size_t begin, size_t end) {
-          for (size_t i = begin; i < end; ++i) repairVertex(by_colour[c][i]);
-        });
+        team.run(
+            by_colour[c].size(),
+            [&](size_t begin, size_t end) {
+              for (size_t i = begin; i < end; ++i) repairVertex(by_colour[c][i]);
+            },
+            by_colour[c].size());  // one vertex a part: their costs differ widely
       for (const uint32_t v : by_colour[kRepairColours]) repairVertex(v);
       if (std::find(moved_vertex.begin(), moved_vertex.end(), uint8_t(1)) == moved_vertex.end())
         break;

@@ -57,6 +57,11 @@ struct PolycubeCoordinatesOptions {
   // collapses somewhere, or is compressed, moved to the best of a few positions (see
   // optimizePolycubeCoordinates).
   int repair_passes = 0;
+  // A vertex to repair that the positions its ring gives leave unsettled also tries steps along
+  // the axes where a point of its triangles costs more than this (its anisotropy, capped, plus
+  // a compression term; 10 is the anisotropy that marks a triangle). Relax takes
+  // kRelaxRepairStepCost.
+  double repair_step_cost = 10.0;
   int threads = 0;  // worker threads; 0 = std::thread::hardware_concurrency (same result for any)
 };
 
@@ -103,9 +108,16 @@ inline constexpr int kRelaxRefinementSweeps = 1;
 // (kRelaxSubdivisionEdge). A second pass lowers the compressed area further (the six meshes
 // then short of a goal: 0.151% -> 0.103%) but meets the goals on no more pairs.
 inline constexpr int kRelaxRepairPasses = 1;
+// Optimization::Relax's repair_step_cost: the steps for the vertices whose points cost the
+// most, within the tile synthesis time. Measured with relax over the shared meshes at 32 and 64
+// (medians of seeds 1-3): every goal met on 17 pairs either way, mean compressed area 0.034%
+// against 0.023% from 10, in 0.94x the instructions on the teapot at 32 (780M against 821M);
+// from 10, the teapot at 32 took 0.90-1.03 of its tile synthesis time over eight runs.
+inline constexpr double kRelaxRepairStepCost = 30.0;
 
-// `options` for an optimization level: Relax's iterations, refinement sweeps and repair passes,
-// Full's refinement sweeps and repair passes (its iterations as given), none for None.
+// `options` for an optimization level: Relax's iterations, refinement sweeps, repair passes and
+// repair step cost, Full's refinement sweeps and repair passes (its iterations as given), none
+// for None.
 PolycubeCoordinatesOptions coordinatesOptionsFor(Optimization optimization,
                                                  PolycubeCoordinatesOptions options = {});
 
