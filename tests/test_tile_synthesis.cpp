@@ -476,8 +476,8 @@ TEST(TileSynthesis, RejectsBadGeometryAndInputs) {
   EXPECT_EQ(errorOf([] {
               pickSamples(Image{40, 40, std::vector<uint8_t>(40 * 40 * 4)}, SampleOptions{});
             }),
-            "texture is 40x40 pixels; a 64-texel tile with an 8-texel gutter needs samples of "
-            "80x80");
+            "the texture is 40x40 pixels; a 64-texel tile with an 8-texel gutter needs samples "
+            "of 80x80; --tile-size 32 --gutter 4 fits it");
   for (const auto& [t, g] : std::vector<std::pair<int, int>>{
            {60, 8}, {16, 8}, {64, 6}, {64, 0}, {2048, 8}, {0, 8}, {-64, 8}, {1032, 8}, {5, 1}})
     EXPECT_THROW(validateTileGeometry(t, g), Error) << t << " " << g;

@@ -33,21 +33,8 @@ BuildReport runBuildPipeline(const Mesh& mesh, const Image& texture, const Build
                              gpu::Context* context,
                              const std::function<void(size_t done, size_t total)>& progress) {
   // Check the texture against the tile geometry before the polycube's work.
-  validateTileGeometry(options.tiles.tile_size, options.tiles.gutter);
-  const int needed = options.tiles.tile_size + 2 * options.tiles.gutter;
-  if (texture.width < needed || texture.height < needed) {
-    const auto [tile, gutter] =
-        largestTileGeometry(std::min(texture.width, texture.height), options.tiles.gutter);
-    std::string fits = "; no tile fits it";
-    if (tile > 0)
-      fits = "; --tile-size " + std::to_string(tile) +
-             (gutter != options.tiles.gutter ? " --gutter " + std::to_string(gutter) : "") +
-             " fits it";
-    throw Error(
-        "the texture is " + std::to_string(texture.width) + "x" + std::to_string(texture.height) +
-        " pixels; " + tileGeometryText(options.tiles.tile_size, options.tiles.gutter) +
-        " needs samples of " + std::to_string(needed) + "x" + std::to_string(needed) + fits);
-  }
+  checkTextureFitsTiles(texture.width, texture.height, options.tiles.tile_size,
+                        options.tiles.gutter);
   BuildReport report;
   report.polycube = runPolycubePipeline(mesh, options.polycube, context);
   report.tiles = buildTileSet(report.polycube.polycube.surface, texture, options.tiles,

@@ -11,6 +11,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <utility>
 
 #include "core/error.h"
 #include "wang/tile_seams.h"
@@ -37,6 +38,30 @@ int log2Exact(int v) {
   int l = 0;
   while ((1 << l) < v) ++l;
   return l;
+}
+
+// The largest (tile size, gutter) validateTileGeometry accepts whose samples (T + 2G a side)
+// fit in `side` pixels: with `gutter`, else with the largest power of two below it that leaves
+// a tile; (0, 0) where none does.
+std::pair<int, int> largestTileGeometry(int side, int gutter) {
+  for (int g = gutter; g >= 1; g /= 2) {
+    // The largest multiple of g that leaves room for the gutters, made even.
+    int tile = std::min((side - 2 * g) / g * g, kMaxTileSize / g * g);
+    if (tile % 2 != 0) tile -= g;
+    if (tile >= 4 * g) return {tile, g};
+  }
+  return {0, 0};
+}
+
+// "a 64-texel tile with an 8-texel gutter", for messages.
+std::string tileGeometryText(int tile_size, int gutter) {
+  // "an" where the number is said with a vowel first: eight..., eleven, eighteen.
+  auto counted = [](int n) {
+    const std::string digits = std::to_string(n);
+    const bool vowel = digits[0] == '8' || n == 11 || n == 18;
+    return std::string(vowel ? "an " : "a ") + digits;
+  };
+  return counted(tile_size) + "-texel tile with " + counted(gutter) + "-texel gutter";
 }
 
 TileGeometry checkedGeometry(const TileSynthesisOptions& options) {
@@ -311,24 +336,19 @@ void validateTileGeometry(int tile_size, int gutter) {
                 std::to_string(4 * gutter) + ") so the seams fit between the edge strips");
 }
 
-std::pair<int, int> largestTileGeometry(int side, int gutter) {
-  for (int g = gutter; g >= 1; g /= 2) {
-    // The largest multiple of g that leaves room for the gutters, made even.
-    int tile = std::min((side - 2 * g) / g * g, kMaxTileSize / g * g);
-    if (tile % 2 != 0) tile -= g;
-    if (tile >= 4 * g) return {tile, g};
-  }
-  return {0, 0};
-}
-
-std::string tileGeometryText(int tile_size, int gutter) {
-  // "an" where the number is said with a vowel first: eight..., eleven, eighteen.
-  auto counted = [](int n) {
-    const std::string digits = std::to_string(n);
-    const bool vowel = digits[0] == '8' || n == 11 || n == 18;
-    return std::string(vowel ? "an " : "a ") + digits;
-  };
-  return counted(tile_size) + "-texel tile with " + counted(gutter) + "-texel gutter";
+void checkTextureFitsTiles(int width, int height, int tile_size, int gutter) {
+  validateTileGeometry(tile_size, gutter);
+  const int needed = tile_size + 2 * gutter;
+  if (width >= needed && height >= needed) return;
+  const auto [tile, fitting_gutter] = largestTileGeometry(std::min(width, height), gutter);
+  std::string fits = "; no tile fits it";
+  if (tile > 0)
+    fits = "; --tile-size " + std::to_string(tile) +
+           (fitting_gutter != gutter ? " --gutter " + std::to_string(fitting_gutter) : "") +
+           " fits it";
+  throw Error("the texture is " + std::to_string(width) + "x" + std::to_string(height) +
+              " pixels; " + tileGeometryText(tile_size, gutter) + " needs samples of " +
+              std::to_string(needed) + "x" + std::to_string(needed) + fits);
 }
 
 int defaultSeamBand(int tile_size) {
@@ -356,11 +376,8 @@ std::vector<DiamondSample> pickSamples(const Image& image, const SampleOptions& 
   if (options.pool_size < 1 || options.pool_size > kMaxPoolSize)
     throw Error("sample pool size " + std::to_string(options.pool_size) + " must be 1.." +
                 std::to_string(kMaxPoolSize));
+  checkTextureFitsTiles(image.width, image.height, options.tile_size, options.gutter);
   const int n = options.tile_size + 2 * options.gutter;
-  if (image.width < n || image.height < n)
-    throw Error("texture is " + std::to_string(image.width) + "x" + std::to_string(image.height) +
-                " pixels; " + tileGeometryText(options.tile_size, options.gutter) +
-                " needs samples of " + std::to_string(n) + "x" + std::to_string(n));
   if (image.rgba.size() != size_t(image.width) * size_t(image.height) * 4)
     throw Error("texture data holds " + std::to_string(image.rgba.size()) + " bytes, not " +
                 std::to_string(image.width) + "x" + std::to_string(image.height) + " RGBA pixels");

@@ -28,9 +28,7 @@
 #include <cstdint>
 #include <functional>
 #include <span>
-#include <string>
 #include <string_view>
-#include <utility>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -57,12 +55,10 @@ struct DiamondSample {
 // Throws polytile::Error naming the numbers unless 1 <= G, G is a power of two, T is a
 // multiple of G, T is even, T >= 4G and T <= 1024 (so the seams fit between the strips).
 void validateTileGeometry(int tile_size, int gutter);
-// The largest (tile size, gutter) validateTileGeometry accepts whose samples (T + 2G a side)
-// fit in `side` pixels: with `gutter`, else with the largest power of two below it that leaves
-// a tile; (0, 0) where none does. For messages about a texture too small for its tiles.
-std::pair<int, int> largestTileGeometry(int side, int gutter);
-// "a 64-texel tile with an 8-texel gutter", for messages.
-std::string tileGeometryText(int tile_size, int gutter);
+// validateTileGeometry, then that a width x height texture holds the geometry's samples
+// (T + 2G a side); else throws polytile::Error naming the largest tile that fits (the gutter
+// kept, else the largest power of two below it that leaves a tile), or that none does.
+void checkTextureFitsTiles(int width, int height, int tile_size, int gutter);
 
 // options.pool_size samples at seeded random positions, spread out (best of several
 // candidates) and distinct while the image has room. Deterministic for a given image and
