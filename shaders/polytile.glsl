@@ -56,8 +56,8 @@ struct PolytileMapping {
 
 const uint kPolytileUnmapped = 0u;
 
-// Word i of the lookup tables.
-uint polytileWord(uint i) { return texelFetch(polytile_tables, int(i)).x; }
+// Texel i of the lookup tables: two words.
+uvec2 polytileTexel(uint i) { return texelFetch(polytile_tables, int(i)).xy; }
 
 // Unit axis vector of a face frame: +-e_axis.
 vec3 polytileAxis(int axis, float sign_value) {
@@ -93,26 +93,30 @@ PolytileMapping polytileMapThroughCell(vec3 g, ivec3 v, bool outside, vec3 dpdx,
   const uvec3 b = uvec3(v) >> kPolytileBrickShift;
   const uvec3 bricks = uvec3(polytile_uniforms.bricks.xyz);
   const uint brick_slot = b.x + bricks.x * (b.y + bricks.y * b.z);
-  const uint brick = POLYTILE_EVERY_BRICK ? brick_slot : polytileWord(polytile_uniforms.offsets.y + brick_slot);
+  const uint brick = POLYTILE_EVERY_BRICK ? brick_slot : polytileTexel(polytile_uniforms.offsets.y + brick_slot).x;
   if (!POLYTILE_EVERY_BRICK && brick == kPolytileNoCell) return m;
   const uvec3 local = uvec3(v) & (kPolytileBrickSize - 1u);
-  const uint record_index =
-      polytileWord(polytile_uniforms.offsets.z + brick * kPolytileBrickSize * kPolytileBrickSize * kPolytileBrickSize +
-                     local.x + kPolytileBrickSize * (local.y + kPolytileBrickSize * local.z));
-  if (record_index == kPolytileNoCell) return m;
-  const uint record_base = polytile_uniforms.offsets.w + record_index * kPolytileRecordWords;
-  const uint head = polytileWord(record_base);
-  const uint facelet_word = polytileWord(record_base + 1u);
-  const uint facelet_base = facelet_word & kPolytileFaceletBaseMask;
+  const uvec2 record =
+      polytileTexel(polytile_uniforms.offsets.z + brick * kPolytileBrickSize * kPolytileBrickSize * kPolytileBrickSize +
+                    local.x + kPolytileBrickSize * (local.y + kPolytileBrickSize * local.z));
+  const uint head = record.x;
+  if (head == kPolytileNoCell) return m;
+  uint facelet_word = record.y;
   const uint config = head & kPolytileRecordConfigMask;
   const uint kind = POLYTILE_CELLS != kPolytileCellsAny ? kPolytileKindDirect : (head >> kPolytileKindShift) & 3u;
-  // A direct record's target is the cell itself; only fallbacks (rare) read theirs.
+  // A direct record's target is the cell itself, a rectangular one's its neighbour across the
+  // merge side; only the last resort (rare) reads its target.
   ivec3 target = v;
-  if (kind != kPolytileKindDirect) {
-    const uint target_xy = polytileWord(record_base + 2u);
-    const uint target_z = polytileWord(record_base + 3u) & 0xFFFFu;
-    target = ivec3(int(target_xy & 0xFFFFu), int(target_xy >> 16), int(target_z));
+  if (kind == kPolytileKindRectangular) {
+    const int side = ((head >> kPolytileMergeSideBit) & 1u) != 0u ? 1 : -1;
+    target += mix(ivec3(0), ivec3(side), equal(ivec3(int((head >> kPolytileMergeAxisShift) & 3u)), ivec3(0, 1, 2)));
+  } else if (kind == kPolytileKindNearest) {
+    const uint entry = polytile_uniforms.offsets.w + record.y * kPolytileNearestTexels;
+    const uvec2 first = polytileTexel(entry);
+    facelet_word = first.x;
+    target = ivec3(int(first.y & 0xFFFFu), int(first.y >> 16), int(polytileTexel(entry + 1u).x));
   }
+  const uint facelet_base = facelet_word & kPolytileFaceletBaseMask;
 
   // Cell-local coordinates of the target and d q / d g (diagonal).
   vec3 q = g - vec3(target);
@@ -149,10 +153,10 @@ PolytileMapping polytileMapThroughCell(vec3 g, ivec3 v, bool outside, vec3 dpdx,
   const uint bit = uint(4 * axis + ((octant >> lower) & 1) + 2 * ((octant >> higher) & 1));
   const uint mask = config >> kPolytileConfigFaceletShift;
   const uint facelet = uint(bitCount(mask & ((1u << bit) - 1u)));
-  // The face and its (tile, rotation) side by side: a caller that wants only the tile does not
-  // wait for the face (the compiler drops its fetch).
-  m.face = polytileWord(polytile_uniforms.offsets2.x + facelet_base + facelet);
-  const uint face_word = polytileWord(polytile_uniforms.offsets2.y + facelet_base + facelet);
+  // The face and its (tile, rotation) in one texel.
+  const uvec2 facelet_texel = polytileTexel(polytile_uniforms.offsets2.x + facelet_base + facelet);
+  m.face = facelet_texel.x;
+  const uint face_word = facelet_texel.y;
   m.tile = face_word & kPolytileTileMask;
   m.rotation = face_word >> kPolytileRotationShift;
 

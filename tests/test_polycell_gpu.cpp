@@ -36,6 +36,66 @@ double faceBorderDistance(const glm::dvec2& uv) {
   return d;
 }
 
+// What compareWithCpu saw.
+struct Comparison {
+  size_t compared = 0, ambiguous = 0, mapped = 0, singular = 0;
+  std::map<PolycellKind, size_t> compared_by_kind;
+  double worst = 0.0;
+};
+
+// Maps `points` on the GPU and with the CPU reference, and expects the same kind and face
+// and, for mapped points away from singular sets, the same tile and rotation and tile_uv
+// within 1e-4. Points within 1e-4 of a cell boundary or a face border, where float and double
+// may decide differently, are counted as ambiguous when the two differ.
+Comparison compareWithCpu(const PolytileAsset& asset, const PolycellTables& tables,
+                          const std::vector<glm::vec3>& points) {
+  gpu::Context& context = test::sharedContext();
+  PolycellResources resources(context, tables, asset);
+  GpuPolycellMapper mapper(context, resources);
+  const std::vector<GpuPolycellPoint> gpu_points = mapper.map(points);
+  Comparison c;
+  EXPECT_EQ(gpu_points.size(), points.size());
+  if (gpu_points.size() != points.size()) return c;
+  const double s = asset.grid.cube_size;
+  for (size_t i = 0; i < points.size(); ++i) {
+    const glm::dvec3 p(points[i]);  // the float position both mappers see
+    const PolycellPoint cpu = mapPoint(tables, p);
+    const GpuPolycellPoint& gpu = gpu_points[i];
+    const glm::dvec3 g = asset.grid.toGrid(p);
+    const bool near_boundary = cellBoundaryDistance(g) < 1e-4 || (cpu.mapped() && faceBorderDistance(cpu.face_uv) < 1e-4);
+    if (gpu.kind != cpu.kind || (cpu.mapped() && gpu.face != cpu.face)) {
+      if (near_boundary) {
+        ++c.ambiguous;
+        continue;
+      }
+      ADD_FAILURE() << "point " << i << ": cpu kind " << int(cpu.kind) << " face " << cpu.face << " uv "
+                    << cpu.face_uv.x << "," << cpu.face_uv.y << " gpu kind " << int(gpu.kind) << " face " << gpu.face
+                    << " uv " << gpu.face_uv.x << "," << gpu.face_uv.y;
+      if (::testing::Test::HasFailure() && i > 10) break;
+      continue;
+    }
+    ++c.compared;
+    ++c.compared_by_kind[cpu.kind];
+    if (!cpu.mapped()) continue;
+    ++c.mapped;
+    // Next to a singular set the projection amplifies float rounding of q by |J| ~ 1/distance
+    // (docs/projections.md): such points are counted, not compared.
+    const glm::dmat3x2 jacobian = cpu.face_jacobian * s;
+    const double gain = std::max({glm::length(glm::dvec2(jacobian[0])), glm::length(glm::dvec2(jacobian[1])),
+                                  glm::length(glm::dvec2(jacobian[2]))});
+    if (gain > 50.0) {
+      ++c.singular;
+      continue;
+    }
+    EXPECT_EQ(gpu.tile, cpu.tile);
+    EXPECT_EQ(gpu.rotation, cpu.rotation);
+    const double error = glm::length(glm::dvec2(gpu.tile_uv) - cpu.tile_uv);
+    c.worst = std::max(c.worst, error);
+    EXPECT_LE(error, 1e-4) << "point " << i << " class " << cellClassName(cpu.cell_class);
+  }
+  return c;
+}
+
 TEST_P(PolycellGpu, AgreesWithTheCpuReference) {
   const auto& [name, resolution] = GetParam();
   const Mesh mesh = test::loadSharedMesh(name);
@@ -46,7 +106,8 @@ TEST_P(PolycellGpu, AgreesWithTheCpuReference) {
   // Points on the mesh, and points off it (a cube's worth around), where fallbacks and the
   // unmapped answer are exercised too.
   std::vector<glm::vec3> points;
-  for (const SurfaceSample& sample : sampleSurface(mesh, 30000, 5)) points.push_back(glm::vec3(sample.position));
+  for (const SurfaceSample& sample : sampleSurface(mesh, 30000, 5))
+    points.push_back(glm::vec3(sample.position));
   std::mt19937_64 random(9);
   const double s = asset.grid.cube_size;
   for (const SurfaceSample& sample : sampleSurface(mesh, 10000, 6)) {
@@ -55,55 +116,69 @@ TEST_P(PolycellGpu, AgreesWithTheCpuReference) {
     points.push_back(glm::vec3(sample.position + offset));
   }
 
-  gpu::Context& context = test::sharedContext();
-  PolycellResources resources(context, tables, asset);
-  GpuPolycellMapper mapper(context, resources);
-  const std::vector<GpuPolycellPoint> gpu_points = mapper.map(points);
-  ASSERT_EQ(gpu_points.size(), points.size());
+  const Comparison c = compareWithCpu(asset, tables, points);
+  EXPECT_LT(double(c.ambiguous), 0.005 * double(points.size()))
+      << c.ambiguous << " ambiguous points";
+  EXPECT_GT(c.mapped, 30000u * 99 / 100);
+  EXPECT_LT(double(c.singular), 0.01 * double(c.mapped))
+      << c.singular << " points next to singular sets";
+  RecordProperty("worst_tile_uv_error", std::to_string(c.worst));
+  std::printf(
+      "%s_%d: %zu compared (%zu rectangular), %zu mapped, %zu ambiguous, %zu near singular sets, "
+      "worst "
+      "tile_uv error %.3g\n",
+      name.c_str(), resolution, c.compared,
+      c.compared_by_kind.count(PolycellKind::Rectangular) != 0
+          ? c.compared_by_kind.at(PolycellKind::Rectangular)
+          : size_t(0),
+      c.mapped, c.ambiguous, c.singular, c.worst);
+}
 
-  size_t compared = 0, ambiguous = 0, mapped = 0, singular = 0;
-  double worst = 0.0;
-  for (size_t i = 0; i < points.size(); ++i) {
-    const glm::dvec3 p(points[i]);  // the float position both mappers see
-    const PolycellPoint cpu = mapPoint(tables, p);
-    const GpuPolycellPoint& gpu = gpu_points[i];
-    const glm::dvec3 g = asset.grid.toGrid(p);
-    const bool near_boundary = cellBoundaryDistance(g) < 1e-4 || (cpu.mapped() && faceBorderDistance(cpu.face_uv) < 1e-4);
-    if (gpu.kind != cpu.kind || (cpu.mapped() && gpu.face != cpu.face)) {
-      if (near_boundary) {
-        ++ambiguous;
-        continue;
+// Both fallbacks on the GPU as on the CPU: plane_holes at 16 has rectangular cells and cells
+// with no non-trivial face neighbour, whose record reads its target from the nearest table.
+// Points spread over every cell whose centre maps through a fallback.
+TEST(PolycellGpuFallbacks, RectangularAndNearestCellsAgreeWithTheCpuReference) {
+  const Mesh mesh = test::loadSharedMesh("plane_holes");
+  const Image texture = loadImage(test::sharedAsset("textures/gimp-brick.png"));
+  const PolytileAsset asset = test::buildTestAsset(mesh, texture, 16);
+  const PolycellTables tables = buildPolycellTables(asset, &mesh);
+  ASSERT_GT(tables.stats.nearest_cells, 0u);
+  ASSERT_GT(tables.stats.rectangular_cells, 0u);
+
+  std::vector<glm::vec3> points;
+  std::mt19937_64 random(3);
+  const glm::ivec3 lattice(tables.uniforms.lattice);
+  for (int z = 0; z < lattice.z; ++z)
+    for (int y = 0; y < lattice.y; ++y)
+      for (int x = 0; x < lattice.x; ++x) {
+        const glm::dvec3 centre(x, y, z);
+        const PolycellPoint point =
+            mapPoint(tables, asset.grid.origin + centre * asset.grid.cube_size);
+        if (point.kind != PolycellKind::Rectangular && point.kind != PolycellKind::Nearest)
+          continue;
+        for (int i = 0; i < 400; ++i) {
+          glm::dvec3 offset;
+          for (int k = 0; k < 3; ++k) offset[k] = (double(random() >> 11) * 0x1.0p-53 - 0.5) * 0.98;
+          points.push_back(glm::vec3(asset.grid.origin + (centre + offset) * asset.grid.cube_size));
+        }
       }
-      ADD_FAILURE() << "point " << i << ": cpu kind " << int(cpu.kind) << " face " << cpu.face << " uv "
-                    << cpu.face_uv.x << "," << cpu.face_uv.y << " gpu kind " << int(gpu.kind) << " face " << gpu.face
-                    << " uv " << gpu.face_uv.x << "," << gpu.face_uv.y;
-      if (::testing::Test::HasFailure() && i > 10) break;
-      continue;
-    }
-    ++compared;
-    if (!cpu.mapped()) continue;
-    ++mapped;
-    // Next to a singular set the projection amplifies float rounding of q by |J| ~ 1/distance
-    // (docs/projections.md): such points are counted, not compared.
-    const glm::dmat3x2 jacobian = cpu.face_jacobian * s;
-    const double gain = std::max({glm::length(glm::dvec2(jacobian[0])), glm::length(glm::dvec2(jacobian[1])),
-                                  glm::length(glm::dvec2(jacobian[2]))});
-    if (gain > 50.0) {
-      ++singular;
-      continue;
-    }
-    EXPECT_EQ(gpu.tile, cpu.tile);
-    EXPECT_EQ(gpu.rotation, cpu.rotation);
-    const double error = glm::length(glm::dvec2(gpu.tile_uv) - cpu.tile_uv);
-    worst = std::max(worst, error);
-    EXPECT_LE(error, 1e-4) << "point " << i << " class " << cellClassName(cpu.cell_class);
-  }
-  EXPECT_LT(double(ambiguous), 0.005 * double(points.size())) << ambiguous << " ambiguous points";
-  EXPECT_GT(mapped, 30000u * 99 / 100);
-  EXPECT_LT(double(singular), 0.01 * double(mapped)) << singular << " points next to singular sets";
-  RecordProperty("worst_tile_uv_error", std::to_string(worst));
-  std::printf("%s_%d: %zu compared, %zu mapped, %zu ambiguous, %zu near singular sets, worst tile_uv error %.3g\n",
-              name.c_str(), resolution, compared, mapped, ambiguous, singular, worst);
+
+  const Comparison c = compareWithCpu(asset, tables, points);
+  const size_t nearest = c.compared_by_kind.count(PolycellKind::Nearest)
+                             ? c.compared_by_kind.at(PolycellKind::Nearest)
+                             : 0;
+  const size_t rectangular = c.compared_by_kind.count(PolycellKind::Rectangular)
+                                 ? c.compared_by_kind.at(PolycellKind::Rectangular)
+                                 : 0;
+  EXPECT_GE(nearest, 400u * tables.stats.nearest_cells / 2);
+  EXPECT_GE(rectangular, 400u * tables.stats.rectangular_cells / 2);
+  EXPECT_LT(double(c.ambiguous), 0.005 * double(points.size()))
+      << c.ambiguous << " ambiguous points";
+  std::printf(
+      "plane_holes_16 fallbacks: %zu points, %zu nearest and %zu rectangular compared, %zu "
+      "ambiguous, %zu "
+      "near singular sets, worst tile_uv error %.3g\n",
+      points.size(), nearest, rectangular, c.ambiguous, c.singular, c.worst);
 }
 
 // Past the array layers the tiles go into atlases (host/runtime/tile_packing.h), which the

@@ -541,10 +541,11 @@ Evaluation evaluate(const Mesh& input_mesh, const PolytileAsset& asset, const Im
       tile_options.colouring.naive = true;
       const TileSet set = buildTileSet(asset.surface, *texture, tile_options);
       const gpu::PolytileUniforms& u = tables.uniforms;
-      for (uint64_t i = 0; i < tables.stats.facelet_words; ++i) {
-        const uint32_t face_index = tables.words[u.offsets2.x + i];
+      for (uint64_t i = 0; i < tables.stats.facelets; ++i) {
+        uint32_t* facelet = &tables.words[2 * (u.offsets2.x + i)];  // (face, tile word)
+        const uint32_t face_index = facelet[0];
         const auto& face = set.faces.at(face_index);
-        tables.words[u.offsets2.y + i] =
+        facelet[1] =
             faceletTileWord(face.tile, face.rotation, asset.surface.faces.at(face_index).direction,
                             asset.parameters.up_axis);
       }

@@ -14,7 +14,7 @@
 namespace polytile {
 
 inline constexpr const char* kGltfPolytileExtension = "EXT_polytile";
-inline constexpr int kGltfPolytileExtensionVersion = 2;
+inline constexpr int kGltfPolytileExtensionVersion = 3;
 
 // Sizes of what was written (docs/gltf-extension.md, "Export statistics").
 struct GltfExportStats {

@@ -233,10 +233,10 @@ PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh,
     facelet_base[r] = facelet_base[target];
     directions[r] = directions[target];
   }
-  stats.facelet_words = facelet_faces.size();
+  stats.facelets = facelet_faces.size();
   if (facelet_faces.size() > gpu::kPolytileFaceletBaseMask)
     throw Error("polycell tables: " + std::to_string(facelet_faces.size()) +
-                " facelet words exceed the record's 26-bit index");
+                " facelets exceed the record's 26-bit index");
 
   // Slab bits: per direction of a record's facelets, whether the cell one step against the
   // normal has a record with a facelet of the opposite direction.
@@ -269,11 +269,13 @@ PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh,
     if (b == 0 || every_brick) b = used_bricks++;
   stats.bricks = used_bricks;
 
+  const uint64_t nearest_count = stats.nearest_cells;
+  // In texels of two words.
   const uint64_t total = brick_count + uint64_t(used_bricks) * kBrickVolume +
-                         uint64_t(records.size()) * gpu::kPolytileRecordWords +
-                         2 * uint64_t(facelet_faces.size());
+                         uint64_t(nearest_count) * gpu::kPolytileNearestTexels +
+                         uint64_t(facelet_faces.size());
   if (total >= (uint64_t(1) << 32))
-    throw Error("polycell tables: " + std::to_string(total) + " words exceed 32-bit offsets");
+    throw Error("polycell tables: " + std::to_string(total) + " texels exceed 32-bit offsets");
 
   PolycellTables tables;
   gpu::PolytileUniforms& u = tables.uniforms;
@@ -285,42 +287,51 @@ PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh,
   u.offsets.y = 0;
   u.offsets.z = uint32_t(u.offsets.y + brick_count);
   u.offsets.w = uint32_t(u.offsets.z + uint64_t(used_bricks) * kBrickVolume);
-  u.offsets2.x = uint32_t(u.offsets.w + records.size() * gpu::kPolytileRecordWords);
-  u.offsets2.y = uint32_t(u.offsets2.x + facelet_faces.size());
+  u.offsets2.x = uint32_t(u.offsets.w + uint64_t(nearest_count) * gpu::kPolytileNearestTexels);
+  u.offsets2.y = 0;
   u.offsets2.z = uint32_t(total);
   u.offsets2.w = 1;  // one tile per layer; PolycellResources packs atlases where needed
 
   std::vector<uint32_t>& w = tables.words;
-  w.assign(size_t(total), 0);
-  std::copy(brick_index.begin(), brick_index.end(), w.begin() + u.offsets.y);
-  std::fill(w.begin() + u.offsets.z, w.begin() + u.offsets.w, gpu::kPolytileNoCell);
+  w.assign(size_t(2 * total), 0);
+  auto texel = [&](uint64_t index) { return &w[size_t(2 * index)]; };
+  for (uint64_t b = 0; b < brick_count; ++b) texel(u.offsets.y + b)[0] = brick_index[b];
+  for (uint64_t c = u.offsets.z; c < u.offsets.w; ++c) texel(c)[0] = gpu::kPolytileNoCell;
+  uint32_t nearest = 0;
   for (size_t r = 0; r < records.size(); ++r) {
     const glm::ivec3 v = record_cells[r];
     const glm::ivec3 local = v & int(gpu::kPolytileBrickSize - 1);
-    const uint64_t slot = u.offsets.z + uint64_t(brick_index[brickOf(v)]) * kBrickVolume +
-                          uint64_t(local.x) + gpu::kPolytileBrickSize * (uint64_t(local.y) + gpu::kPolytileBrickSize * uint64_t(local.z));
-    w[slot] = uint32_t(r);
+    const uint64_t slot =
+        u.offsets.z + uint64_t(brick_index[brickOf(v)]) * kBrickVolume + uint64_t(local.x) +
+        gpu::kPolytileBrickSize * (uint64_t(local.y) + gpu::kPolytileBrickSize * uint64_t(local.z));
     const Record& record = records[r];
-    uint32_t* out = &w[u.offsets.w + r * gpu::kPolytileRecordWords];
-    const uint8_t target_pattern = occupancy.pattern(record.target);
-    out[0] = polycellConfigWord(target_pattern) | (record.kind << gpu::kPolytileKindShift) |
+    uint32_t* out = texel(slot);
+    out[0] = polycellConfigWord(occupancy.pattern(record.target)) |
+             (record.kind << gpu::kPolytileKindShift) |
              (uint32_t(record.merge_axis) << gpu::kPolytileMergeAxisShift) |
              (record.merge_positive ? 1u << gpu::kPolytileMergeSideBit : 0u);
-    out[1] = facelet_base[r] | (uint32_t(slab_directions[r]) << gpu::kPolytileSlabShift);
-    out[2] = uint32_t(record.target.x) | (uint32_t(record.target.y) << 16);
-    out[3] =
-        uint32_t(record.target.z) | (uint32_t(target_pattern) << gpu::kPolytileTargetPatternShift);
+    const uint32_t facelet_word =
+        facelet_base[r] | (uint32_t(slab_directions[r]) << gpu::kPolytileSlabShift);
+    if (record.kind != gpu::kPolytileKindNearest) {
+      out[1] = facelet_word;
+      continue;
+    }
+    out[1] = nearest;
+    uint32_t* entry = texel(u.offsets.w + uint64_t(nearest++) * gpu::kPolytileNearestTexels);
+    entry[0] = facelet_word;
+    entry[1] = uint32_t(record.target.x) | (uint32_t(record.target.y) << 16);
+    entry[2] = uint32_t(record.target.z);
   }
-  std::copy(facelet_faces.begin(), facelet_faces.end(), w.begin() + u.offsets2.x);
   for (size_t i = 0; i < facelet_faces.size(); ++i) {
     const AssetFace& face = asset.faces[facelet_faces[i]];
-    w[u.offsets2.y + i] =
-        faceletTileWord(face.tile, face.rotation, surface.faces[facelet_faces[i]].direction,
-                        asset.parameters.up_axis);
+    uint32_t* out = texel(u.offsets2.x + i);
+    out[0] = facelet_faces[i];
+    out[1] = faceletTileWord(face.tile, face.rotation, surface.faces[facelet_faces[i]].direction,
+                             asset.parameters.up_axis);
   }
 
-  stats.bytes = total * 4 + sizeof(gpu::PolytileUniforms);
-  stats.dense_bytes = uint64_t(lattice.x) * uint64_t(lattice.y) * uint64_t(lattice.z) * 4;
+  stats.bytes = total * 8 + sizeof(gpu::PolytileUniforms);
+  stats.dense_bytes = uint64_t(lattice.x) * uint64_t(lattice.y) * uint64_t(lattice.z) * 8;
   tables.stats = stats;
   return tables;
 }
@@ -331,7 +342,7 @@ namespace {
 // that and the face, tile and their coordinates.
 enum class MapDetail { Surface, Jacobian, Full };
 
-// The record of lattice vertex v (kPolytileRecordWords words), or null where it has none.
+// The record of lattice vertex v (its texel: two words), or null where it has none.
 const uint32_t* recordOf(const PolycellTables& tables, const glm::ivec3& v) {
   const gpu::PolytileUniforms& u = tables.uniforms;
   const std::vector<uint32_t>& w = tables.words;
@@ -340,16 +351,65 @@ const uint32_t* recordOf(const PolycellTables& tables, const glm::ivec3& v) {
     return nullptr;
   const glm::ivec3 b = v >> int(gpu::kPolytileBrickShift);
   const uint32_t brick =
-      w[u.offsets.y + uint32_t(b.x) +
-        uint32_t(u.bricks.x) * (uint32_t(b.y) + uint32_t(u.bricks.y) * uint32_t(b.z))];
+      w[2 * (u.offsets.y + uint32_t(b.x) +
+             uint32_t(u.bricks.x) * (uint32_t(b.y) + uint32_t(u.bricks.y) * uint32_t(b.z)))];
   if (brick == gpu::kPolytileNoCell) return nullptr;
   const glm::ivec3 local = v & int(gpu::kPolytileBrickSize - 1);
-  const uint32_t record_index =
-      w[u.offsets.z + brick * kBrickVolume + uint32_t(local.x) +
-        gpu::kPolytileBrickSize *
-            (uint32_t(local.y) + gpu::kPolytileBrickSize * uint32_t(local.z))];
-  if (record_index == gpu::kPolytileNoCell) return nullptr;
-  return &w[u.offsets.w + record_index * gpu::kPolytileRecordWords];
+  const uint32_t* record =
+      &w[2 * (size_t(u.offsets.z) + size_t(brick) * kBrickVolume + uint32_t(local.x) +
+              gpu::kPolytileBrickSize *
+                  (uint32_t(local.y) + gpu::kPolytileBrickSize * uint32_t(local.z)))];
+  return record[0] == gpu::kPolytileNoCell ? nullptr : record;
+}
+
+// The pattern of a record's configuration word: its class, complement and symmetry say it.
+uint8_t patternOfConfig(uint32_t config) {
+  constexpr uint32_t kKeyBits = gpu::kPolytileConfigFaceletShift;
+  static const std::vector<uint8_t> pattern_of = [] {
+    std::vector<uint8_t> made(size_t(1) << kKeyBits, 0);
+    for (int pattern = 0; pattern < 256; ++pattern)
+      if (hasProjection(uint8_t(pattern))) {
+        uint8_t& entry = made[polycellConfigWord(uint8_t(pattern)) & ((1u << kKeyBits) - 1u)];
+        if (entry != 0) throw Error("polycell tables: two patterns share a configuration word");
+        entry = uint8_t(pattern);
+      }
+    return made;
+  }();
+  return pattern_of[config & ((1u << kKeyBits) - 1u)];
+}
+
+// What a record says: the target's pattern and cell, the kind and the facelet word (y: the
+// target's facelet base and the record's slab bits).
+struct RecordView {
+  uint32_t head = 0;
+  uint32_t kind = gpu::kPolytileKindDirect;
+  uint8_t pattern = 0;
+  glm::ivec3 target{0};
+  uint32_t facelet_word = 0;
+};
+// A nearest record's entry in the nearest table (rare: kept out of viewRecord's way).
+void readNearestEntry(const PolycellTables& tables, uint32_t entry_index, RecordView& view) {
+  const uint32_t* entry = &tables.words[2 * (size_t(tables.uniforms.offsets.w) +
+                                             size_t(entry_index) * gpu::kPolytileNearestTexels)];
+  view.facelet_word = entry[0];
+  view.target = glm::ivec3(int(entry[1] & 0xFFFFu), int(entry[1] >> 16), int(entry[2]));
+}
+
+inline RecordView viewRecord(const PolycellTables& tables, const uint32_t* record,
+                             const glm::ivec3& v) {
+  RecordView view;
+  view.head = record[0];
+  view.kind = (record[0] >> gpu::kPolytileKindShift) & 3u;
+  view.pattern = patternOfConfig(record[0]);
+  view.target = v;
+  view.facelet_word = record[1];
+  if (view.kind == gpu::kPolytileKindRectangular) [[unlikely]] {
+    view.target[int((record[0] >> gpu::kPolytileMergeAxisShift) & 3u)] +=
+        ((record[0] >> gpu::kPolytileMergeSideBit) & 1u) ? 1 : -1;
+  } else if (view.kind == gpu::kPolytileKindNearest) [[unlikely]] {
+    readNearestEntry(tables, record[1], view);
+  }
+  return view;
 }
 
 // A signed unit axis: e = sign * e_axis.
@@ -396,9 +456,10 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
   result.cell = v;
   const uint32_t* record = recordOf(tables, v);
   if (record == nullptr) return result;
-  const uint8_t pattern = uint8_t(record[3] >> gpu::kPolytileTargetPatternShift);
-  const uint32_t kind = (record[0] >> gpu::kPolytileKindShift) & 3u;
-  const glm::ivec3 target(int(record[2] & 0xFFFFu), int(record[2] >> 16), int(record[3] & 0xFFFFu));
+  const RecordView view = viewRecord(tables, record, v);
+  const uint8_t pattern = view.pattern;
+  const uint32_t kind = view.kind;
+  const glm::ivec3 target = view.target;
   result.target = target;
   result.cell_class = cellConfig(pattern).cell_class;
 
@@ -407,8 +468,8 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
   glm::dvec3 dq_dg(1.0);
   if (kind == gpu::kPolytileKindRectangular) {
     // The two cells as one box, squeezed along the merge axis onto the target cell.
-    const int axis = int((record[0] >> gpu::kPolytileMergeAxisShift) & 3u);
-    const double side = ((record[0] >> gpu::kPolytileMergeSideBit) & 1u) ? 1.0 : -1.0;
+    const int axis = int((view.head >> gpu::kPolytileMergeAxisShift) & 3u);
+    const double side = ((view.head >> gpu::kPolytileMergeSideBit) & 1u) ? 1.0 : -1.0;
     q[axis] = (q[axis] + 0.5 * side) * 0.5;
     dq_dg[axis] = 0.5;
   } else if (kind == gpu::kPolytileKindNearest) {
@@ -437,7 +498,7 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
   result.facelet_normal = glm::dvec3(0.0);
   result.facelet_normal[axis] = ((octant >> axis) & 1) ? -1.0 : 1.0;  // out of the solid cube
   result.slab_across =
-      (record[1] >> (gpu::kPolytileSlabShift + 2 * axis + ((octant >> axis) & 1))) & 1u;
+      (view.facelet_word >> (gpu::kPolytileSlabShift + 2 * axis + ((octant >> axis) & 1))) & 1u;
   const PolycellKind mapped_kind = kind == gpu::kPolytileKindDirect ? PolycellKind::Direct
                                    : kind == gpu::kPolytileKindRectangular
                                        ? PolycellKind::Rectangular
@@ -454,9 +515,11 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
         uint32_t(4 * axis + ((octant >> lower) & 1) + 2 * ((octant >> higher) & 1));
     const uint32_t mask = polycellFaceletMask(pattern);
     const uint32_t facelet = uint32_t(std::popcount(mask & ((1u << bit) - 1u)));
-    const uint32_t facelet_index = (record[1] & gpu::kPolytileFaceletBaseMask) + facelet;
-    result.face = w[u.offsets2.x + facelet_index];
-    const uint32_t face_word = w[u.offsets2.y + facelet_index];
+    const uint32_t* facelet_texel =
+        &w[2 *
+           (size_t(u.offsets2.x) + (view.facelet_word & gpu::kPolytileFaceletBaseMask) + facelet)];
+    result.face = facelet_texel[0];
+    const uint32_t face_word = facelet_texel[1];
     result.tile = face_word & gpu::kPolytileTileMask;
     result.rotation = face_word >> gpu::kPolytileRotationShift;
   }
@@ -695,7 +758,8 @@ std::vector<uint8_t> thinPartTriangles(const PolycellTables& tables, const Mesh&
           const glm::ivec3 cell(x, y, z);
           const uint32_t* record = recordOf(tables, cell);
           if (record == nullptr) continue;
-          const uint8_t pattern = uint8_t(record[3] >> gpu::kPolytileTargetPatternShift);
+          const RecordView view = viewRecord(tables, record, cell);
+          const uint8_t pattern = view.pattern;
           const uint32_t mask = polycellFaceletMask(pattern);
           for (int bit = 0; bit < 12 && !needs[t]; ++bit) {
             if (!((mask >> bit) & 1u)) continue;
@@ -711,7 +775,8 @@ std::vector<uint8_t> thinPartTriangles(const PolycellTables& tables, const Mesh&
             // The slab band: the bit, a point within kPolytileSlabBand of the cell face against
             // the normal, and a normal short of facing the face (the cosine then exceeds the
             // corners' least, as |n| <= 1).
-            const bool slab = (record[1] >> (gpu::kPolytileSlabShift + facelet.direction)) & 1u;
+            const bool slab =
+                (view.facelet_word >> (gpu::kPolytileSlabShift + facelet.direction)) & 1u;
             const double band_edge = 0.5 - double(gpu::kPolytileSlabBand) - TriangleCells::kMargin;
             const double plane = double(cell[axis]);
             const bool reaches_band = facelet_normal > 0.0 ? low[axis] < plane - band_edge

@@ -27,14 +27,15 @@ struct PolycellTableStats {
   uint64_t direct_cells = 0;       // surface cells (their own projection)
   uint64_t rectangular_cells = 0;  // trivial model cells merged with a face neighbour
   uint64_t nearest_cells = 0;      // trivial model cells with no non-trivial face neighbour
-  uint64_t facelet_words = 0;
+  uint64_t facelets = 0;           // facelet texels: a surface face of a direct cell's facelet each
   uint64_t bytes = 0;        // uniforms + tables
-  uint64_t dense_bytes = 0;  // what one word per lattice vertex would take instead
+  uint64_t dense_bytes = 0;  // what one record per lattice vertex would take instead
 };
 
 struct PolycellTables {
   gpu::PolytileUniforms uniforms{};
-  std::vector<uint32_t> words;  // all tables, at the offsets in `uniforms`
+  // All tables, at the texel offsets in `uniforms`: texel i is words 2i and 2i + 1.
+  std::vector<uint32_t> words;
   PolycellTableStats stats;
 };
 

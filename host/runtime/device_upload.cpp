@@ -86,7 +86,7 @@ void upload(const PolytileAsset& asset, const PolycellTables& tables,
   if (target.max_array_layers > 0)
     limits.maxImageArrayLayers = std::min(limits.maxImageArrayLayers, target.max_array_layers);
   const uint64_t table_bytes = uint64_t(tables.words.size()) * 4;
-  checkTableLimits(tables.words.size(), limits, properties.deviceName);
+  checkTableLimits(tables.words.size() / 2, limits, properties.deviceName);
   const TileArrayPlan plan = planTileArray(asset, limits, properties.deviceName);
   out.uniform_values = tables.uniforms;
   out.uniform_values.offsets2.w = plan.columns;
@@ -108,7 +108,9 @@ void upload(const PolytileAsset& asset, const PolycellTables& tables,
   auto table_view_info =
       makeInfo<VkBufferViewCreateInfo>(VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO);
   table_view_info.buffer = out.tables;
-  table_view_info.format = VK_FORMAT_R32_UINT;  // uniform texel buffer support is required
+  // Two words a texel: a cell's record, or a facelet's face and tile, in one fetch (uniform
+  // texel buffer support of the format is required).
+  table_view_info.format = VK_FORMAT_R32G32_UINT;
   table_view_info.range = VK_WHOLE_SIZE;
   VK_CHECK(vkCreateBufferView(device, &table_view_info, nullptr, &out.tables_view));
 

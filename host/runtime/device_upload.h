@@ -40,7 +40,8 @@ struct PolytileDeviceObjects {
   VkDescriptorSet set = VK_NULL_HANDLE;
   VkBuffer uniforms = VK_NULL_HANDLE;  // PolytileUniforms, host-visible
   VkBuffer tables = VK_NULL_HANDLE;    // the lookup tables, device-local
-  VkBufferView tables_view = VK_NULL_HANDLE;  // R32_UINT view of `tables` (uniform texel buffer)
+  // R32G32_UINT view of `tables` (uniform texel buffer)
+  VkBufferView tables_view = VK_NULL_HANDLE;
   VkImage tiles = VK_NULL_HANDLE;      // RGBA8 sRGB 2D array with mips, SHADER_READ_ONLY_OPTIMAL
   VkImageView tiles_view = VK_NULL_HANDLE;
   VkSampler sampler = VK_NULL_HANDLE;  // trilinear, clamp to edge

@@ -7,10 +7,10 @@
 
 namespace polytile {
 
-void checkTableLimits(uint64_t table_words, const VkPhysicalDeviceLimits& limits,
+void checkTableLimits(uint64_t table_texels, const VkPhysicalDeviceLimits& limits,
                       std::string_view device_name) {
-  if (table_words > limits.maxTexelBufferElements)
-    throw Error("the polycell tables need " + std::to_string(table_words) + " words; " +
+  if (table_texels > limits.maxTexelBufferElements)
+    throw Error("the polycell tables need " + std::to_string(table_texels) + " texels; " +
                 std::string(device_name) + " binds at most " +
                 std::to_string(limits.maxTexelBufferElements) +
                 " (maxTexelBufferElements): use a coarser cube size");

@@ -30,9 +30,9 @@ struct TileArrayPlan {
 TileArrayPlan planTileArray(const PolytileAsset& asset, const VkPhysicalDeviceLimits& limits,
                             std::string_view device_name);
 
-// Throws polytile::Error when `table_words` exceed maxTexelBufferElements (the tables are one
-// uniform texel buffer of 32-bit words).
-void checkTableLimits(uint64_t table_words, const VkPhysicalDeviceLimits& limits,
+// Throws polytile::Error when `table_texels` exceed maxTexelBufferElements (the tables are one
+// uniform texel buffer of two-word texels, PolycellTables::words).
+void checkTableLimits(uint64_t table_texels, const VkPhysicalDeviceLimits& limits,
                       std::string_view device_name);
 
 }  // namespace polytile

@@ -3,17 +3,18 @@
 // C++ side. An engine binds three descriptors in the set it names with POLYTILE_SET:
 //
 //   binding kPolytileUniformsBinding  uniform PolytileUniforms (std140): grid, offsets, sizes
-//   binding kPolytileTablesBinding    usamplerBuffer (uniform texel buffer, R32_UINT): all
-//                                     lookup tables, one after another, at the word offsets
-//                                     the uniforms give
+//   binding kPolytileTablesBinding    usamplerBuffer (uniform texel buffer, R32G32_UINT): all
+//                                     lookup tables, one after another, at the texel offsets
+//                                     the uniforms give; a texel is two 32-bit words
 //   binding kPolytileTilesBinding     sampler2DArray: the Wang tiles with gutters and mips
 //
 // Lookup of a point g in grid coordinates (cube edge = 1): the cell is the nearest lattice
 // vertex v = round(g). Its brick (kPolytileBrickSize^3 lattice vertices) is found in the brick
 // index; a brick with no surface cell is absent, so memory follows the surface, not the grid
-// volume. The brick's word for v is the cell's record index or kPolytileNoCell. Where every
-// brick is stored, brick b at index b (kPolytileEveryBrick: small grids, where the whole volume
-// costs little), a shader may skip reading the brick index (POLYTILE_EVERY_BRICK).
+// volume. The brick's texel for v is the cell's record itself, or kPolytileNoCell, so a lookup
+// reads the record one fetch after the brick and the facelet's face and tile one after that.
+// Where every brick is stored, brick b at index b (kPolytileEveryBrick: small grids, where the
+// whole volume costs little), a shader may skip reading the brick index (POLYTILE_EVERY_BRICK).
 #ifndef POLYTILE_POLYTILE_LAYOUT_H
 #define POLYTILE_POLYTILE_LAYOUT_H
 
@@ -63,20 +64,21 @@ POLYTILE_CONSTANT uint kPolytileCellsFlat = 0u;    // direct records of Flat4b c
 POLYTILE_CONSTANT uint kPolytileCellsDirect = 1u;  // direct records, no Stair6b cell
 POLYTILE_CONSTANT uint kPolytileCellsAny = 2u;     // any record (the default)
 
-// A cell record is 4 words:
+// A cell record is one texel, its brick's texel for the cell (uniforms.offsets.z):
 //   x: bits 0..25 the configuration word of the cell whose projection is used (the target),
-//      bits 26..27 kind, bits 28..29 merge axis and bit 30 merge side (1 = the target is on
-//      the + side) of a rectangular cell
-//   y: bits 0..25 index of the target's first facelet word: its surface faces, one word per
+//      bits 26..27 kind, bits 28..29 merge axis and bit 30 merge side (1 = the target is the
+//      cell's neighbour on the + side) of a rectangular cell; kPolytileNoCell where the cell has
+//      no record
+//   y: bits 0..25 index of the target's first facelet texel: its surface faces, one texel per
 //      set bit of its facelet mask in bit order; bits 26..31 one bit per facelet direction
 //      (2 axis + 1 for the normal -e_axis): set where the cell across that facelet's plane (one
 //      step against the normal) has a record whose target has a facelet of the opposite
 //      direction, a slab one cube thick (kPolytileSlabBand: elsewhere the band's second
-//      mapping would weigh nothing, so the include does not look)
-//   z: target lattice vertex x | y << 16;  w: target lattice vertex z | its pattern << 16
-// A direct record's target is its own cell, so the include reads z and w only for the
-// fallbacks: two words a lookup, the configuration inline (a CPU device gathers every word).
-POLYTILE_CONSTANT uint kPolytileRecordWords = 4u;
+//      mapping would weigh nothing, so the include does not look). A nearest record's y is
+//      instead the index of its entry in the nearest table (uniforms.offsets.w): two texels,
+//      (a y word as above, target lattice vertex x | y << 16) and (its z, 0).
+// A direct record's target is its own cell, a rectangular one's the neighbour across its merge
+// side: only the last resort (rare) reads a target, so a lookup reads one texel for the cell.
 POLYTILE_CONSTANT uint kPolytileRecordConfigMask = 0x3FFFFFFu;
 POLYTILE_CONSTANT uint kPolytileKindDirect = 0u;       // the cell's own projection
 POLYTILE_CONSTANT uint kPolytileKindRectangular = 1u;  // trivial cell merged with a neighbour
@@ -84,18 +86,17 @@ POLYTILE_CONSTANT uint kPolytileKindNearest = 2u;      // last resort: nearest n
 POLYTILE_CONSTANT uint kPolytileKindShift = 26u;
 POLYTILE_CONSTANT uint kPolytileMergeAxisShift = 28u;
 POLYTILE_CONSTANT uint kPolytileMergeSideBit = 30u;
-POLYTILE_CONSTANT uint kPolytileTargetPatternShift = 16u;
+POLYTILE_CONSTANT uint kPolytileNearestTexels = 2u;  // texels of a nearest table entry
 POLYTILE_CONSTANT uint kPolytileFaceletBaseMask = 0x3FFFFFFu;
 POLYTILE_CONSTANT uint kPolytileSlabShift = 26u;
 
-// Facelet tiles: beside each facelet face word, its face's stored tile (bits 0..23) | tile frame
-// << 24 | rotation << 30 (face texel x = stored texel at x turned counter-clockwise `rotation`
-// quarter turns about the centre), so that a lookup that wants the tile alone reads one word
-// less. The tile frame is the face frame and the rotation in one: stored tile coordinate c (u, v)
-// = 1/2 + sign_c * (p - centre)[axis_c] for a point p on the face, centre that of the face's
-// solid cube, with axis_c in bits 3c..3c+1 and sign_c negative where bit 3c+2 is set
-// (faceletTileWord in host/mapping/polycell_map.h), so the include neither builds the face's
-// frame nor turns its coordinates.
+// Facelet texels: x the facelet's surface face, y that face's stored tile (bits 0..23) | tile
+// frame << 24 | rotation << 30 (face texel x = stored texel at x turned counter-clockwise
+// `rotation` quarter turns about the centre). The tile frame is the face frame and the rotation
+// in one: stored tile coordinate c (u, v) = 1/2 + sign_c * (p - centre)[axis_c] for a point p
+// on the face, centre that of the face's solid cube, with axis_c in bits 3c..3c+1 and sign_c
+// negative where bit 3c+2 is set (faceletTileWord in host/mapping/polycell_map.h), so the
+// include neither builds the face's frame nor turns its coordinates.
 POLYTILE_CONSTANT uint kPolytileTileMask = 0xFFFFFFu;
 POLYTILE_CONSTANT uint kPolytileTileFrameShift = 24u;
 POLYTILE_CONSTANT uint kPolytileRotationShift = 30u;
@@ -132,10 +133,10 @@ struct PolytileUniforms {
   ivec4 lattice;   // xyz: lattice vertices per axis (cube dims + 1); w: up axis (0, 1, 2)
   ivec4 bricks;    // xyz: bricks per axis; w: number of surface faces
   ivec4 tiles;     // x: T, y: G, z: mip levels, w: stored tiles (layers)
-  uvec4 offsets;   // x: flags (kPolytileEveryBrick); word offsets in the tables: y brick
-                   // index, z brick cells, w cell records
-  uvec4 offsets2;  // x: facelet faces, y: facelet tiles, z: total words, w: tiles per atlas
-                   // row: each array layer holds w x w stored tiles (1 unless there are more
+  uvec4 offsets;   // x: flags (kPolytileEveryBrick); texel offsets in the tables: y brick
+                   // index, z brick cells (the records), w the nearest table
+  uvec4 offsets2;  // x: facelets, y: 0 (unused), z: total texels, w: tiles per atlas row:
+                   // each array layer holds w x w stored tiles (1 unless there are more
                    // tiles than the device's array layers); tile t is in layer t / w^2, at
                    // column (t % w^2) % w and row (t % w^2) / w
 };
