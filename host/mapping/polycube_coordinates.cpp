@@ -582,18 +582,29 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   // its vertices have moved kRefinementRemapDrift cubes (the most any of them moved, summed
   // over the sweeps) since they last were; S and e follow J every sweep.
   //
-  // The targets are stored in float (44 bytes a point, not 96): they are most of the memory, and
-  // a first touch of a page costs about 9 us on the project's 2-core reference machine. Measured
-  // there, cold: full on the teapot at 32 556 -> 497 ms, relax on spot at 32 74 -> 64 ms; the
-  // same distortion figures over the shared meshes to 3 decimals.
+  // A vertex's step needs of each of its triangles only the sums over the triangle's points of
+  // w F^T F and w F^T S (the gradient of the points' energy is A J g - B g, the Hessian |g|^2 A,
+  // g the corner's barycentric gradient), so the triangles' pass sums them once a sweep and the
+  // vertices read 15 numbers a triangle rather than 3 points' F, S and w (on the teapot at 32, the
+  // refinement's vertex steps in 0.3x the instructions).
+  //
+  // The point Jacobians and the sums are stored in float: they are most of the memory, and a
+  // first touch of a page costs about 9 us on the project's 2-core reference machine (measured
+  // there, cold, with points' F, S and w in float rather than double: full on the teapot at 32
+  // 556 -> 497 ms, relax on spot at 32 74 -> 64 ms; the same distortion figures over the shared
+  // meshes to 3 decimals).
   struct PointTarget {
     glm::mat3x2 f{0.0f};  // d face_uv / d object position at the point's attribute; 0 where the
                           // point is not in a direct cell (then it has no target)
-    glm::mat2 s{0.0f};    // the target similarity of F J
-    float weight = 0.0f;  // area / 3; 0: no target (unmapped or degenerate)
+  };
+  struct TriangleTarget {
+    glm::mat3 a{0.0f};    // sum over the points of w F^T F
+    glm::mat2x3 b{0.0f};  // sum over the points of w F^T S, S the target similarity of F J
+    bool any = false;     // some point has a target (w > 0)
   };
   const size_t refined = options.refinement_sweeps > 0 ? triangles : 0;
   LargeVector<PointTarget> point_targets(3 * refined);
+  LargeVector<TriangleTarget> triangle_targets(refined);
   LargeVector<double> drift(refined, 0.0);                                    // per triangle, cubes
   LargeVector<double> moved(options.refinement_sweeps > 0 ? count : 0, 0.0);  // last sweep's
   const double face_low = low / cube_size, face_high = high / cube_size;  // face_uv per unit
@@ -605,7 +616,8 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
     const bool mark_suspects = refinement + 1 == options.refinement_sweeps && !suspect.empty();
     team.run(triangles, [&](size_t begin, size_t end) {
       for (size_t t = begin; t < end; ++t) {
-        for (int p = 0; p < 3; ++p) point_targets[3 * t + p].weight = 0.0f;
+        TriangleTarget& sums = triangle_targets[t];
+        sums = TriangleTarget{};
         const TriangleFrame& f = frames[t];
         if (!(f.area > 0.0)) continue;
         const glm::uvec3 tri = mesh.triangles[t];
@@ -627,9 +639,11 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
                                              ? glm::mat3x2(jacobians[p].face_jacobian)
                                              : glm::mat3x2(0.0f);
         }
+        glm::dmat3 a(0.0);
+        glm::dmat2x3 b(0.0);
         for (int p = 0; p < 3; ++p) {
-          PointTarget& target = point_targets[3 * t + p];
-          const glm::dmat2 rendered = glm::dmat3x2(target.f) * j;
+          const glm::dmat3x2 point_f(point_targets[3 * t + p].f);
+          const glm::dmat2 rendered = point_f * j;
           const auto [squared, det] = normAndDeterminant(rendered);
           if (mark_suspects) suspect[t] |= uint8_t(marksTriangle(squared, det));
           // Conformal part q (rotation and scale) of the 2 x 2 rendered Jacobian.
@@ -638,7 +652,7 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
           const double q = std::sqrt(qx * qx + qy * qy);
           if (!(q > 1e-12 * face_low) || !std::isfinite(q)) continue;
           const double k = std::clamp(q, face_low, face_high) / q;
-          target.s = glm::mat2(glm::dvec2(k * qx, k * qy), glm::dvec2(-k * qy, k * qx));
+          const glm::dmat2 similarity(glm::dvec2(k * qx, k * qy), glm::dvec2(-k * qy, k * qx));
           // Weighted by how far R is from a similarity: (s1 + s2)^2 / (4 s1 s2) for an unfolded
           // R with singular values s1, s2, capped. The few points a squeeze over a polycube
           // edge leaves badly stretched then count more than the many nearly right ones. So,
@@ -649,8 +663,15 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
           const double emphasis =
               std::clamp(std::max(q * q, face_low * face_low) / std::max(det, 1e-300), 1.0,
                          kRefinementEmphasisCap);
-          target.weight = float(emphasis * f.area / 3.0);
+          const double weight = emphasis * f.area / 3.0;
+          if (!(weight > 0.0)) continue;
+          const glm::dmat2x3 transposed = glm::transpose(point_f);
+          a += weight * (transposed * point_f);
+          b += weight * (transposed * similarity);
+          sums.any = true;
         }
+        sums.a = glm::mat3(a);
+        sums.b = glm::mat2x3(b);
       }
     });
     sweepVertices([&](uint32_t v) {
@@ -661,17 +682,13 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
         const uint32_t t = corners[k] / 3, c = corners[k] % 3;
         const TriangleFrame& f = frames[t];
         if (!(f.area > 0.0)) continue;
+        const TriangleTarget& sums = triangle_targets[t];
+        if (!sums.any) continue;
         const glm::dmat2x3 j = jacobian(t);
         const glm::dvec2 g = f.gradient[c];
-        for (int p = 0; p < 3; ++p) {
-          const PointTarget& target = point_targets[3 * t + p];
-          if (!(target.weight > 0.0f)) continue;
-          const glm::dmat3x2 point_f(target.f);
-          const double weight = target.weight;
-          gradient +=
-              weight * (glm::transpose(point_f) * ((point_f * j - glm::dmat2(target.s)) * g));
-          hessian += weight * glm::dot(g, g) * (glm::transpose(point_f) * point_f);
-        }
+        const glm::dmat3 a(sums.a);
+        gradient += a * (j * g) - glm::dmat2x3(sums.b) * g;
+        hessian += glm::dot(g, g) * a;
       }
       const double trace = hessian[0][0] + hessian[1][1] + hessian[2][2];
       if (!(trace > 0.0)) return;
