@@ -269,11 +269,10 @@ PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh,
     if (b == 0 || every_brick) b = used_bricks++;
   stats.bricks = used_bricks;
 
-  const uint64_t nearest_count = stats.nearest_cells;
   // In texels of two words.
+  const uint64_t nearest_count = stats.nearest_cells;
   const uint64_t total = brick_count + uint64_t(used_bricks) * kBrickVolume +
-                         uint64_t(nearest_count) * gpu::kPolytileNearestTexels +
-                         uint64_t(facelet_faces.size());
+                         nearest_count * gpu::kPolytileNearestTexels + facelet_faces.size();
   if (total >= (uint64_t(1) << 32))
     throw Error("polycell tables: " + std::to_string(total) + " texels exceed 32-bit offsets");
 
@@ -287,7 +286,7 @@ PolycellTables buildPolycellTables(const PolytileAsset& asset, const Mesh* mesh,
   u.offsets.y = 0;
   u.offsets.z = uint32_t(u.offsets.y + brick_count);
   u.offsets.w = uint32_t(u.offsets.z + uint64_t(used_bricks) * kBrickVolume);
-  u.offsets2.x = uint32_t(u.offsets.w + uint64_t(nearest_count) * gpu::kPolytileNearestTexels);
+  u.offsets2.x = uint32_t(u.offsets.w + nearest_count * gpu::kPolytileNearestTexels);
   u.offsets2.y = 0;
   u.offsets2.z = uint32_t(total);
   u.offsets2.w = 1;  // one tile per layer; PolycellResources packs atlases where needed

@@ -585,25 +585,23 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
   // A vertex's step needs of each of its triangles only the sums over the triangle's points of
   // w F^T F and w F^T S (the gradient of the points' energy is A J g - B g, the Hessian |g|^2 A,
   // g the corner's barycentric gradient), so the triangles' pass sums them once a sweep and the
-  // vertices read 15 numbers a triangle rather than 3 points' F, S and w (on the teapot at 32, the
-  // refinement's vertex steps in 0.3x the instructions).
+  // vertices read 15 numbers a triangle rather than 3 points' F, S and w (on the teapot at 32,
+  // the vertex steps in 0.61x the instructions, the refinement in 0.91x).
   //
   // The point Jacobians and the sums are stored in float: they are most of the memory, and a
   // first touch of a page costs about 9 us on the project's 2-core reference machine (measured
   // there, cold, with points' F, S and w in float rather than double: full on the teapot at 32
   // 556 -> 497 ms, relax on spot at 32 74 -> 64 ms; the same distortion figures over the shared
   // meshes to 3 decimals).
-  struct PointTarget {
-    glm::mat3x2 f{0.0f};  // d face_uv / d object position at the point's attribute; 0 where the
-                          // point is not in a direct cell (then it has no target)
-  };
   struct TriangleTarget {
     glm::mat3 a{0.0f};    // sum over the points of w F^T F
     glm::mat2x3 b{0.0f};  // sum over the points of w F^T S, S the target similarity of F J
     bool any = false;     // some point has a target (w > 0)
   };
   const size_t refined = options.refinement_sweeps > 0 ? triangles : 0;
-  LargeVector<PointTarget> point_targets(3 * refined);
+  // Per point, d face_uv / d object position at its attribute; 0 where the point is not in a
+  // direct cell (then it has no target).
+  LargeVector<glm::mat3x2> point_jacobians(3 * refined);
   LargeVector<TriangleTarget> triangle_targets(refined);
   LargeVector<double> drift(refined, 0.0);                                    // per triangle, cubes
   LargeVector<double> moved(options.refinement_sweeps > 0 ? count : 0, 0.0);  // last sweep's
@@ -635,14 +633,14 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
           PointJacobian jacobians[3];
           mapPointJacobians(tables, points, normal, jacobians);
           for (int p = 0; p < 3; ++p)
-            point_targets[3 * t + p].f = jacobians[p].kind == PolycellKind::Direct
+            point_jacobians[3 * t + p] = jacobians[p].kind == PolycellKind::Direct
                                              ? glm::mat3x2(jacobians[p].face_jacobian)
                                              : glm::mat3x2(0.0f);
         }
         glm::dmat3 a(0.0);
         glm::dmat2x3 b(0.0);
         for (int p = 0; p < 3; ++p) {
-          const glm::dmat3x2 point_f(point_targets[3 * t + p].f);
+          const glm::dmat3x2 point_f(point_jacobians[3 * t + p]);
           const glm::dmat2 rendered = point_f * j;
           const auto [squared, det] = normAndDeterminant(rendered);
           if (mark_suspects) suspect[t] |= uint8_t(marksTriangle(squared, det));
