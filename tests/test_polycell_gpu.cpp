@@ -41,6 +41,10 @@ struct Comparison {
   size_t compared = 0, ambiguous = 0, mapped = 0, singular = 0;
   std::map<PolycellKind, size_t> compared_by_kind;
   double worst = 0.0;
+  size_t comparedOf(PolycellKind kind) const {
+    const auto found = compared_by_kind.find(kind);
+    return found == compared_by_kind.end() ? 0 : found->second;
+  }
 };
 
 // Maps `points` on the GPU and with the CPU reference, and expects the same kind and face
@@ -125,13 +129,9 @@ TEST_P(PolycellGpu, AgreesWithTheCpuReference) {
   RecordProperty("worst_tile_uv_error", std::to_string(c.worst));
   std::printf(
       "%s_%d: %zu compared (%zu rectangular), %zu mapped, %zu ambiguous, %zu near singular sets, "
-      "worst "
-      "tile_uv error %.3g\n",
-      name.c_str(), resolution, c.compared,
-      c.compared_by_kind.count(PolycellKind::Rectangular) != 0
-          ? c.compared_by_kind.at(PolycellKind::Rectangular)
-          : size_t(0),
-      c.mapped, c.ambiguous, c.singular, c.worst);
+      "worst tile_uv error %.3g\n",
+      name.c_str(), resolution, c.compared, c.comparedOf(PolycellKind::Rectangular), c.mapped,
+      c.ambiguous, c.singular, c.worst);
 }
 
 // Both fallbacks on the GPU as on the CPU: plane_holes at 16 has rectangular cells and cells
@@ -164,12 +164,8 @@ TEST(PolycellGpuFallbacks, RectangularAndNearestCellsAgreeWithTheCpuReference) {
       }
 
   const Comparison c = compareWithCpu(asset, tables, points);
-  const size_t nearest = c.compared_by_kind.count(PolycellKind::Nearest)
-                             ? c.compared_by_kind.at(PolycellKind::Nearest)
-                             : 0;
-  const size_t rectangular = c.compared_by_kind.count(PolycellKind::Rectangular)
-                                 ? c.compared_by_kind.at(PolycellKind::Rectangular)
-                                 : 0;
+  const size_t nearest = c.comparedOf(PolycellKind::Nearest);
+  const size_t rectangular = c.comparedOf(PolycellKind::Rectangular);
   EXPECT_GE(nearest, 400u * tables.stats.nearest_cells / 2);
   EXPECT_GE(rectangular, 400u * tables.stats.rectangular_cells / 2);
   EXPECT_LT(double(c.ambiguous), 0.005 * double(points.size()))

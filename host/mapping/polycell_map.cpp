@@ -380,11 +380,16 @@ uint8_t patternOfConfig(uint32_t config) {
 // What a record says: the target's pattern and cell, the kind and the facelet word (y: the
 // target's facelet base and the record's slab bits).
 struct RecordView {
-  uint32_t head = 0;
+  uint32_t head = 0;  // the target's configuration word, kind and merge (polytile_layout.h)
   uint32_t kind = gpu::kPolytileKindDirect;
   uint8_t pattern = 0;
   glm::ivec3 target{0};
   uint32_t facelet_word = 0;
+  CellClass cellClass() const { return CellClass(head & gpu::kPolytileConfigClassMask); }
+  // The target's facelet mask (polycellFaceletMask of its pattern), held in the word.
+  uint32_t faceletMask() const {
+    return (head & gpu::kPolytileRecordConfigMask) >> gpu::kPolytileConfigFaceletShift;
+  }
 };
 // A nearest record's entry in the nearest table (rare: kept out of viewRecord's way).
 void readNearestEntry(const PolycellTables& tables, uint32_t entry_index, RecordView& view) {
@@ -460,7 +465,7 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
   const uint32_t kind = view.kind;
   const glm::ivec3 target = view.target;
   result.target = target;
-  result.cell_class = cellConfig(pattern).cell_class;
+  result.cell_class = view.cellClass();
 
   // Cell-local coordinates of the target and d q / d g (diagonal).
   glm::dvec3 q = g - glm::dvec3(target);
@@ -512,8 +517,7 @@ PolycellPoint mapThroughCell(const PolycellTables& tables, const glm::dvec3& g, 
     const int lower = axis == 0 ? 1 : 0, higher = axis == 2 ? 1 : 2;
     const uint32_t bit =
         uint32_t(4 * axis + ((octant >> lower) & 1) + 2 * ((octant >> higher) & 1));
-    const uint32_t mask = polycellFaceletMask(pattern);
-    const uint32_t facelet = uint32_t(std::popcount(mask & ((1u << bit) - 1u)));
+    const uint32_t facelet = uint32_t(std::popcount(view.faceletMask() & ((1u << bit) - 1u)));
     const uint32_t* facelet_texel =
         &w[2 *
            (size_t(u.offsets2.x) + (view.facelet_word & gpu::kPolytileFaceletBaseMask) + facelet)];
@@ -759,7 +763,7 @@ std::vector<uint8_t> thinPartTriangles(const PolycellTables& tables, const Mesh&
           if (record == nullptr) continue;
           const RecordView view = viewRecord(tables, record, cell);
           const uint8_t pattern = view.pattern;
-          const uint32_t mask = polycellFaceletMask(pattern);
+          const uint32_t mask = view.faceletMask();
           for (int bit = 0; bit < 12 && !needs[t]; ++bit) {
             if (!((mask >> bit) & 1u)) continue;
             const Facelet facelet = faceletOf(pattern, bit);

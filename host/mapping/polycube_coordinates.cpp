@@ -678,12 +678,10 @@ std::vector<glm::vec3> optimizeOrdered(const Mesh& mesh, const PolycellTables& t
       glm::dmat3 hessian(0.0);
       for (uint32_t k = first[v]; k < first[v + 1]; ++k) {
         const uint32_t t = corners[k] / 3, c = corners[k] % 3;
-        const TriangleFrame& f = frames[t];
-        if (!(f.area > 0.0)) continue;
         const TriangleTarget& sums = triangle_targets[t];
-        if (!sums.any) continue;
+        if (!sums.any) continue;  // also where the triangle has no area
         const glm::dmat2x3 j = jacobian(t);
-        const glm::dvec2 g = f.gradient[c];
+        const glm::dvec2 g = frames[t].gradient[c];
         const glm::dmat3 a(sums.a);
         gradient += a * (j * g) - glm::dmat2x3(sums.b) * g;
         hessian += glm::dot(g, g) * a;
